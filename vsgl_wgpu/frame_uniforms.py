@@ -1,0 +1,94 @@
+"""Values of `struct Frame` (wgsl/common/frame.wgsl) for a scene, a view size and settings."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .camera import any_up, look_at, near_far, perspective
+from .scene import Scene
+from .shaders import struct_layout
+
+FRAME_LAYOUT = struct_layout("common/frame.wgsl", "Frame")
+
+
+@dataclass(frozen=True)
+class ShadowSettings:
+    """Shadow-map bias, in RSM texels at the receiver's distance (documented in README)."""
+
+    normal_offset: float = 1.0  # receiver moved along its light-facing normal before the lookup
+    depth_bias: float = 1.0  # receiver distance reduced by this many texel widths
+
+
+def light_view_proj(scene: Scene) -> np.ndarray:
+    """The spot's perspective over its cone (fov = 2·cutoff), near/far fitted to the scene."""
+    light = scene.light
+    axis = light.axis
+    view = look_at(light.position, light.target, any_up(axis))
+    near, far = near_far(scene.triangles.reshape(-1, 3).astype(np.float64), light.position, axis)
+    return perspective(2 * math.radians(light.cutoff_deg), 1.0, near, far) @ view
+
+
+def camera_view_proj(scene: Scene, width: int, height: int) -> np.ndarray:
+    cam = scene.camera
+    _, _, f = cam.basis()
+    near, far = near_far(scene.triangles.reshape(-1, 3).astype(np.float64), cam.eye, f)
+    proj = perspective(math.radians(cam.fov_y_deg), width / height, near, far)
+    return proj @ look_at(cam.eye, cam.target, cam.up)
+
+
+def rsm_texel_area(scene: Scene, rsm_size: int) -> float:
+    """Area of one RSM texel on the image plane at unit distance: (2 tan γ / R)².
+
+    A texel's solid angle is this × cos³θ (θ to the spot axis); the RSM flux texture stores
+    flux / texel area so that its values stay well inside float16's normal range.
+    """
+    return (2 * math.tan(math.radians(scene.light.cutoff_deg)) / rsm_size) ** 2
+
+
+def frame_values(
+    scene: Scene,
+    width: int,
+    height: int,
+    rsm_size: int,
+    shadow: ShadowSettings = ShadowSettings(),
+    exposure: float = 1.0,
+    frame_index: int = 0,
+) -> dict:
+    cam, light = scene.camera, scene.light
+    r, u, f = cam.basis()
+    t = math.tan(math.radians(cam.fov_y_deg) / 2)
+
+    def v4(v, w=0.0):
+        return np.array([*np.asarray(v, float), w])
+
+    return {
+        "view_proj": camera_view_proj(scene, width, height),
+        "light_view_proj": light_view_proj(scene),
+        "eye": v4(cam.eye, 1.0),
+        "cam_right": v4(r * t * width / height),
+        "cam_up": v4(u * t),
+        "cam_forward": v4(f),
+        "light_pos": v4(light.position, 1.0),
+        "light_axis": v4(light.axis),
+        "light_intensity": v4(light.intensity),
+        "light_cone": np.array(
+            [
+                math.radians(light.cutoff_deg),
+                math.radians(light.beam_width_deg),
+                math.tan(math.radians(light.cutoff_deg)),
+                rsm_texel_area(scene, rsm_size),
+            ]
+        ),
+        "screen": np.array([width, height, 1 / width, 1 / height]),
+        "rsm": np.array([rsm_size, 1 / rsm_size, 0, 0]),
+        "shadow": np.array([shadow.normal_offset, shadow.depth_bias, 0, 0]),
+        "exposure": exposure,
+        "frame_index": frame_index,
+    }
+
+
+def pack_frame(scene: Scene, width: int, height: int, rsm_size: int, **kw) -> np.ndarray:
+    return FRAME_LAYOUT.pack(frame_values(scene, width, height, rsm_size, **kw))

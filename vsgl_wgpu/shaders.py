@@ -1,0 +1,109 @@
+"""WGSL sources: the one include mechanism, and uniform layouts read from the WGSL structs.
+
+Include: a line `#include "common/spot.wgsl"` (path relative to `wgsl/`) is replaced by that
+file, each file at most once per shader. WGSL has no preprocessor, so the same resolution must be
+done by any port (the browser harness does it the same way: plain text substitution).
+
+Uniform layouts: the WGSL struct is the single source of truth; `StructLayout.from_wgsl` computes
+its byte offsets with the WGSL alignment rules so Python packs by field name and cannot drift.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+WGSL_DIR = Path(__file__).resolve().parent.parent / "wgsl"
+
+_INCLUDE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$', re.M)
+
+
+def _read(rel: str) -> str:
+    path = WGSL_DIR / rel
+    if not path.is_file():
+        raise FileNotFoundError(f"WGSL file not found: {path}")
+    return path.read_text()
+
+
+def resolve_includes(rel: str, _seen: set[str] | None = None) -> str:
+    seen = set() if _seen is None else _seen
+    if rel in seen:
+        return ""
+    seen.add(rel)
+    text = _read(rel)
+    return _INCLUDE.sub(lambda m: resolve_includes(m.group(1), seen), text)
+
+
+@lru_cache(maxsize=None)
+def load_shader(rel: str) -> str:
+    """The WGSL of one pass, includes resolved."""
+    return resolve_includes(rel)
+
+
+# --- uniform struct layout (WGSL spec, "Alignment and Size") -----------------------------------
+
+_SCALARS = {"f32": "f4", "u32": "u4", "i32": "i4"}
+_TYPE = re.compile(r"^(vec([234])<(f32|u32|i32)>|mat4x4<f32>|f32|u32|i32)$")
+
+
+def _align_size(wgsl_type: str) -> tuple[int, int, str, tuple[int, ...]]:
+    m = _TYPE.match(wgsl_type)
+    if not m:
+        raise ValueError(f"unsupported uniform field type {wgsl_type!r}")
+    if wgsl_type in _SCALARS:
+        return 4, 4, _SCALARS[wgsl_type], ()
+    if wgsl_type == "mat4x4<f32>":
+        return 16, 64, "f4", (4, 4)
+    n = int(m.group(2))
+    return (8 if n == 2 else 16), 4 * n, _SCALARS[m.group(3)], (n,)
+
+
+@dataclass(frozen=True)
+class StructLayout:
+    name: str
+    fields: tuple[tuple[str, str, int, tuple[int, ...]], ...]  # name, dtype, offset, shape
+    size: int
+
+    @classmethod
+    def from_wgsl(cls, source: str, struct: str) -> "StructLayout":
+        m = re.search(r"struct\s+" + struct + r"\s*\{([^}]*)\}", source)
+        if not m:
+            raise ValueError(f"struct {struct} not found")
+        body = re.sub(r"//[^\n]*", "", m.group(1))
+        offset, max_align, fields = 0, 4, []
+        for decl in filter(None, (d.strip() for d in body.split(","))):
+            fname, ftype = (s.strip() for s in decl.split(":"))
+            align, size, dtype, shape = _align_size(ftype)
+            offset = (offset + align - 1) // align * align
+            fields.append((fname, dtype, offset, shape))
+            offset += size
+            max_align = max(max_align, align)
+        size = (offset + max_align - 1) // max_align * max_align
+        return cls(struct, tuple(fields), size)
+
+    def pack(self, values: dict, out: np.ndarray | None = None) -> np.ndarray:
+        """Pack `values` (every field, by name) into a uint8 array of `size` bytes."""
+        names = {f[0] for f in self.fields}
+        unknown = set(values) - names
+        missing = names - set(values)
+        if unknown or missing:
+            raise KeyError(f"{self.name}: unknown {sorted(unknown)}, missing {sorted(missing)}")
+        buf = np.zeros(self.size, np.uint8) if out is None else out
+        for fname, dtype, offset, shape in self.fields:
+            arr = np.asarray(values[fname], dtype=dtype)
+            if arr.shape != shape:
+                raise ValueError(f"{self.name}.{fname}: shape {arr.shape}, expected {shape}")
+            if shape == (4, 4):  # WGSL matrices are column-major
+                arr = arr.T
+            raw = np.ascontiguousarray(arr).view(np.uint8).ravel()
+            buf[offset : offset + raw.size] = raw
+        return buf
+
+
+@lru_cache(maxsize=None)
+def struct_layout(rel: str, struct: str) -> StructLayout:
+    return StructLayout.from_wgsl(load_shader(rel), struct)
