@@ -9,6 +9,7 @@ import numpy as np
 
 from .camera import any_up, look_at, near_far, perspective
 from .scene import Scene
+from .settings import setting
 from .shaders import struct_layout
 
 FRAME_LAYOUT = struct_layout("common/frame.wgsl", "Frame")
@@ -18,8 +19,10 @@ FRAME_LAYOUT = struct_layout("common/frame.wgsl", "Frame")
 class ShadowSettings:
     """Shadow-map bias, in RSM texels at the receiver's distance (documented in README)."""
 
-    normal_offset: float = 1.0  # receiver moved along its light-facing normal before the lookup
-    depth_bias: float = 1.0  # receiver distance reduced by this many texel widths
+    normal_offset: float = setting(
+        1.0, "shadow: receiver moved this many RSM texels along its normal before the lookup", 0, 16)
+    depth_bias: float = setting(
+        1.0, "shadow: occluder must be nearer by this many RSM texels to shadow", 0, 16)
 
 
 def light_view_proj(scene: Scene) -> np.ndarray:

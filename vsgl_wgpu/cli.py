@@ -1,0 +1,113 @@
+"""Command line: `python -m vsgl_wgpu render SCENE.json --method direct --out DIR`."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import sys
+import warnings
+from pathlib import Path
+
+from . import settings as settings_mod
+from .errors import UserError
+
+SIZE = re.compile(r"^(\d+)x(\d+)$")
+
+
+def _size(text: str) -> tuple[int, int]:
+    m = SIZE.match(text)
+    if not m:
+        raise argparse.ArgumentTypeError(f"size must be WxH (e.g. 256x256), got {text!r}")
+    return int(m.group(1)), int(m.group(2))
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from .renderer import METHODS, RenderSettings
+
+    parser = argparse.ArgumentParser(
+        prog="python -m vsgl_wgpu",
+        description="One-bounce global illumination (RSM, VSGL, ISM) with wgpu: offscreen renders.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+    r = sub.add_parser(
+        "render",
+        help="render a scene offscreen to float images and a PNG",
+        description="Render SCENE (JSON, see CONVENTIONS.md) and write DIR/{direct,indirect,total}"
+        ".npy and .exr (float32 H×W×3 linear radiance, row 0 at the top) and DIR/total.png.",
+    )
+    r.add_argument("scene", type=Path, help="scene JSON file")
+    r.add_argument("--method", default="direct", choices=METHODS,
+                   help="lighting method (default direct: no indirect light)")
+    r.add_argument("--out", type=Path, required=True, help="output directory (created)")
+    r.add_argument("--size", type=_size, default=None,
+                   help="image size WxH (default: the scene's render size, else 256x256)")
+    r.add_argument("--timings", action="store_true",
+                   help="render extra frames and print the median GPU time of every pass")
+    r.add_argument("--adapter", choices=("auto", "gpu", "cpu"), default=None,
+                   help="auto: native GPU first, lavapipe as fallback (default; env VSGL_ADAPTER)")
+    r.add_argument("--adapter-limits", action="store_true",
+                   help="request the adapter's maximum limits instead of the WebGPU defaults")
+    settings_mod.add_arguments(r, RenderSettings)
+    return parser
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from .device import DeviceSettings, get_gpu
+    from .images import save_radiance
+    from .renderer import Renderer, RenderSettings
+    from .scene import load_scene
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        scene = load_scene(args.scene)
+    for w in caught:
+        print(f"warning: {w.message}", file=sys.stderr)
+    width, height = args.size or (scene.width, scene.height)
+    env = DeviceSettings.from_env()
+    gpu = get_gpu(DeviceSettings(
+        adapter=args.adapter or env.adapter,
+        limits="adapter" if args.adapter_limits else env.limits,
+    ))
+    settings = settings_mod.from_arguments(args, RenderSettings)
+    renderer = Renderer(gpu, scene, width, height, args.method, settings)
+    renderer.frame()
+    images = renderer.images()
+    written = save_radiance(
+        args.out,
+        {"direct": images.direct, "indirect": images.indirect, "total": images.total},
+        images.display,
+    )
+    print(f"{args.method} {width}x{height} on {gpu.description}: wrote "
+          + ", ".join(p.name for p in written) + f" to {args.out}")
+    if args.timings:
+        frames = [renderer.frame() for _ in range(10)]
+        names = [p.name for p in frames[0].passes]
+        source = "GPU timestamps" if frames[0].gpu_ms is not None else "host clock, whole frame"
+        print(f"median over {len(frames)} frames ({source}):")
+        for i, name in enumerate(names):
+            print(f"  {name:<12} {np.median([f.passes[i].ms for f in frames]):8.3f} ms")
+        if frames[0].gpu_ms is not None:
+            print(f"  {'gpu total':<12} {np.median([f.gpu_ms for f in frames]):8.3f} ms")
+        print(f"  {'host frame':<12} {np.median([f.host_ms for f in frames]):8.3f} ms")
+        print(f"  {'python':<12} {np.median([f.encode_ms for f in frames]):8.3f} ms (encode + submit)")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    os.environ.setdefault("XDG_RUNTIME_DIR", f"/tmp/runtime-{os.getuid()}")
+    Path(os.environ["XDG_RUNTIME_DIR"]).mkdir(mode=0o700, exist_ok=True)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        if args.command == "render":
+            return cmd_render(args)
+    except UserError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    return 1

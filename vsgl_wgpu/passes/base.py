@@ -1,0 +1,122 @@
+"""The two shapes of pass in the frame: a raster of the scene's triangles into attachments, and
+a compute pass over a 2D extent. Both bind in one fixed order, which the WGSL files follow:
+binding 0 the Frame uniform, then `buffers`, then every read texture, then every written one."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import wgpu
+
+from ..gpu_scene import VERTEX_LAYOUT, GpuScene
+from ..graph import Extent, FrameGraph, Pass, PassKind, TextureSpec
+from ..shaders import load_shader
+
+WORKGROUP = 8  # 8×8 = 64 invocations, well inside WebGPU's 256
+
+
+def _bind_group(graph: FrameGraph, layout, frame: wgpu.GPUBuffer, buffers, textures):
+    entries = [{"binding": 0, "resource": {"buffer": frame}}]
+    for buf in buffers:
+        entries.append({"binding": len(entries), "resource": {"buffer": buf}})
+    for spec in textures:
+        entries.append({"binding": len(entries), "resource": graph.view(spec)})
+    return graph.device.create_bind_group(layout=layout, entries=entries)
+
+
+@dataclass(eq=False)
+class ComputePass(Pass):
+    """One dispatch over `extent`, one invocation per texel."""
+
+    name: str
+    shader: str
+    frame: wgpu.GPUBuffer
+    reads: tuple[TextureSpec, ...]
+    writes: tuple[TextureSpec, ...]
+    extent: Extent = Extent.SCREEN
+    buffers: tuple[wgpu.GPUBuffer, ...] = ()
+    kind: PassKind = PassKind.COMPUTE
+
+    def build(self, graph: FrameGraph) -> None:
+        device = graph.device
+        module = device.create_shader_module(label=self.shader, code=load_shader(self.shader))
+        self.pipeline = device.create_compute_pipeline(
+            label=self.name, layout="auto", compute={"module": module, "entry_point": "main"}
+        )
+        self.bind_group = _bind_group(
+            graph, self.pipeline.get_bind_group_layout(0), self.frame, self.buffers,
+            self.reads + self.writes,
+        )
+        w, h = graph.size(self.extent)
+        self.groups = ((w + WORKGROUP - 1) // WORKGROUP, (h + WORKGROUP - 1) // WORKGROUP)
+
+    def encode(self, encoder, timestamp_writes) -> None:
+        kw = {"timestamp_writes": timestamp_writes} if timestamp_writes else {}
+        cp = encoder.begin_compute_pass(label=self.name, **kw)
+        cp.set_pipeline(self.pipeline)
+        cp.set_bind_group(0, self.bind_group)
+        cp.dispatch_workgroups(*self.groups, 1)
+        cp.end()
+
+
+@dataclass(eq=False)
+class SceneRasterPass(Pass):
+    """The scene's triangles rasterised into `writes` (colour targets, then a depth target)."""
+
+    name: str
+    shader: str
+    frame: wgpu.GPUBuffer
+    scene: GpuScene
+    writes: tuple[TextureSpec, ...]
+    reads: tuple[TextureSpec, ...] = ()
+    kind: PassKind = PassKind.RENDER
+
+    def build(self, graph: FrameGraph) -> None:
+        device = graph.device
+        *colour, depth = self.writes
+        if depth.format != "depth32float":
+            raise ValueError(f"{self.name}: the last write must be the depth target")
+        module = device.create_shader_module(label=self.shader, code=load_shader(self.shader))
+        self.pipeline = device.create_render_pipeline(
+            label=self.name,
+            layout="auto",
+            vertex={"module": module, "entry_point": "vs_main", "buffers": [VERTEX_LAYOUT]},
+            primitive={"topology": "triangle-list", "cull_mode": "none"},  # two-sided surfaces
+            depth_stencil={
+                "format": "depth32float",
+                "depth_write_enabled": True,
+                "depth_compare": "less",
+            },
+            fragment={
+                "module": module,
+                "entry_point": "fs_main",
+                "targets": [{"format": t.format} for t in colour],
+            },
+        )
+        self.bind_group = _bind_group(
+            graph, self.pipeline.get_bind_group_layout(0), self.frame, (self.scene.materials,), ()
+        )
+        self.colour_views = [graph.view(t) for t in colour]
+        self.depth_view = graph.view(depth)
+
+    def encode(self, encoder, timestamp_writes) -> None:
+        kw = {"timestamp_writes": timestamp_writes} if timestamp_writes else {}
+        rp = encoder.begin_render_pass(
+            label=self.name,
+            color_attachments=[
+                {"view": v, "load_op": "clear", "store_op": "store", "clear_value": (0, 0, 0, 0)}
+                for v in self.colour_views
+            ],
+            depth_stencil_attachment={
+                "view": self.depth_view,
+                "depth_load_op": "clear",
+                "depth_store_op": "store",
+                "depth_clear_value": 1.0,
+            },
+            **kw,
+        )
+        rp.set_pipeline(self.pipeline)
+        rp.set_bind_group(0, self.bind_group)
+        rp.set_vertex_buffer(0, self.scene.vertices)
+        rp.draw(self.scene.vertex_count)
+        rp.end()

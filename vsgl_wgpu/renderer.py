@@ -1,0 +1,98 @@
+"""The renderer: a scene, a method (which passes) and settings, built once into a frame graph."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import wgpu
+
+from .device import Gpu
+from .errors import UserError
+from .frame_uniforms import FRAME_LAYOUT, ShadowSettings, frame_values
+from .gpu_scene import GpuScene
+from .graph import Extent, FrameGraph, FrameTiming
+from .passes.composite import composite_pass
+from .passes.direct import direct_pass
+from .passes.gbuffer import gbuffer_pass
+from .passes.rsm import rsm_pass
+from .resources import DIRECT, DISPLAY, INDIRECT, TOTAL
+from .scene import Scene
+from .settings import setting
+
+METHODS = ("direct",)
+
+
+@dataclass(frozen=True)
+class RenderSettings:
+    rsm_size: int = setting(512, "RSM (and shadow map) resolution R, R×R texels", 16, 4096)
+    exposure: float = setting(1.0, "display: PNG = sRGB(clamp(exposure × radiance))", 1e-6, 1e6)
+    shadow: ShadowSettings = field(default_factory=ShadowSettings)
+
+
+@dataclass
+class Images:
+    direct: np.ndarray  # float32 (H, W, 3) linear radiance, row 0 at the top
+    indirect: np.ndarray
+    total: np.ndarray
+    display: np.ndarray  # uint8 (H, W, 3) sRGB
+
+
+class Renderer:
+    def __init__(self, gpu: Gpu, scene: Scene, width: int, height: int, method: str = "direct",
+                 settings: RenderSettings = RenderSettings()):
+        if method not in METHODS:
+            raise UserError(f"unknown method {method!r}; choose from {', '.join(METHODS)}")
+        limit = gpu.device.limits["max-texture-dimension-2d"]
+        if not (1 <= width <= limit and 1 <= height <= limit):
+            raise UserError(f"image size {width}x{height} outside 1..{limit}")
+        self.gpu, self.scene, self.method, self.settings = gpu, scene, method, settings
+        self.width, self.height = width, height
+        device = gpu.device
+        self.gpu_scene = GpuScene.upload(device, scene)
+        self.frame_buffer = device.create_buffer(
+            label="frame", size=FRAME_LAYOUT.size,
+            usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST,
+        )
+        self._frame_bytes = np.zeros(FRAME_LAYOUT.size, np.uint8)
+        self.frame_index = 0
+        passes = [
+            gbuffer_pass(self.frame_buffer, self.gpu_scene),
+            rsm_pass(self.frame_buffer, self.gpu_scene),
+            direct_pass(self.frame_buffer),
+            composite_pass(self.frame_buffer),
+        ]
+        self.graph = FrameGraph(
+            gpu, passes,
+            sizes={Extent.SCREEN: (width, height), Extent.RSM: (settings.rsm_size,) * 2},
+        )
+        self._write_uniforms()
+
+    def _write_uniforms(self) -> None:
+        values = frame_values(
+            self.scene, self.width, self.height, self.settings.rsm_size,
+            shadow=self.settings.shadow, exposure=self.settings.exposure,
+            frame_index=self.frame_index,
+        )
+        FRAME_LAYOUT.pack(values, out=self._frame_bytes)
+        self.gpu.device.queue.write_buffer(self.frame_buffer, 0, self._frame_bytes)
+
+    def set_light(self, light) -> None:
+        """Move the spot (a new SpotLight); takes effect at the next frame."""
+        self.scene.light = light
+
+    def frame(self) -> FrameTiming:
+        """Render one frame and wait for it."""
+        def update():
+            self._write_uniforms()
+            self.frame_index += 1
+        return self.graph.run_frame(before_submit=update)
+
+    def images(self) -> Images:
+        g = self.graph
+        return Images(
+            direct=g.read_texture(DIRECT)[..., :3],
+            indirect=g.read_texture(INDIRECT)[..., :3],
+            total=g.read_texture(TOTAL)[..., :3],
+            display=g.read_texture(DISPLAY)[..., :3],
+        )

@@ -1,0 +1,27 @@
+"""The textures of one frame, named after what they hold. Passes declare which they read/write.
+
+Formats stay within WebGPU's 32 colour-attachment bytes per sample (four targets of
+rgba32float + rgba16float ×2 = 32 bytes) and avoid float32 filtering (only textureLoad).
+"""
+
+from .graph import Extent, TextureSpec
+
+S, R = Extent.SCREEN, Extent.RSM
+
+# G-buffer (camera raster)
+GBUFFER_POSITION = TextureSpec("gbuffer.position", "rgba32float", S, readback=True)  # xyz, w=1 covered
+GBUFFER_NORMAL = TextureSpec("gbuffer.normal", "rgba16float", S, readback=True)  # face normal toward eye, w=diffuse weight
+GBUFFER_MATERIAL = TextureSpec("gbuffer.material", "rgba16float", S, readback=True)  # albedo, GGX α (0: Lambert)
+GBUFFER_DEPTH = TextureSpec("gbuffer.depth", "depth32float", S)
+
+# Reflective shadow map (spot raster): every texel a VPL
+RSM_POSITION = TextureSpec("rsm.position", "rgba32float", R, readback=True)  # xyz, w=1 covered
+RSM_NORMAL = TextureSpec("rsm.normal", "rgba16float", R, readback=True)  # face normal toward light, w=diffuse weight
+RSM_FLUX = TextureSpec("rsm.flux", "rgba16float", R, readback=True)  # albedo·Φ_in / texel area, a=GGX α
+RSM_DEPTH = TextureSpec("rsm.depth", "depth32float", R)
+
+# Lighting and output
+DIRECT = TextureSpec("radiance.direct", "rgba32float", S, readback=True)
+INDIRECT = TextureSpec("radiance.indirect", "rgba32float", S, readback=True)
+TOTAL = TextureSpec("radiance.total", "rgba32float", S, readback=True)
+DISPLAY = TextureSpec("display.srgb", "rgba8unorm", S, readback=True)

@@ -1,0 +1,60 @@
+"""Settings as dataclasses whose fields carry help text and ranges: one schema, turned into CLI
+flags (and validated) here, so the command line and the code cannot drift apart."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+from dataclasses import field
+from typing import Any
+
+from .errors import UserError
+
+
+def setting(default: Any, help: str, lo: float | None = None, hi: float | None = None,
+            choices: tuple | None = None):
+    return field(default=default, metadata={"help": help, "lo": lo, "hi": hi, "choices": choices})
+
+
+def _flag(prefix: str, name: str) -> str:
+    return "--" + (prefix + name).replace("_", "-")
+
+
+def add_arguments(parser: argparse.ArgumentParser, cls, prefix: str = "") -> None:
+    """One flag per field of `cls` (nested settings dataclasses get `name-` prefixes)."""
+    for f in dataclasses.fields(cls):
+        if dataclasses.is_dataclass(f.default_factory if f.default_factory is not dataclasses.MISSING else None):
+            add_arguments(parser, f.default_factory, prefix + f.name + "_")
+            continue
+        meta = f.metadata
+        if "help" not in meta:
+            continue
+        rng = ""
+        if meta["lo"] is not None or meta["hi"] is not None:
+            rng = f" [{meta['lo']}, {meta['hi']}]"
+        parser.add_argument(
+            _flag(prefix, f.name),
+            dest=prefix + f.name,
+            type=type(f.default),
+            default=None,
+            choices=meta["choices"],
+            help=f"{meta['help']}{rng} (default {f.default})",
+        )
+
+
+def from_arguments(args: argparse.Namespace, cls, prefix: str = ""):
+    """Build `cls` from parsed flags (unset flags keep their defaults), checking ranges."""
+    kw = {}
+    for f in dataclasses.fields(cls):
+        factory = f.default_factory if f.default_factory is not dataclasses.MISSING else None
+        if dataclasses.is_dataclass(factory):
+            kw[f.name] = from_arguments(args, factory, prefix + f.name + "_")
+            continue
+        value = getattr(args, prefix + f.name, None)
+        if value is None:
+            continue
+        lo, hi = f.metadata.get("lo"), f.metadata.get("hi")
+        if (lo is not None and value < lo) or (hi is not None and value > hi):
+            raise UserError(f"{_flag(prefix, f.name)} must be in [{lo}, {hi}], got {value}")
+        kw[f.name] = value
+    return cls(**kw)

@@ -1,0 +1,38 @@
+// Direct light: spot → visible surface → eye, L = f(l, v) · I(ω)·cos θ / d² · V (CONVENTIONS.md).
+#include "common/frame.wgsl"
+#include "common/brdf.wgsl"
+#include "common/spot.wgsl"
+#include "common/shadow.wgsl"
+#include "common/gbuffer_read.wgsl"
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(1) var gbuffer_position: texture_2d<f32>;
+@group(0) @binding(2) var gbuffer_normal: texture_2d<f32>;
+@group(0) @binding(3) var gbuffer_material: texture_2d<f32>;
+@group(0) @binding(4) var rsm_position: texture_2d<f32>;
+@group(0) @binding(5) var direct_out: texture_storage_2d<rgba32float, write>;
+
+@compute @workgroup_size(8, 8)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+  let size = textureDimensions(direct_out);
+  if (any(gid.xy >= size)) {
+    return;
+  }
+  let px = vec2<i32>(gid.xy);
+  let s = read_surface(gbuffer_position, gbuffer_normal, gbuffer_material, px);
+  var radiance = vec3<f32>(0.0);
+  if (s.covered) {
+    let to_light = frame.light_pos.xyz - s.position;
+    let d2 = dot(to_light, to_light);
+    let l = to_light * inverseSqrt(d2);
+    let v = normalize(frame.eye.xyz - s.position);
+    let cos_l = dot(s.normal, l);
+    if (cos_l > 0.0) {
+      let intensity = spot_intensity(s.position, frame.light_pos.xyz, frame.light_axis.xyz,
+                                     frame.light_intensity.rgb, frame.light_cone);
+      let vis = shadow_visibility(rsm_position, frame, s.position, s.normal);
+      radiance = brdf_eval(s.material, s.normal, l, v) * intensity * (cos_l / d2) * vis;
+    }
+  }
+  textureStore(direct_out, px, vec4<f32>(radiance, 1.0));
+}
