@@ -1,0 +1,47 @@
+import json
+import os
+from pathlib import Path
+
+import pytest
+
+os.environ.setdefault("XDG_RUNTIME_DIR", f"/tmp/runtime-{os.getuid()}")
+Path(os.environ["XDG_RUNTIME_DIR"]).mkdir(mode=0o700, exist_ok=True)
+
+ROOT = Path(__file__).resolve().parent.parent
+SCENES = ROOT / "scenes"
+
+
+@pytest.fixture(scope="session")
+def gpu():
+    from vsgl_wgpu.device import get_gpu
+
+    return get_gpu()
+
+
+@pytest.fixture
+def write_scene(tmp_path):
+    """Write a scene dict as JSON in tmp_path and return its path."""
+
+    def write(doc: dict, name: str = "scene.json") -> Path:
+        path = tmp_path / name
+        path.write_text(json.dumps(doc))
+        return path
+
+    return write
+
+
+def plane_scene(size: float = 8.0, albedo=(0.5, 0.5, 0.5), roughness=None, light=None,
+                extra_meshes=(), camera=None, **material) -> dict:
+    """A square plane at y = 0 under a spot pointing down: the analytic test bed."""
+    s = size / 2
+    return {
+        "camera": camera or {"eye": [0.0, 2.5, 1.8], "target": [0.0, 0.0, 0.0], "up": [0, 1, 0],
+                             "fov_y_deg": 60},
+        "light": light or {"type": "spot", "position": [0.0, 1.0, 0.0], "target": [0.0, 0.0, 0.0],
+                           "intensity": [1.0, 2.0, 0.5], "cutoff_deg": 40, "beam_width_deg": 25},
+        "meshes": [
+            {"name": "plane", "quad": {"corners": [[-s, 0, -s], [s, 0, -s], [s, 0, s], [-s, 0, s]]},
+             "albedo": list(albedo), "roughness": roughness, **material},
+            *extra_meshes,
+        ],
+    }

@@ -1,0 +1,74 @@
+"""The command line end to end, in a subprocess as a user runs it."""
+
+import subprocess
+import sys
+
+import numpy as np
+
+from conftest import ROOT, SCENES
+
+
+def run(*args):
+    return subprocess.run([sys.executable, "-m", "vsgl_wgpu", *map(str, args)],
+                          capture_output=True, text=True, cwd=ROOT, timeout=300)
+
+
+def test_render_writes_float_images_and_png(tmp_path):
+    out = tmp_path / "out"
+    p = run("render", SCENES / "cornell_box.json", "--method", "direct", "--out", out,
+            "--size", "64x48", "--timings")
+    assert p.returncode == 0, p.stderr
+    assert "gbuffer" in p.stdout and "python" in p.stdout  # the timing table
+    import imageio.v3 as iio
+
+    from vsgl_wgpu.images import read_exr
+
+    images = {}
+    for name in ("direct", "indirect", "total"):
+        a = np.load(out / f"{name}.npy")
+        assert a.shape == (48, 64, 3) and a.dtype == np.float32
+        assert np.array_equal(read_exr(out / f"{name}.exr"), a)
+        images[name] = a
+    assert np.all(images["indirect"] == 0)  # direct computes no indirect light
+    assert np.array_equal(images["total"], images["direct"])
+    assert images["direct"].max() > 0.1
+    # row 0 is the top: the Cornell box's ceiling (unlit, outside the cone) is at the top,
+    # the lit floor at the bottom
+    assert images["direct"][:4].mean() < images["direct"][-8:].mean()
+    png = iio.imread(out / "total.png")
+    assert png.shape == (48, 64, 3) and png.dtype == np.uint8
+
+
+def test_help_documents_every_option():
+    p = run("render", "--help")
+    assert p.returncode == 0
+    for flag in ("--method", "--out", "--size", "--timings", "--adapter", "--rsm-size",
+                 "--exposure", "--shadow-normal-offset", "--shadow-depth-bias"):
+        assert flag in p.stdout
+
+
+def _one_line_error(p):
+    assert p.returncode != 0
+    assert "Traceback" not in p.stderr
+    lines = [line for line in p.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1, p.stderr
+    return lines[0]
+
+
+def test_bad_inputs_exit_nonzero_with_one_line(tmp_path):
+    cases = [
+        (("render", tmp_path / "missing.json", "--out", tmp_path), "scene file not found"),
+        (("render", SCENES / "cornell_box.json", "--out", tmp_path, "--size", "64"), "WxH"),
+        (("render", SCENES / "cornell_box.json", "--out", tmp_path, "--rsm-size", "2"),
+         "--rsm-size"),
+        (("render", SCENES / "cornell_box.json", "--out", tmp_path, "--method", "magic"),
+         "invalid choice"),
+        (("render", SCENES / "cornell_box.json", "--out", tmp_path, "--size", "99999x4"),
+         "image size"),
+    ]
+    bad = tmp_path / "bad.json"
+    bad.write_text("{")
+    cases.append((("render", bad, "--out", tmp_path), "bad JSON"))
+    for args, needle in cases:
+        line = _one_line_error(run(*args))
+        assert needle in line, line

@@ -1,0 +1,66 @@
+"""RSM energy: the texels' flux sums to the power the spot sends onto the surfaces it hits,
+computed independently (closed form for the whole cone, quadrature for a partial hit)."""
+
+import numpy as np
+import pytest
+
+from analytic import spot_falloff
+from conftest import plane_scene
+from vsgl_wgpu.frame_uniforms import rsm_texel_area
+from vsgl_wgpu.renderer import Renderer, RenderSettings
+from vsgl_wgpu.resources import RSM_FLUX, RSM_NORMAL, RSM_POSITION
+from vsgl_wgpu.scene import load_scene
+
+
+def rsm_flux(gpu, path, rsm_size):
+    scene = load_scene(path)
+    r = Renderer(gpu, scene, 16, 16, "direct", RenderSettings(rsm_size=rsm_size))
+    r.frame()
+    flux = r.graph.read_texture(RSM_FLUX)[..., :3].astype(np.float64)
+    return scene, r, flux * rsm_texel_area(scene, rsm_size)
+
+
+def quad_power(light, y, x0, x1, z0, z1, n=2000):
+    """∫ I·falloff·cos/d² dA over the rectangle [x0,x1]×[z0,z1] at height y (midpoint rule)."""
+    p = np.asarray(light["position"], float)
+    axis = np.asarray(light["target"], float) - p
+    axis /= np.linalg.norm(axis)
+    xs = x0 + (np.arange(n) + 0.5) * (x1 - x0) / n
+    zs = z0 + (np.arange(n) + 0.5) * (z1 - z0) / n
+    X, Z = np.meshgrid(xs, zs)
+    w = np.stack([X - p[0], np.full_like(X, y - p[1]), Z - p[2]], -1)
+    d2 = np.sum(w * w, -1)
+    w /= np.sqrt(d2)[..., None]
+    cos_n = np.abs(w[..., 1])
+    fall = spot_falloff(w @ axis, light["cutoff_deg"], light["beam_width_deg"])
+    return np.sum(fall * cos_n / d2) * (x1 - x0) * (z1 - z0) / n**2
+
+
+@pytest.mark.parametrize("rsm_size", [128, 512])
+def test_rsm_flux_sums_to_cone_power(gpu, write_scene, rsm_size):
+    doc = plane_scene(size=8.0, albedo=(1.0, 0.5, 0.25))  # the plane catches the whole cone
+    scene, _, flux = rsm_flux(gpu, write_scene(doc), rsm_size)
+    expected = scene.light.power() * np.array([1.0, 0.5, 0.25])
+    total = flux.reshape(-1, 3).sum(0)
+    # measured −4.7e-4 at 128² and at 512²: the midpoint rule over texels is < 2e-5 (numpy);
+    # the rest is the float16 flux target, which lavapipe fills rounding toward zero (−2⁻¹¹/2)
+    assert np.allclose(total, expected, rtol=2e-3), total / expected
+
+
+def test_rsm_flux_of_partially_lit_quad(gpu, write_scene):
+    light = {"type": "spot", "position": [0.3, 1.0, -0.2], "target": [0.0, 0.0, 0.1],
+             "intensity": [2.0, 2.0, 2.0], "cutoff_deg": 35, "beam_width_deg": 20}
+    doc = plane_scene(size=1.0, albedo=(1, 1, 1), light=light)  # the cone spills past the quad
+    scene, r, flux = rsm_flux(gpu, write_scene(doc), 512)
+    expected = 2.0 * quad_power(light, 0.0, -0.5, 0.5, -0.5, 0.5)
+    cone = scene.light.power()[0]
+    assert expected < 0.9 * cone  # really a partial hit
+    total = flux[..., 0].sum()
+    # texels straddling the quad's edges are all-or-nothing (error ∝ edge / R): measured −3.4e-4
+    assert abs(total / expected - 1) < 3e-3, total / expected
+    # position and normal: covered texels lie on the plane and face the light
+    pos = r.graph.read_texture(RSM_POSITION)
+    nrm = r.graph.read_texture(RSM_NORMAL)
+    covered = pos[..., 3] > 0
+    assert np.abs(pos[covered][:, 1]).max() < 1e-5
+    assert np.allclose(nrm[covered][:, :3], [0, 1, 0], atol=1e-3)

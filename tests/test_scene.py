@@ -1,0 +1,149 @@
+"""Scene loading: the schema of CONVENTIONS.md, and every validation error names file and key."""
+
+import json
+import warnings
+
+import numpy as np
+import pytest
+
+from conftest import SCENES, plane_scene
+from vsgl_wgpu.errors import SceneError
+from vsgl_wgpu.scene import load_scene
+
+
+def test_cornell_box_loads_in_metres():
+    s = load_scene(SCENES / "cornell_box.json")
+    lo, hi = s.bounds
+    assert np.allclose(hi, [0.556, 0.5488, 0.5592]) and np.allclose(lo, 0)
+    assert len(s.triangles) == 5 * 2 + 2 * 10  # five walls + two blocks of five quads
+    assert all(m.roughness is None for m in s.materials)
+
+
+def test_box_quad_and_transform(write_scene):
+    t = [[0, -1, 0, 1.0], [1, 0, 0, 2.0], [0, 0, 1, 3.0], [0, 0, 0, 1]]  # 90° about z, then move
+    doc = plane_scene(extra_meshes=[
+        {"box": {"min": [0, 0, 0], "max": [1, 2, 3]}, "albedo": [1, 1, 1], "roughness": 0.2},
+        {"quad": {"corners": [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]]}, "albedo": [0, 0, 0],
+         "roughness": None, "transform": t},
+    ])
+    s = load_scene(write_scene(doc))
+    box = s.triangles[s.material_ids == 1]
+    assert len(box) == 12
+    area = 0.5 * np.linalg.norm(np.cross(box[:, 1] - box[:, 0], box[:, 2] - box[:, 0]), axis=1)
+    assert np.isclose(area.sum(), 2 * (1 * 2 + 2 * 3 + 1 * 3))
+    quad = s.triangles[s.material_ids == 2]
+    assert np.allclose(quad[0], [[1, 2, 3], [1, 3, 3], [0, 3, 3]])  # p' = M·[p; 1]
+    assert s.materials[1].roughness == 0.2 and s.materials[1].diffuse_weight == 0.0
+
+
+def test_mesh_file_through_trimesh(write_scene, tmp_path):
+    (tmp_path / "tri.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    doc = plane_scene(extra_meshes=[{"file": "tri.obj", "albedo": [1, 1, 1], "roughness": None}])
+    s = load_scene(write_scene(doc))
+    assert np.allclose(s.triangles[s.material_ids == 1][0], [[0, 0, 0], [1, 0, 0], [0, 1, 0]])
+
+
+def _error(write_scene, doc) -> str:
+    path = write_scene(doc)
+    with pytest.raises(SceneError) as exc:
+        load_scene(path)
+    msg = str(exc.value)
+    assert str(path) in msg and "\n" not in msg
+    return msg
+
+
+def test_missing_scene_file(tmp_path):
+    with pytest.raises(SceneError, match="scene file not found"):
+        load_scene(tmp_path / "nope.json")
+
+
+def test_bad_json(tmp_path):
+    p = tmp_path / "bad.json"
+    p.write_text('{"camera": {"eye": [0, 0, 1],}')
+    with pytest.raises(SceneError, match=r"bad JSON at line 1 column"):
+        load_scene(p)
+
+
+def test_missing_mesh_file(write_scene):
+    doc = plane_scene(extra_meshes=[{"file": "nope.obj", "albedo": [1, 1, 1], "roughness": None}])
+    msg = _error(write_scene, doc)
+    assert "meshes[1].file" in msg and "mesh file not found" in msg
+
+
+def test_unreadable_mesh_file(write_scene, tmp_path):
+    (tmp_path / "junk.ply").write_bytes(b"ply\nformat binary_little_endian 1.0\nelement vertex 99\n")
+    doc = plane_scene(extra_meshes=[{"file": "junk.ply", "albedo": [1, 1, 1], "roughness": None}])
+    msg = _error(write_scene, doc)
+    assert "meshes[1].file" in msg and ("cannot read mesh" in msg or "no triangles" in msg)
+
+
+def test_nan_vertices(write_scene):
+    doc = plane_scene(extra_meshes=[{"quad": {"corners": [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]]},
+                                     "albedo": [1, 1, 1], "roughness": None,
+                                     "transform": [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]}])
+    doc["meshes"][1]["quad"]["corners"][2] = [1, float("nan"), 0]
+    msg = _error(write_scene, doc)
+    assert "meshes[1].quad.corners[2]" in msg and "finite" in msg
+
+
+def test_nan_vertices_in_mesh_file(write_scene, tmp_path):
+    (tmp_path / "nan.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 nan 0\nf 1 2 3\n")
+    doc = plane_scene(extra_meshes=[{"file": "nan.obj", "albedo": [1, 1, 1], "roughness": None}])
+    msg = _error(write_scene, doc)
+    assert "meshes[1]" in msg and "NaN or infinite" in msg
+
+
+def test_degenerate_triangles_dropped_with_warning(write_scene, tmp_path):
+    (tmp_path / "d.obj").write_text("v 0 0 0\nv 1 0 0\nv 2 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 4\n")
+    doc = plane_scene(extra_meshes=[{"file": "d.obj", "albedo": [1, 1, 1], "roughness": None}])
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        s = load_scene(write_scene(doc))
+    assert any("meshes[1]: dropped 1 degenerate" in str(w.message) for w in caught)
+    assert (s.material_ids == 1).sum() == 1
+
+
+@pytest.mark.parametrize("albedo", [[1.2, 0.5, 0.5], [0.5, -0.1, 0.5]])
+def test_albedo_outside_unit_interval(write_scene, albedo):
+    msg = _error(write_scene, plane_scene(albedo=albedo))
+    assert "meshes[0].albedo" in msg and "[0, 1]" in msg
+
+
+@pytest.mark.parametrize("beam,cutoff", [(40, 30), (30, 30), (30, 95), (0, 30)])
+def test_cone_angles_out_of_order(write_scene, beam, cutoff):
+    doc = plane_scene()
+    doc["light"].update(beam_width_deg=beam, cutoff_deg=cutoff)
+    msg = _error(write_scene, doc)
+    assert "light.cutoff_deg" in msg and "out of order" in msg
+
+
+def test_empty_scene(write_scene):
+    doc = plane_scene()
+    doc["meshes"] = []
+    assert "empty scene" in _error(write_scene, doc)
+
+
+def test_scene_of_only_degenerate_triangles(write_scene):
+    doc = plane_scene()
+    doc["meshes"] = [{"quad": {"corners": [[0, 0, 0]] * 4}, "albedo": [1, 1, 1], "roughness": None}]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        assert "empty scene" in _error(write_scene, doc)
+
+
+@pytest.mark.parametrize("mutate,key", [
+    (lambda d: d.pop("camera"), "camera: missing"),
+    (lambda d: d["camera"].pop("fov_y_deg"), "camera.fov_y_deg: missing"),
+    (lambda d: d["camera"].update(eye=[0, 1]), "camera.eye: must be a list of 3 numbers"),
+    (lambda d: d["light"].update(type="point"), "light.type"),
+    (lambda d: d["light"].update(intensity=[1, -1, 1]), "light.intensity"),
+    (lambda d: d["meshes"][0].update(roughness=0), "meshes[0].roughness"),
+    (lambda d: d["meshes"][0].update(diffuse_weight=0.5), "meshes[0].diffuse_weight"),
+    (lambda d: d["meshes"][0].update(box={"min": [0, 0, 0], "max": [1, 1, 1]}), "exactly one of"),
+    (lambda d: d["meshes"][0].update(transform=[[1, 0, 0]]), "meshes[0].transform"),
+    (lambda d: d.update(render={"width": 0, "height": 10}), "render.width"),
+])
+def test_other_schema_errors(write_scene, mutate, key):
+    doc = plane_scene()
+    mutate(doc)
+    assert key in _error(write_scene, doc)
