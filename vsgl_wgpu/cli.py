@@ -22,14 +22,21 @@ def _size(text: str) -> tuple[int, int]:
     return int(m.group(1)), int(m.group(2))
 
 
+class _Parser(argparse.ArgumentParser):
+    """Usage errors as one line (the usage block is in --help)."""
+
+    def error(self, message: str):
+        self.exit(2, f"error: {self.prog}: {message} (see --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     from .renderer import METHODS, RenderSettings
 
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="python -m vsgl_wgpu",
         description="One-bounce global illumination (RSM, VSGL, ISM) with wgpu: offscreen renders.",
     )
-    sub = parser.add_subparsers(dest="command", required=True)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     r = sub.add_parser(
         "render",
         help="render a scene offscreen to float images and a PNG",
