@@ -99,7 +99,8 @@ def cmd_render(args: argparse.Namespace) -> int:
         if frames[0].gpu_ms is not None:
             print(f"  {'gpu total':<12} {np.median([f.gpu_ms for f in frames]):8.3f} ms")
         print(f"  {'host frame':<12} {np.median([f.host_ms for f in frames]):8.3f} ms")
-        print(f"  {'python':<12} {np.median([f.encode_ms for f in frames]):8.3f} ms (encode + submit)")
+        print(f"  {'python':<12} {np.median([f.encode_ms for f in frames]):8.3f} ms (uniforms + encode)")
+        print(f"  {'submit':<12} {np.median([f.submit_ms for f in frames]):8.3f} ms")
     return 0
 
 

@@ -68,8 +68,9 @@ class PassTiming:
 class FrameTiming:
     passes: list[PassTiming]
     gpu_ms: float | None  # sum of pass times from timestamps; None without timestamps
-    host_ms: float  # submit → results on the host, whole frame
-    encode_ms: float  # Python time spent encoding and submitting
+    host_ms: float  # uniform write → results on the host, whole frame
+    encode_ms: float  # Python time: uniform write and command encoding
+    submit_ms: float  # queue.submit (on lavapipe this includes driver work)
 
     def as_dict(self) -> dict[str, float]:
         return {p.name: p.ms for p in self.passes}
@@ -204,8 +205,9 @@ class FrameGraph:
         if before_submit:
             before_submit()
         cmd = self.encode_frame()
-        self.device.queue.submit([cmd])
         t1 = time.perf_counter()
+        self.device.queue.submit([cmd])
+        t_sub = time.perf_counter()
         passes: list[PassTiming] = []
         gpu_ms = None
         if self.query_set:
@@ -223,7 +225,8 @@ class FrameGraph:
             self._fence_read.map_sync(wgpu.MapMode.READ)
             self._fence_read.unmap()
             t2 = time.perf_counter()
-        return FrameTiming(passes, gpu_ms, host_ms=(t2 - t0) * 1e3, encode_ms=(t1 - t0) * 1e3)
+        return FrameTiming(passes, gpu_ms, host_ms=(t2 - t0) * 1e3, encode_ms=(t1 - t0) * 1e3,
+                           submit_ms=(t_sub - t1) * 1e3)
 
     # --- readback ------------------------------------------------------------------------------
 

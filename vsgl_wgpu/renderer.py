@@ -55,7 +55,9 @@ class Renderer:
             usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST,
         )
         self._frame_bytes = np.zeros(FRAME_LAYOUT.size, np.uint8)
+        self._frame_index_view = self._frame_bytes[FRAME_LAYOUT.offset("frame_index"):][:4].view(np.uint32)
         self.frame_index = 0
+        self._pack_uniforms()
         passes = [
             gbuffer_pass(self.frame_buffer, self.gpu_scene),
             rsm_pass(self.frame_buffer, self.gpu_scene),
@@ -66,27 +68,33 @@ class Renderer:
             gpu, passes,
             sizes={Extent.SCREEN: (width, height), Extent.RSM: (settings.rsm_size,) * 2},
         )
-        self._write_uniforms()
 
-    def _write_uniforms(self) -> None:
+    def _pack_uniforms(self) -> None:
+        """Matrices and light constants, recomputed only when the camera or light changes."""
         values = frame_values(
             self.scene, self.width, self.height, self.settings.rsm_size,
             shadow=self.settings.shadow, exposure=self.settings.exposure,
             frame_index=self.frame_index,
         )
         FRAME_LAYOUT.pack(values, out=self._frame_bytes)
+
+    def _write_uniforms(self) -> None:
+        self._frame_index_view[0] = self.frame_index
         self.gpu.device.queue.write_buffer(self.frame_buffer, 0, self._frame_bytes)
+        self.frame_index += 1
 
     def set_light(self, light) -> None:
         """Move the spot (a new SpotLight); takes effect at the next frame."""
         self.scene.light = light
+        self._pack_uniforms()
+
+    def set_camera(self, camera) -> None:
+        self.scene.camera = camera
+        self._pack_uniforms()
 
     def frame(self) -> FrameTiming:
         """Render one frame and wait for it."""
-        def update():
-            self._write_uniforms()
-            self.frame_index += 1
-        return self.graph.run_frame(before_submit=update)
+        return self.graph.run_frame(before_submit=self._write_uniforms)
 
     def images(self) -> Images:
         g = self.graph

@@ -85,6 +85,12 @@ class StructLayout:
         size = (offset + max_align - 1) // max_align * max_align
         return cls(struct, tuple(fields), size)
 
+    def offset(self, name: str) -> int:
+        for fname, _, offset, _ in self.fields:
+            if fname == name:
+                return offset
+        raise KeyError(f"{self.name} has no field {name}")
+
     def pack(self, values: dict, out: np.ndarray | None = None) -> np.ndarray:
         """Pack `values` (every field, by name) into a uint8 array of `size` bytes."""
         names = {f[0] for f in self.fields}
