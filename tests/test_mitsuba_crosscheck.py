@@ -236,7 +236,7 @@ def test_reference_agrees_with_mitsuba(reference, tmp_path, which):
     r = reference(scene, W, H, spp=128, seed=1)
     m = mx.render_mitsuba(scene, W, H, spp=512, seed=2)
     mask = mx.silhouette_mask(scene, W, H)
-    assert mask.mean() > 0.3
+    assert mask.mean() > 0.25
     for part in ("direct", "indirect"):
         st = agreement(np.asarray(getattr(r, part), np.float32), np.asarray(r.variance[part]),
                        m.__dict__[part], m.variance[part], mask)

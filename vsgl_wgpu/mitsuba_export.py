@@ -410,8 +410,8 @@ def silhouette_mask(scene: Scene, width: int, height: int) -> np.ndarray:
     pid = np.where(ids >= 0, plane[np.maximum(ids, 0)], -1)  # (5, H, W)
     same = np.all(pid == pid[0:1], axis=0)
     keep = same & (pid[0] >= 0)
-    # dilate the rejected set by one pixel (3×3 neighbourhood)
-    k = np.pad(keep, 1, constant_values=False)
+    # dilate the rejected set by one pixel (3×3 neighbourhood; the image border is no silhouette)
+    k = np.pad(keep, 1, mode="edge")
     out = np.ones_like(keep)
     for dy in (0, 1, 2):
         for dx in (0, 1, 2):
