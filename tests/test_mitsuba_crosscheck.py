@@ -231,6 +231,13 @@ def _scene_glossy(tmp_path):
 
 @pytest.mark.parametrize("which", ["cornell", "glossy"])
 def test_reference_agrees_with_mitsuba(reference, tmp_path, which):
+    """Direct and one-bounce indirect within the renders' noise.
+
+    Sensitivity: at 32², 128 reference spp and 512 Mitsuba spp, one sigma of the masked image
+    mean is ~0.05 % for direct and ~1 % for indirect. (Measured at higher spp: the reference's
+    direct light is ~0.02-0.03 % low where the spot's ramp lights the scene, from lavapipe's
+    acos, off by up to +7.6e-5 rad at 35-50°; that is ~0.5 sigma here.)
+    """
     scene = load_scene(os.path.join(ROOT, "scenes", "cornell_box.json")) if which == "cornell" else _scene_glossy(tmp_path)
     W = H = 32
     r = reference(scene, W, H, spp=128, seed=1)
