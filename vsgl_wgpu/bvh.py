@@ -21,8 +21,8 @@ import wgpu
 
 BINS = 16
 MAX_LEAF_FORCED = 64  # above this, split even if SAH prefers a leaf (keeps leaf loops short)
-MAX_DEPTH = 48  # traversal stacks in bvh.wgsl hold BVH_STACK = 64 entries > depth
-C_TRAV = 1.0  # SAH cost of visiting a node, in units of one triangle test
+MAX_DEPTH = 30  # traversal stacks in bvh.wgsl hold BVH_STACK = 32 entries > depth + 1
+C_TRAV = 4.0  # a node visit (two box tests, stack traffic) ≈ 4 triangle tests on lavapipe (measured)
 C_ISECT = 1.0
 
 NODE_DTYPE = np.dtype([("lo", "f4", 3), ("a", "u4"), ("hi", "f4", 3), ("count", "u4")])

@@ -2,7 +2,7 @@
 // Three queries: closest hit, any hit (shadow rays) and an iterator over every hit along a ray
 // (for one-bounce transport without the y -> x visibility, where every surface on the ray counts).
 
-const BVH_STACK: u32 = 64u;  // > bvh.py MAX_DEPTH + 1: ordered traversal keeps at most depth + 1
+const BVH_STACK: u32 = 32u;  // > bvh.py MAX_DEPTH + 1: ordered traversal keeps at most depth + 1
 const NO_HIT: u32 = 0xffffffffu;
 const T_INF: f32 = 3.0e38;
 
@@ -78,25 +78,19 @@ fn tri_normal(tri: BvhTri) -> vec3<f32> {
 }
 
 // Closest hit in (0, tmax), or with `any_hit` the first one found (shadow rays). Children are
-// visited near first; the stack keeps entry distances so subtrees behind the current closest
-// hit are skipped.
+// visited near first.
 fn bvh_trace(r: Ray, tmax: f32, any_hit: bool) -> Hit {
   var best = Hit(tmax, NO_HIT);
   var stack: array<u32, BVH_STACK>;
-  var entry: array<f32, BVH_STACK>;
   let root = bvh_nodes[0];
   let t_root = box_entry(root.lo, root.hi, r, tmax);
   if (t_root == T_INF) {
     return best;
   }
   stack[0] = 0u;
-  entry[0] = t_root;
   var sp = 1u;
   while (sp > 0u) {
     sp -= 1u;
-    if (entry[sp] > best.t) {
-      continue;
-    }
     let node = bvh_nodes[stack[sp]];
     if (node.count > 0u) {
       for (var i = node.a; i < node.a + node.count; i++) {
@@ -119,12 +113,10 @@ fn bvh_trace(r: Ray, tmax: f32, any_hit: bool) -> Hit {
     let t_far = max(t0, t1);
     if (t_far != T_INF) {  // far child pushed first so the near one is popped next
       stack[sp] = select(node.a, node.a + 1u, near_first);
-      entry[sp] = t_far;
       sp += 1u;
     }
     if (t_near != T_INF) {
       stack[sp] = select(node.a + 1u, node.a, near_first);
-      entry[sp] = t_near;
       sp += 1u;
     }
   }
