@@ -10,6 +10,7 @@ import warnings
 from pathlib import Path
 
 from . import settings as settings_mod
+from .demo import add_demo_parser, cmd_demo
 from .errors import UserError
 
 SIZE = re.compile(r"^(\d+)x(\d+)$")
@@ -30,7 +31,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from .renderer import METHODS, RenderSettings
+    from .methods import METHODS
+    from .renderer import RenderSettings
 
     parser = _Parser(
         prog="python -m vsgl_wgpu",
@@ -56,6 +58,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--adapter-limits", action="store_true",
                    help="request the adapter's maximum limits instead of the WebGPU defaults")
     settings_mod.add_arguments(r, RenderSettings)
+    add_demo_parser(sub)
     return parser
 
 
@@ -112,6 +115,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.command == "render":
             return cmd_render(args)
+        if args.command == "demo":
+            return cmd_demo(args)
     except UserError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

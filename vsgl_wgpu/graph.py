@@ -25,6 +25,7 @@ from .errors import UserError
 class Extent(Enum):
     SCREEN = "screen"  # the camera image, W × H
     RSM = "rsm"  # the spot light's map, R × R
+    LOW = "low"  # the low-resolution image of screen-space interpolation
 
 
 @dataclass(frozen=True)
@@ -37,6 +38,34 @@ class TextureSpec:
     readback: bool = False  # can be copied to the host (COPY_SRC)
 
 
+@dataclass(frozen=True)
+class BufferSpec:
+    """A storage buffer the graph owns: `stride` bytes per texel of `extent` (× 4/3 with
+    `mips`, for a pyramid down to 1×1), plus `extra` bytes; or exactly `extra` bytes."""
+
+    name: str
+    stride: int = 0
+    extent: Extent | None = None
+    mips: bool = False
+    extra: int = 0
+    indirect: bool = False  # also usable as indirect-dispatch arguments
+    readback: bool = True
+
+    def size(self, sizes: dict) -> int:
+        n = 0
+        if self.extent is not None:
+            w, h = sizes[self.extent]
+            while True:
+                n += w * h
+                if not self.mips or (w == 1 and h == 1):
+                    break
+                w, h = max(w // 2, 1), max(h // 2, 1)
+        return max(self.stride * n + self.extra, 4)
+
+
+Resource = TextureSpec | BufferSpec
+
+
 class PassKind(Enum):
     RENDER = "render"  # writes are colour/depth attachments
     COMPUTE = "compute"  # writes are storage textures
@@ -44,12 +73,15 @@ class PassKind(Enum):
 
 class Pass:
     """One step of the paper's pipeline. Subclasses set the class attributes and implement
-    `build` (pipelines and bind groups, once per configuration) and `encode` (per frame)."""
+    `build` (pipelines and bind groups, once per configuration) and `encode` (per frame).
+
+    Several passes may write one resource (e.g. interpolation, then refinement of the pixels it
+    could not interpolate): they run in the order given, and readers run after the last."""
 
     name: str
     kind: PassKind
-    reads: tuple[TextureSpec, ...]
-    writes: tuple[TextureSpec, ...]
+    reads: tuple[Resource, ...]
+    writes: tuple[Resource, ...]
 
     def build(self, graph: "FrameGraph") -> None:
         raise NotImplementedError
@@ -83,7 +115,8 @@ class FrameGraph:
     sizes: dict[Extent, tuple[int, int]]
     textures: dict[str, wgpu.GPUTexture] = field(default_factory=dict)
     views: dict[str, wgpu.GPUTextureView] = field(default_factory=dict)
-    specs: dict[str, TextureSpec] = field(default_factory=dict)
+    buffers: dict[str, wgpu.GPUBuffer] = field(default_factory=dict)
+    specs: dict[str, Resource] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.passes = self._ordered(self.passes)
@@ -99,6 +132,15 @@ class FrameGraph:
     def view(self, spec: TextureSpec) -> wgpu.GPUTextureView:
         return self.views[spec.name]
 
+    def buffer(self, spec: BufferSpec) -> wgpu.GPUBuffer:
+        return self.buffers[spec.name]
+
+    def binding(self, spec: Resource):
+        """What a bind-group entry takes for `spec`."""
+        if isinstance(spec, BufferSpec):
+            return {"buffer": self.buffers[spec.name]}
+        return self.views[spec.name]
+
     def size(self, extent: Extent) -> tuple[int, int]:
         return self.sizes[extent]
 
@@ -106,13 +148,11 @@ class FrameGraph:
 
     @staticmethod
     def _ordered(passes: list[Pass]) -> list[Pass]:
-        """Topological order (a writer before its readers), stable in the given order."""
-        writer: dict[str, Pass] = {}
+        """Topological order (writers in the given order, then readers), stable otherwise."""
+        writers: dict[str, list[Pass]] = {}
         for p in passes:
             for t in p.writes:
-                if t.name in writer:
-                    raise ValueError(f"{t.name} written by both {writer[t.name].name} and {p.name}")
-                writer[t.name] = p
+                writers.setdefault(t.name, []).append(p)
         done: list[Pass] = []
         visiting: set[int] = set()
 
@@ -122,9 +162,15 @@ class FrameGraph:
             if id(p) in visiting:
                 raise ValueError(f"cycle in the frame graph at {p.name}")
             visiting.add(id(p))
+            deps = []
+            for t in p.writes:  # an earlier writer of the same resource runs first
+                chain = writers[t.name]
+                deps += chain[: chain.index(p)]
             for t in p.reads:
-                if t.name in writer and writer[t.name] is not p:
-                    visit(writer[t.name])
+                if t.name in writers and p not in writers[t.name]:
+                    deps += writers[t.name]
+            for d in deps:
+                visit(d)
             visiting.discard(id(p))
             done.append(p)
 
@@ -134,11 +180,24 @@ class FrameGraph:
 
     def _allocate(self) -> None:
         usage: dict[str, int] = {}
+        for spec in (t for p in self.passes for t in p.reads + p.writes):
+            if isinstance(spec, BufferSpec) and spec.name not in self.buffers:
+                self.specs[spec.name] = spec
+                u = wgpu.BufferUsage.STORAGE | wgpu.BufferUsage.COPY_DST
+                u |= wgpu.BufferUsage.COPY_SRC if spec.readback else 0
+                u |= wgpu.BufferUsage.INDIRECT if spec.indirect else 0
+                self.buffers[spec.name] = self.device.create_buffer(
+                    label=spec.name, size=spec.size(self.sizes), usage=u
+                )
         for p in self.passes:
             for t in p.reads:
+                if isinstance(t, BufferSpec):
+                    continue
                 self.specs[t.name] = t
                 usage[t.name] = usage.get(t.name, 0) | wgpu.TextureUsage.TEXTURE_BINDING
             for t in p.writes:
+                if isinstance(t, BufferSpec):
+                    continue
                 self.specs[t.name] = t
                 u = (
                     wgpu.TextureUsage.RENDER_ATTACHMENT
@@ -147,6 +206,8 @@ class FrameGraph:
                 )
                 usage[t.name] = usage.get(t.name, 0) | u
         for name, spec in self.specs.items():
+            if isinstance(spec, BufferSpec):
+                continue
             u = usage[name] | (wgpu.TextureUsage.COPY_SRC if spec.readback else 0)
             w, h = self.sizes[spec.extent]
             tex = self.device.create_texture(
@@ -229,6 +290,10 @@ class FrameGraph:
                            submit_ms=(t_sub - t1) * 1e3)
 
     # --- readback ------------------------------------------------------------------------------
+
+    def read_buffer(self, spec: BufferSpec) -> np.ndarray:
+        """The buffer's bytes (a debug and test path: allocates a staging buffer)."""
+        return np.frombuffer(self.device.queue.read_buffer(self.buffers[spec.name]), np.uint8)
 
     def read_texture(self, spec: TextureSpec) -> np.ndarray:
         """The texture's texels as (H, W, C) numpy, row 0 at the top (portable path: a copy into

@@ -12,15 +12,11 @@ from .errors import UserError
 from .frame_uniforms import FRAME_LAYOUT, ShadowSettings, frame_values
 from .gpu_scene import GpuScene
 from .graph import Extent, FrameGraph, FrameTiming
-from .passes.composite import composite_pass
-from .passes.direct import direct_pass
-from .passes.gbuffer import gbuffer_pass
-from .passes.rsm import rsm_pass
+from .methods import METHODS, MethodContext, build_passes
 from .resources import DIRECT, DISPLAY, INDIRECT, TOTAL
+from .rsm_settings import RsmSettings
 from .scene import Scene
 from .settings import setting
-
-METHODS = ("direct",)
 
 
 @dataclass(frozen=True)
@@ -28,6 +24,7 @@ class RenderSettings:
     rsm_size: int = setting(512, "RSM (and shadow map) resolution R, R×R texels", 16, 4096)
     exposure: float = setting(1.0, "display: PNG = sRGB(clamp(exposure × radiance))", 1e-6, 1e6)
     shadow: ShadowSettings = field(default_factory=ShadowSettings)
+    rsm: RsmSettings = field(default_factory=RsmSettings)
 
 
 @dataclass
@@ -58,15 +55,13 @@ class Renderer:
         self._frame_index_view = self._frame_bytes[FRAME_LAYOUT.offset("frame_index"):][:4].view(np.uint32)
         self.frame_index = 0
         self._pack_uniforms()
-        passes = [
-            gbuffer_pass(self.frame_buffer, self.gpu_scene),
-            rsm_pass(self.frame_buffer, self.gpu_scene),
-            direct_pass(self.frame_buffer),
-            composite_pass(self.frame_buffer),
-        ]
+        ctx = MethodContext(device, self.frame_buffer, self.gpu_scene, settings.rsm_size,
+                            settings.rsm)
+        k = settings.rsm.k
         self.graph = FrameGraph(
-            gpu, passes,
-            sizes={Extent.SCREEN: (width, height), Extent.RSM: (settings.rsm_size,) * 2},
+            gpu, build_passes(method, ctx),
+            sizes={Extent.SCREEN: (width, height), Extent.RSM: (settings.rsm_size,) * 2,
+                   Extent.LOW: (-(-width // k), -(-height // k))},
         )
 
     def _pack_uniforms(self) -> None:

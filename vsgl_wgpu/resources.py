@@ -4,7 +4,7 @@ Formats stay within WebGPU's 32 colour-attachment bytes per sample (four targets
 rgba32float + rgba16float ×2 = 32 bytes) and avoid float32 filtering (only textureLoad).
 """
 
-from .graph import Extent, TextureSpec
+from .graph import BufferSpec, Extent, TextureSpec
 
 S, R = Extent.SCREEN, Extent.RSM
 
@@ -25,3 +25,11 @@ DIRECT = TextureSpec("radiance.direct", "rgba32float", S, readback=True)
 INDIRECT = TextureSpec("radiance.indirect", "rgba32float", S, readback=True)
 TOTAL = TextureSpec("radiance.total", "rgba32float", S, readback=True)
 DISPLAY = TextureSpec("display.srgb", "rgba8unorm", S, readback=True)
+
+# RSM gather (indirect light) and its screen-space interpolation
+RSM_GATHER_RAW = TextureSpec("rsm_gather.raw", "rgba32float", S)  # before the interleave blur
+RSM_GATHER_LOW = TextureSpec("rsm_gather.low", "rgba32float", Extent.LOW, readback=True)
+RSM_GATHER_LOW_RAW = TextureSpec("rsm_gather.low_raw", "rgba32float", Extent.LOW)
+RSM_REFINED = TextureSpec("rsm_gather.refined", "rgba8unorm", S, readback=True)  # debug: 1 = refined
+# [count, dispatch x, y, z, one packed pixel per refined pixel]
+RSM_REFINE_LIST = BufferSpec("rsm_gather.refine_list", stride=4, extent=S, extra=16, indirect=True)

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import wgpu
 
 from ..gpu_scene import VERTEX_LAYOUT, GpuScene
-from ..graph import Extent, FrameGraph, Pass, PassKind, TextureSpec
+from ..graph import BufferSpec, Extent, FrameGraph, Pass, PassKind, Resource, TextureSpec
 from ..shaders import load_shader
 
 WORKGROUP = 8  # 8×8 = 64 invocations, well inside WebGPU's 256
@@ -20,42 +20,72 @@ def _bind_group(graph: FrameGraph, layout, frame: wgpu.GPUBuffer, buffers, textu
     for buf in buffers:
         entries.append({"binding": len(entries), "resource": {"buffer": buf}})
     for spec in textures:
-        entries.append({"binding": len(entries), "resource": graph.view(spec)})
+        entries.append({"binding": len(entries), "resource": graph.binding(spec)})
     return graph.device.create_bind_group(layout=layout, entries=entries)
 
 
 @dataclass(eq=False)
 class ComputePass(Pass):
-    """One dispatch over `extent`, one invocation per texel."""
+    """One dispatch over `extent` with 8×8 workgroups, one invocation per texel; or, with
+    `indirect`, a dispatch whose workgroup counts a previous pass wrote into that buffer (at
+    byte 4; workgroup size then up to the shader). `work_list` resources are bound in group 1;
+    `clear` buffers are zeroed before the pass."""
 
     name: str
     shader: str
     frame: wgpu.GPUBuffer
-    reads: tuple[TextureSpec, ...]
-    writes: tuple[TextureSpec, ...]
+    reads: tuple[Resource, ...]
+    writes: tuple[Resource, ...]
     extent: Extent = Extent.SCREEN
     buffers: tuple[wgpu.GPUBuffer, ...] = ()
+    entry_point: str = "main"
+    work_list: tuple[BufferSpec, ...] = ()
+    indirect: BufferSpec | None = None
+    clear: tuple[BufferSpec, ...] = ()
     kind: PassKind = PassKind.COMPUTE
+
+    def __post_init__(self) -> None:
+        # the work list and dispatch arguments are read by this pass
+        extra = tuple(b for b in (*self.work_list, self.indirect) if b and b not in self.reads)
+        self.reads = self.reads + extra
 
     def build(self, graph: FrameGraph) -> None:
         device = graph.device
         module = device.create_shader_module(label=self.shader, code=load_shader(self.shader))
         self.pipeline = device.create_compute_pipeline(
-            label=self.name, layout="auto", compute={"module": module, "entry_point": "main"}
+            label=self.name, layout="auto",
+            compute={"module": module, "entry_point": self.entry_point},
         )
+        listed = set(self.work_list) | ({self.indirect} if self.indirect else set())
         self.bind_group = _bind_group(
             graph, self.pipeline.get_bind_group_layout(0), self.frame, self.buffers,
-            self.reads + self.writes,
+            tuple(r for r in self.reads if r not in listed) + self.writes,
         )
+        self.list_group = None
+        if self.work_list:
+            self.list_group = device.create_bind_group(
+                layout=self.pipeline.get_bind_group_layout(1),
+                entries=[{"binding": i, "resource": graph.binding(b)}
+                         for i, b in enumerate(self.work_list)],
+            )
+        self.clear_buffers = [graph.buffer(b) for b in self.clear]
+        self.indirect_buffer = graph.buffer(self.indirect) if self.indirect else None
         w, h = graph.size(self.extent)
         self.groups = ((w + WORKGROUP - 1) // WORKGROUP, (h + WORKGROUP - 1) // WORKGROUP)
 
     def encode(self, encoder, timestamp_writes) -> None:
+        for buf in self.clear_buffers:
+            encoder.clear_buffer(buf)
         kw = {"timestamp_writes": timestamp_writes} if timestamp_writes else {}
         cp = encoder.begin_compute_pass(label=self.name, **kw)
         cp.set_pipeline(self.pipeline)
         cp.set_bind_group(0, self.bind_group)
-        cp.dispatch_workgroups(*self.groups, 1)
+        if self.list_group is not None:
+            cp.set_bind_group(1, self.list_group)
+        if self.indirect_buffer is not None:
+            cp.dispatch_workgroups_indirect(self.indirect_buffer, 4)
+        else:
+            cp.dispatch_workgroups(*self.groups, 1)
         cp.end()
 
 

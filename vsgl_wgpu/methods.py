@@ -1,0 +1,65 @@
+"""Methods as lists of passes over the shared frame: each builds only the passes it uses.
+
+    direct: G-buffer → RSM (as shadow map) → direct → composite
+    rsm:    ... → RSM gather (low-res, or full-res) [→ interleave blur] [→ interpolation →
+            refinement of the pixels that could not be interpolated] → composite
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import wgpu
+
+from .graph import Pass
+from .passes.composite import composite_pass
+from .passes.direct import direct_pass
+from .passes.gbuffer import gbuffer_pass
+from .passes.rsm import rsm_pass
+from .passes.rsm_blur import rsm_blur_pass
+from .passes.rsm_gather import rsm_gather_pass, rsm_refine_pass
+from .passes.rsm_interpolate import rsm_interpolate_pass
+from .resources import INDIRECT, RSM_GATHER_LOW, RSM_GATHER_LOW_RAW, RSM_GATHER_RAW
+from .rsm_settings import RsmSettings
+
+METHODS = ("direct", "rsm")
+
+
+@dataclass
+class MethodContext:
+    device: wgpu.GPUDevice
+    frame: wgpu.GPUBuffer
+    scene: object  # GpuScene
+    rsm_size: int
+    rsm: RsmSettings
+
+
+def _storage(device, label, data) -> wgpu.GPUBuffer:
+    return device.create_buffer_with_data(label=label, data=data.tobytes(),
+                                          usage=wgpu.BufferUsage.STORAGE)
+
+
+def rsm_indirect_passes(ctx: MethodContext) -> list[Pass]:
+    s = ctx.rsm
+    params = _storage(ctx.device, "rsm.params", s.params_bytes())
+    pattern = _storage(ctx.device, "rsm.pattern", s.pattern_array(ctx.rsm_size))
+    if s.gather == "full":
+        return [rsm_gather_pass(ctx.frame, params, pattern, INDIRECT, full=True)]
+    interpolate = s.k > 1
+    grid = RSM_GATHER_LOW if interpolate else INDIRECT  # what the gather must end up in
+    raw = (RSM_GATHER_LOW_RAW if interpolate else RSM_GATHER_RAW) if s.rotated else grid
+    passes = [rsm_gather_pass(ctx.frame, params, pattern, raw, full=False)]
+    if s.rotated:
+        passes.append(rsm_blur_pass(ctx.frame, params, raw, grid))
+    if interpolate:
+        passes += [rsm_interpolate_pass(ctx.frame, params),
+                   rsm_refine_pass(ctx.frame, params, pattern)]
+    return passes
+
+
+def build_passes(method: str, ctx: MethodContext) -> list[Pass]:
+    passes = [gbuffer_pass(ctx.frame, ctx.scene), rsm_pass(ctx.frame, ctx.scene),
+              direct_pass(ctx.frame)]
+    if method == "rsm":
+        passes += rsm_indirect_passes(ctx)
+    return passes + [composite_pass(ctx.frame)]

@@ -1,0 +1,56 @@
+"""Error metrics of CONVENTIONS.md (one definition everywhere) and the silhouette mask."""
+
+from __future__ import annotations
+
+import numpy as np
+
+REL_EPS = 1e-2  # ε of relMSE
+
+
+def relmse(test: np.ndarray, ref: np.ndarray, mask: np.ndarray | None = None) -> float:
+    """mean over pixels and channels of (t − r)² / (r² + ε)."""
+    t, r = np.asarray(test, np.float64), np.asarray(ref, np.float64)
+    e = (t - r) ** 2 / (r * r + REL_EPS)
+    return float(e[mask].mean() if mask is not None else e.mean())
+
+
+def rmse(test: np.ndarray, ref: np.ndarray, mask: np.ndarray | None = None) -> float:
+    d2 = (np.asarray(test, np.float64) - np.asarray(ref, np.float64)) ** 2
+    return float(np.sqrt(d2[mask].mean() if mask is not None else d2.mean()))
+
+
+def energy_ratio(test: np.ndarray, ref: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
+    """mean(t) / mean(r) per channel."""
+    t, r = np.asarray(test, np.float64), np.asarray(ref, np.float64)
+    if mask is not None:
+        t, r = t[mask], r[mask]
+    return t.reshape(-1, 3).mean(0) / np.maximum(r.reshape(-1, 3).mean(0), 1e-30)
+
+
+def noise_relmse(var_of_mean: np.ndarray, ref: np.ndarray, mask: np.ndarray | None = None) -> float:
+    """The part of relMSE that the reference's own noise explains: E[(r̂ − r)²] = var."""
+    e = np.asarray(var_of_mean, np.float64) / (np.asarray(ref, np.float64) ** 2 + REL_EPS)
+    return float(e[mask].mean() if mask is not None else e.mean())
+
+
+def silhouette_mask(position: np.ndarray, normal: np.ndarray, rel: float = 0.02) -> np.ndarray:
+    """True where a pixel and its 8 neighbours show one surface (same normal, on the pixel's
+    tangent plane within `rel` × its distance scale) — where pixel-centre shading (raster)
+    and pixel-area averages (reference) can agree. position, normal: (H, W, 4) G-buffer."""
+    p = position[..., :3].astype(np.float64)
+    n = normal[..., :3].astype(np.float64)
+    covered = position[..., 3] > 0
+    h, w = covered.shape
+    scale = rel * np.linalg.norm(p, axis=-1).max()
+    ok = covered.copy()
+    pad_p = np.pad(p, ((1, 1), (1, 1), (0, 0)), mode="edge")
+    pad_n = np.pad(n, ((1, 1), (1, 1), (0, 0)), mode="edge")
+    pad_c = np.pad(covered, 1, mode="edge")
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            q = pad_p[1 + dy : 1 + dy + h, 1 + dx : 1 + dx + w]
+            nq = pad_n[1 + dy : 1 + dy + h, 1 + dx : 1 + dx + w]
+            cq = pad_c[1 + dy : 1 + dy + h, 1 + dx : 1 + dx + w]
+            same = cq & (np.sum(n * nq, -1) > 0.99) & (np.abs(np.sum(n * (q - p), -1)) < scale)
+            ok &= same
+    return ok
