@@ -114,22 +114,26 @@ def test_quadrature_reproduces_square_form_factor():
     assert ff == pytest.approx(0.199825, abs=2e-6)
 
 
+# receiver (albedo, α, diffuse weight), emitter (albedo, α, diffuse weight), spot (cutoff, beam)
+WIDE, RAMP = (80, 70), (60, 40)  # emitter corners are 54.7° off the axis: inside / in the ramp
 SQUARE_CASES = {
-    "lambert": ([0.8, 0.6, 0.4], None, 1.0, [0.7, 0.7, 0.7], None, 1.0),
-    "glossy_receiver": ([0.8, 0.6, 0.4], 0.3, 0.25, [0.7, 0.7, 0.7], None, 1.0),
-    "glossy_reflector": ([0.8, 0.6, 0.4], None, 1.0, [0.9, 0.8, 0.7], 0.25, 0.0),
+    "lambert": ([0.8, 0.6, 0.4], None, 1.0, [0.7, 0.7, 0.7], None, 1.0, WIDE),
+    "lambert_ramp": ([0.8, 0.6, 0.4], None, 1.0, [0.7, 0.7, 0.7], None, 1.0, RAMP),
+    "glossy_receiver": ([0.8, 0.6, 0.4], 0.3, 0.25, [0.7, 0.7, 0.7], None, 1.0, WIDE),
+    "glossy_reflector": ([0.8, 0.6, 0.4], None, 1.0, [0.9, 0.8, 0.7], 0.25, 0.0, RAMP),
 }
 
 
 @pytest.mark.parametrize("case", sorted(SQUARE_CASES))
 def test_facing_squares_one_bounce(tmp_path, case):
     """Receiver square z = 1 seen from inside; emitter square z = 0 lit by a spot at z = 0.5
-    whose beam (70°) covers the emitter. L(x) = ∫_E f_x L_e cos θ_x cos θ_y / r² dA by 64²-node
+    (behind it the receiver is unlit) whose beam covers the emitter or whose linear ramp crosses
+    it (which exercises the Newton inversion of the emission sampler). L(x) = ∫_E f_x L_e cos θ_x cos θ_y / r² dA by 64²-node
     Gauss–Legendre at each pixel centre (pixels cover 1/80 of the square: the centre-vs-area
     difference is ~1e-5 relative)."""
-    ra, rr, rw, ea, er, ew = SQUARE_CASES[case]
+    ra, rr, rw, ea, er, ew, (cutoff, beam) = SQUARE_CASES[case]
     light = {"type": "spot", "position": [0, 0, 0.5], "target": [0, 0, 0], "intensity": [2.0, 2.0, 2.0],
-             "cutoff_deg": 80, "beam_width_deg": 70}
+             "cutoff_deg": cutoff, "beam_width_deg": beam}
     doc = {
         "camera": {"eye": [0.0, 0.0, 0.2], "target": [0, 0, 1], "up": [0, 1, 0], "fov_y_deg": 2 * math.degrees(math.atan(0.1 / 0.8))},
         "light": light,
