@@ -261,7 +261,7 @@ def test_same_seed_bit_identical():
     np.testing.assert_allclose(a.total, a.direct + a.indirect, rtol=1e-5, atol=1e-7)
 
 
-def test_stops_at_target_error_and_reports_progress():
+def test_stops_at_target_error_or_time_and_reports_progress():
     from vsgl_wgpu.device import get_gpu
     from vsgl_wgpu.reference import ReferenceRenderer, ReferenceSettings
 
@@ -273,6 +273,12 @@ def test_stops_at_target_error_and_reports_progress():
     assert [c[1] for c in calls] == list(range(4, res.spp + 1, 4))
     assert calls[-1][2] == pytest.approx(res.rel_error, rel=1e-5)
     assert res.rays > 16 * 16 * res.spp
+
+    timed = ReferenceSettings(spp=None, time_limit_s=1e-3, spp_per_pass=2)
+    res = ReferenceRenderer(get_gpu(), scene, 16, 16, timed).render()
+    assert res.passes == 1 and res.spp == 2  # at least one pass, then the limit
+    with pytest.raises(ValueError):
+        ReferenceSettings(spp=None)
 
 
 # --- (e) BVH ---------------------------------------------------------------------------------

@@ -15,7 +15,7 @@
 //   indirect_novis (no y → x visibility, as RSM/VSGL): every hit along the bsdf ray is a y of
 //   the bsdf strategy with the same density p_b(ω) g, and the light sample without x–y
 //   visibility. Spot → y visibility is kept in both (shadow ray, or the light ray's first hit).
-// Per sample novis ≥ indirect term by term, so the images keep that order exactly.
+// Per sample novis ≥ indirect term by term, so the images keep that order (up to rounding).
 
 #include "common/brdf.wgsl"
 #include "common/spot.wgsl"
