@@ -136,6 +136,28 @@ def test_offscreen_demo_matches_the_renderer(gpu, monkeypatch, tmp_path):
 
     png = iio.imread(shot / "screenshot.png")
     assert _diff(png, tonemap(moved.direct))[0] <= SRGB_TOL_MAX
+
+    # error view: the progressive reference starts once camera and light stand still
+    if demo.reference.available():
+        demo.handle_key("e")
+        assert demo.view == "error"
+        time.sleep(0.3)  # > REFERENCE_SETTLE_S
+        for _ in range(3):
+            canvas.draw()
+        assert not demo.reference.stale and demo.reference.spp == 3
+        demo.handle_key("s")
+        canvas.draw()
+        shot = tmp_path / "shot-001"
+        state = json.loads((shot / "state.json").read_text())
+        assert state["view"] == "error" and state["reference_spp"] == 4
+        ref_total = np.load(shot / "reference_total.npy")
+        assert ref_total.shape == (H, W, 3) and ref_total.mean() > 0
+        err = iio.imread(shot / "screenshot.png").astype(float)
+        if METHODS[0] == "direct":  # no indirect light: darker than the reference, blue
+            assert err[..., 2].mean() > 2 * err[..., 0].mean()
+        demo.handle_event({"event_type": "wheel", "dx": 0, "dy": 100, "x": 0, "y": 0,
+                           "modifiers": ()})
+        assert demo.reference.stale  # a camera move restarts the reference
     assert not demo.failed
     canvas.close()
 
@@ -319,6 +341,13 @@ def test_scripted_window_session(xvfb, gpu, tmp_path):
         print(f"window vs offscreen render ({method}, indirect): max {dmax}, mean {dmean:.4f}")
         assert dmax <= SRGB_TOL_MAX and dmean <= SRGB_TOL_MEAN, (dmax, dmean)
 
+        # resize: the renderer is rebuilt at the new size once the size is stable
+        s.x("windowsize", s.window, 200, 150)
+        end = time.monotonic() + 60
+        while "200x150" not in s.title():
+            assert time.monotonic() < end and s.proc.poll() is None, s.title()
+            time.sleep(0.2)
+
         title = s.title()
         fps = float(re.search(r"([\d.]+) fps", title).group(1))
         print(f"title: {title}")
@@ -333,4 +362,4 @@ def test_scripted_window_session(xvfb, gpu, tmp_path):
     print(out)
     assert rc == 0, err
     assert "Traceback" not in err and "error" not in err.lower(), err
-    assert re.search(r"demo: \d+ frames at 160x120, [\d.]+ fps", out), out
+    assert re.search(r"demo: \d+ frames, [\d.]+ fps; at 200x150 ", out), out

@@ -337,6 +337,7 @@ class Demo:
         self._dt = np.zeros(self._ring)
         self._pass_ms = np.zeros((self._ring, 16))
         self._pass_names: list[str] = []
+        self._pass_count = 0
         self._last_frame_t = None
         self._last_title_t = -math.inf
         self._timing = None
@@ -561,11 +562,13 @@ class Demo:
                 self._run_dt[0] += now - self._last_frame_t
                 self._run_dt[1] += 1
         self._last_frame_t = now
-        if not self._pass_names:
+        if not self._pass_names:  # a new renderer: its passes
             self._pass_names = [p.name for p in timing.passes][: self._pass_ms.shape[1]]
-            self._pass_ms[:] = 0
+            self._pass_count = 0
+        k = self._pass_count % self._ring
         for j, p in enumerate(timing.passes[: self._pass_ms.shape[1]]):
-            self._pass_ms[i, j] = p.ms
+            self._pass_ms[k, j] = p.ms
+        self._pass_count += 1
         self._timing = timing
         self.frames += 1
         if now - self._last_title_t >= TITLE_PERIOD_S:
@@ -634,9 +637,10 @@ class Demo:
             return
         seconds, frames = self._run_dt
         fps = frames / seconds if seconds > 0 else 0.0
-        n = min(self.frames, self._ring)
+        n = max(1, min(self._pass_count, self._ring))  # frames of the last renderer
         med = np.median(self._pass_ms[:n, : len(self._pass_names)], axis=0)
         passes = ", ".join(f"{name} {m:.2f}" for name, m in zip(self._pass_names, med))
         size = f"{self.render_size[0]}x{self.render_size[1]}" if self.render_size else "?"
-        print(f"demo: {self.frames} frames at {size}, {fps:.1f} fps; median ms: {passes}",
+        print(f"demo: {self.frames} frames, {fps:.1f} fps; at {size} {self.method}: median ms "
+              f"{passes}",
               flush=True)
