@@ -268,8 +268,11 @@ def main(argv=None):
     tte = None
     if a.time_to_error:
         log("time to relMSE 1e-3, Cornell box indirect, 256²:")
+        log(f"  load average before: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores "
+            "(timings are only comparable on an otherwise idle machine)")
         cb = load_scene(ROOT / "scenes" / "cornell_box.json")
         tte = time_to_error(ref, cb, variant, log, a.tte_budget)
+        log(f"  load average after: {os.getloadavg()[0]:.2f}")
         for name, row in tte.items():
             log(f"  {name}: " + ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in row.items()))
 
