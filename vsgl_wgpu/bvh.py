@@ -2,7 +2,9 @@
 
 Build: top-down binned SAH (Wald 2007, "On fast construction of SAH-based bounding volume
 hierarchies"): centroids binned into `BINS` slabs per axis, the split plane minimising
-C_trav + C_isect · (A_L N_L + A_R N_R) / A is taken, or a leaf when that is cheaper.
+C_trav + C_isect · (A_L N_L + A_R N_R) / A is taken, or a leaf when N · C_isect is cheaper
+(leaves of more than MAX_LEAF_FORCED triangles are split regardless; depth is capped for the
+fixed-size traversal stacks).
 
 Flattened layout (matches `BvhNode` / `BvhTri` in wgsl/common/bvh.wgsl):
 - nodes: lo, hi bounds and two u32: interior nodes have `count == 0` and their two children at
@@ -54,7 +56,7 @@ def _area(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
 
 
 def _best_split(tlo, thi, cen, clo, chi):
-    """(cost, axis, mask of the left side) of the best binned SAH split over all three axes.
+    """(cost, mask of the left side) of the best binned SAH split over all three axes.
 
     The three axes are binned at once (keys axis·BINS + bin) so a node costs a few numpy calls.
     Returns None when no plane separates the centroids.
@@ -85,7 +87,7 @@ def _best_split(tlo, thi, cen, clo, chi):
     axis, plane = np.unravel_index(int(np.argmin(cost)), cost.shape)
     if not np.isfinite(cost[axis, plane]):
         return None
-    return float(cost[axis, plane]), int(axis), b[:, axis] <= plane
+    return float(cost[axis, plane]), b[:, axis] <= plane
 
 
 def build_bvh(triangles: np.ndarray) -> Bvh:
@@ -106,16 +108,17 @@ def build_bvh(triangles: np.ndarray) -> Bvh:
         nodes[slot]["lo"], nodes[slot]["hi"] = lo, hi
         n = len(ids)
         left = None
-        if n > 1 and depth < MAX_DEPTH:
+        # a split costs at least C_TRAV: nodes of n ≤ C_TRAV / C_ISECT stay leaves untested
+        if n * C_ISECT > C_TRAV and depth < MAX_DEPTH:
             split = _best_split(tlo[ids], thi[ids], cen[ids], cen[ids].min(0), cen[ids].max(0))
             if split is not None:
-                cost, _, mask = split
+                cost, mask = split
                 sah = C_TRAV + C_ISECT * cost / max(_area(lo, hi), 1e-300)
                 if sah < C_ISECT * n or n > MAX_LEAF_FORCED:
                     left = mask
             elif n > MAX_LEAF_FORCED:  # all centroids equal: split by index
                 left = np.arange(n) < n // 2
-        if left is None or n <= 1:
+        if left is None:
             nodes[slot]["a"], nodes[slot]["count"] = n_placed, n
             order[n_placed : n_placed + n] = ids
             n_placed += n
