@@ -206,6 +206,7 @@ class Recorder:
             if kind == "texture":
                 desc["size"] = list(obj.size)
                 desc["format"] = str(obj.format)
+                desc["mip_level_count"] = obj.mip_level_count
             rec = self.register(obj, kind, desc=self.ser(desc))
             if kind == "buffer":
                 self.shadow[rec["id"]] = bytearray(obj.size)
@@ -328,20 +329,31 @@ def wgsl_workgroup(code: str, entry: str) -> list[int] | None:
 # --- export --------------------------------------------------------------------------------------
 
 
+def subresources(size, mips: int):
+    """(level, width, height, layers) of a 2D texture's mip chain; files hold them in order."""
+    w, h, layers = size
+    return [(lv, max(1, w >> lv), max(1, h >> lv), layers) for lv in range(mips)]
+
+
 def _read_texture(device, tex) -> bytes:
-    """Portable readback: copy into a buffer with rows padded to 256 bytes, map, strip."""
-    w, h, _ = tex.size
+    """Portable readback, every mip level and layer: copy into a buffer with rows padded to 256
+    bytes, map, strip the padding."""
     bpp = TEXEL_BYTES[str(tex.format)]
-    row = (w * bpp + 255) // 256 * 256
-    buf = device.create_buffer(size=row * h, usage=wgpu.BufferUsage.MAP_READ | wgpu.BufferUsage.COPY_DST)
-    enc = device.create_command_encoder()
-    enc.copy_texture_to_buffer({"texture": tex}, {"buffer": buf, "offset": 0, "bytes_per_row": row,
-                                                  "rows_per_image": h}, (w, h, 1))
-    device.queue.submit([enc.finish()])
-    buf.map_sync(wgpu.MapMode.READ)
-    raw = np.frombuffer(buf.read_mapped(), np.uint8).reshape(h, row)[:, : w * bpp].copy()
-    buf.unmap()
-    return raw.tobytes()
+    out = []
+    for level, w, h, layers in subresources(tex.size, tex.mip_level_count):
+        row = (w * bpp + 255) // 256 * 256
+        buf = device.create_buffer(size=row * h * layers,
+                                   usage=wgpu.BufferUsage.MAP_READ | wgpu.BufferUsage.COPY_DST)
+        enc = device.create_command_encoder()
+        enc.copy_texture_to_buffer({"texture": tex, "mip_level": level},
+                                   {"buffer": buf, "offset": 0, "bytes_per_row": row, "rows_per_image": h},
+                                   (w, h, layers))
+        device.queue.submit([enc.finish()])
+        buf.map_sync(wgpu.MapMode.READ)
+        raw = np.frombuffer(buf.read_mapped(), np.uint8).reshape(layers * h, row)[:, : w * bpp].copy()
+        buf.unmap()
+        out.append(raw.tobytes())
+    return b"".join(out)
 
 
 def _walk_refs(v, out: list):
@@ -415,7 +427,7 @@ def export(out_dir: Path, scene_path: Path = DEFAULT_SCENE, size=DEFAULT_SIZE,
     for p in graph.passes:
         cmds = rec.commands[p.name]
         info = {"name": p.name, "kind": p.kind.value, "commands": cmds, "pipelines": [],
-                "bindings": [], "dispatch": [], "draws": [], "attachments": []}
+                "bindings": [], "dispatch": [], "draws": [], "attachments": [], "buffer_types": {}}
         pipeline = None
         buffers_read, buffers_written, textures_bound = set(), set(), set()
         for c in cmds:
@@ -450,6 +462,7 @@ def export(out_dir: Path, scene_path: Path = DEFAULT_SCENE, size=DEFAULT_SIZE,
                     if isinstance(res, dict) and "buffer" in res:
                         bid = res["buffer"]["$ref"]
                         row["buffer"] = bid
+                        info["buffer_types"][bid] = w.get("type")
                         if w.get("kind") == "storage, read_write":
                             buffers_written.add(bid)
                         else:
@@ -493,11 +506,17 @@ def export(out_dir: Path, scene_path: Path = DEFAULT_SCENE, size=DEFAULT_SIZE,
         for b in sorted(buffers_read | buffers_written):
             state = "final" if b in written_buffers else "initial"
             inputs[b] = files[b].get(state)
+            if inputs[b] is None:
+                rec.problems.append(f"{p.name}: input buffer {objects[b]['desc'].get('label') or b} is "
+                                    "written by an earlier pass but has no COPY_SRC to export it")
         outputs = {}
         for t in writes:
             outputs[t] = files.get(t, {}).get("final")  # None: not comparable (no COPY_SRC)
         for b in sorted(buffers_written):
             outputs[b] = files[b].get("final")
+            if outputs[b] is None:
+                rec.problems.append(f"{p.name}: output buffer {objects[b]['desc'].get('label') or b} "
+                                    "has no COPY_SRC: it cannot be compared")
         written_buffers |= buffers_written
         info["reads"], info["writes"] = reads, writes
         info["inputs"], info["outputs"] = inputs, outputs
@@ -516,6 +535,8 @@ def export(out_dir: Path, scene_path: Path = DEFAULT_SCENE, size=DEFAULT_SIZE,
                            "format": objects[tid]["desc"]["format"],
                            "size": objects[tid]["desc"]["size"],
                            "texel_bytes": TEXEL_BYTES.get(objects[tid]["desc"]["format"]),
+                           "subresources": subresources(objects[tid]["desc"]["size"],
+                                                        objects[tid]["desc"]["mip_level_count"]),
                            "extent": graph.specs[objects[tid]["desc"]["label"]].extent.value
                            if objects[tid]["desc"].get("label") in graph.specs else None,
                            **files.get(tid, {})}

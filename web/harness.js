@@ -152,41 +152,57 @@ class World {
     if (r.type === "buffer") {
       this.device.queue.writeBuffer(this.get(id), 0, bytes);
     } else {
+      // every mip level and layer, in the order of the manifest's subresources
       const t = this.m.textures[id];
-      const [w, h] = t.size;
-      this.device.queue.writeTexture({ texture: this.get(id) }, bytes,
-        { bytesPerRow: w * t.texel_bytes, rowsPerImage: h }, [w, h, 1]);
+      let offset = 0;
+      for (const [mipLevel, w, h, layers] of t.subresources) {
+        const n = w * t.texel_bytes * h * layers;
+        this.device.queue.writeTexture({ texture: this.get(id), mipLevel }, bytes.subarray(offset, offset + n),
+          { bytesPerRow: w * t.texel_bytes, rowsPerImage: h }, [w, h, layers]);
+        offset += n;
+      }
     }
   }
 
   async read(id) {
-    // Portable readback: copy into a buffer with rows padded to 256 bytes, map, strip.
+    // Portable readback: copy into a buffer with rows padded to 256 bytes, map, strip; textures
+    // every mip level and layer, concatenated in the manifest's order.
     const dev = this.device;
     const r = this.m.objects[id];
-    const enc = dev.createCommandEncoder();
-    let staging, w, h, row, bpp;
-    if (r.type === "buffer") {
-      const size = r.desc.size;
-      staging = dev.createBuffer({ size, usage: BUFFER.MAP_READ | BUFFER.COPY_DST });
-      enc.copyBufferToBuffer(this.get(id), 0, staging, 0, size);
-    } else {
-      const t = this.m.textures[id];
-      [w, h] = t.size;
-      bpp = t.texel_bytes;
-      row = Math.ceil((w * bpp) / 256) * 256;
-      staging = dev.createBuffer({ size: row * h, usage: BUFFER.MAP_READ | BUFFER.COPY_DST });
-      enc.copyTextureToBuffer({ texture: this.get(id) }, { buffer: staging, bytesPerRow: row, rowsPerImage: h },
-        [w, h, 1]);
+    const parts = [];
+    const copies = r.type === "buffer" ? [null] : this.m.textures[id].subresources;
+    for (const sub of copies) {
+      const enc = dev.createCommandEncoder();
+      let staging, row, w, h, layers, bpp;
+      if (!sub) {
+        staging = dev.createBuffer({ size: r.desc.size, usage: BUFFER.MAP_READ | BUFFER.COPY_DST });
+        enc.copyBufferToBuffer(this.get(id), 0, staging, 0, r.desc.size);
+      } else {
+        let mipLevel;
+        [mipLevel, w, h, layers] = sub;
+        bpp = this.m.textures[id].texel_bytes;
+        row = Math.ceil((w * bpp) / 256) * 256;
+        staging = dev.createBuffer({ size: row * h * layers, usage: BUFFER.MAP_READ | BUFFER.COPY_DST });
+        enc.copyTextureToBuffer({ texture: this.get(id), mipLevel },
+          { buffer: staging, bytesPerRow: row, rowsPerImage: h }, [w, h, layers]);
+      }
+      dev.queue.submit([enc.finish()]);
+      await staging.mapAsync(GPUMapMode.READ);
+      const raw = new Uint8Array(staging.getMappedRange()).slice();
+      staging.unmap();
+      staging.destroy();
+      if (!sub) {
+        parts.push(raw);
+      } else {
+        const out = new Uint8Array(w * bpp * h * layers);
+        for (let y = 0; y < h * layers; y++) out.set(raw.subarray(y * row, y * row + w * bpp), y * w * bpp);
+        parts.push(out);
+      }
     }
-    dev.queue.submit([enc.finish()]);
-    await staging.mapAsync(GPUMapMode.READ);
-    const raw = new Uint8Array(staging.getMappedRange()).slice();
-    staging.unmap();
-    staging.destroy();
-    if (r.type === "buffer") return raw;
-    const out = new Uint8Array(w * bpp * h);
-    for (let y = 0; y < h; y++) out.set(raw.subarray(y * row, y * row + w * bpp), y * w * bpp);
-    return out;
+    const all = new Uint8Array(parts.reduce((n, p) => n + p.length, 0));
+    let o = 0;
+    for (const p of parts) { all.set(p, o); o += p.length; }
+    return all;
   }
 
   encode(enc, commands) {
@@ -342,6 +358,12 @@ async function runFrame(device, m, shaders, repeats = 2) {
     res.outputs[id] = { bytes: got.length, max_abs_diff_vs_python:
       maxDiff(got, await fetchBytes(ioUrl(t.final)), t.format) };
   }
+  for (const [id, b] of Object.entries(m.buffers)) {
+    if (!b.final || !world.cache.has(id)) continue;
+    const got = await world.read(id);
+    await post(`frame/${id}`, got);
+    res.outputs[id] = { bytes: got.length, max_abs_diff_vs_python: maxDiff(got, await fetchBytes(ioUrl(b.final))) };
+  }
   world.destroy();
   return res;
 }
@@ -416,7 +438,9 @@ async function main() {
     if (MODES.includes("frame")) {
       report.frame = await runFrame(device, m, shaders);
       const row = table("The whole frame from the scene buffers", [], ["texture", "max |Δ| vs Python"]);
-      for (const [id, o] of Object.entries(report.frame.outputs)) row([m.textures[id].label, o.max_abs_diff_vs_python], false);
+      for (const [id, o] of Object.entries(report.frame.outputs)) {
+        row([(m.textures[id] || m.buffers[id]).label || id, o.max_abs_diff_vs_python], false);
+      }
       if (report.frame.errors.length) row(["errors", report.frame.errors.join("<br>")], true);
     }
   } catch (e) {
