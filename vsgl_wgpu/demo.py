@@ -482,7 +482,7 @@ class Demo:
             self._set_light(self.scene0.light)
         elif k == "s":
             self.screenshot_requested = True
-        elif k in ("h", "?") or key == "F1":
+        elif k in ("h", "?") or key == "F1" or (key == "/" and shift):  # glfw: Shift+/ is "/"
             print(HELP.format(methods=", ".join(self.methods)), flush=True)
         elif k == "q" or key == "Escape":
             self.call_soon(self.canvas.close)
