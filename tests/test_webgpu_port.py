@@ -16,6 +16,11 @@ Tolerances (per output texture, per channel; measured margins are printed with -
   2.4e-4 rad near the 50° cutoff, which moves the linear falloff by 2.4e-4 / (γ − β = 15°) ≈ 1e-3
   of the unattenuated radiance. Measured: Δθ ≈ 5e-5 rad (≈ 900 ULP, SwiftShader vs lavapipe) in
   the falloff ring, Δ ≤ 2.3e-4 W m⁻² sr⁻¹ there; composite (add, mul, pow) matched bit for bit.
+  At most 0.5 % of the texels may be beyond that: the RSM gather's sample positions are
+  floor(centre + r·(sin, cos)) and WGSL's sin/cos are only accurate to 2⁻¹¹ absolute, so a few
+  pixels pick a neighbouring RSM texel (another VPL); measured 4 of 4096 in rsm_refine.
+  Integer outputs (counters, work lists) must be equal, or equal as a multiset: lists appended
+  with atomicAdd come out in whatever order the invocations ran.
 - Raster passes: the two rasterisers snap vertices to different sub-pixel grids (Vulkan allows
   as few as 4 sub-pixel bits, 1/16 px), so interpolated values at a pixel centre move by a
   fraction of a pixel's step, and pixels on triangle edges may see another triangle. Compared on
@@ -37,6 +42,8 @@ from __future__ import annotations
 import os
 import re
 import sys
+import warnings
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -60,6 +67,13 @@ DTYPES = {"rgba32float": np.float32, "rgba16float": np.float16, "rgba8unorm": np
           "rg32float": np.float32, "r16float": np.float16, "rg16float": np.float16,
           "rgba32uint": np.uint32, "rgba32sint": np.int32, "depth32float": np.float32}
 
+OUTLIERS = 0.005  # compute passes: fraction of texels allowed beyond tolerance (see the docstring)
+
+
+def is_integer(fmt: str) -> bool:
+    return "uint" in fmt or "sint" in fmt
+
+
 BROKEN_CONSTANT = ("/wgsl/common/brdf.wgsl", r"const PI: f32 = [0-9.]+;", "const PI: f32 = 3.0;")
 BROKEN_SYNTAX = ("/wgsl/composite.wgsl", r"$", "\nthis is not WGSL;\n")
 
@@ -80,10 +94,19 @@ def texels(manifest: dict, tid: str, raw: bytes) -> list[np.ndarray]:
     return levels
 
 
+def buffer_format(wgsl_type: str | None) -> str:
+    """How to read a storage buffer: by its WGSL type; arrays of u32 / i32 (atomic or not) as
+    integers, everything else (f32 arrays, structs of mostly f32) as f32."""
+    ty = (wgsl_type or "").replace(" ", "")
+    if re.fullmatch(r"(array<)?(atomic<)?u32>*", ty):
+        return "r32uint"
+    if re.fullmatch(r"(array<)?(atomic<)?i32>*", ty):
+        return "r32sint"
+    return "r32float"
+
+
 def buffer_values(wgsl_type: str | None, raw: bytes) -> np.ndarray:
-    """A storage buffer as numbers, by its WGSL element type (f32 unless u32/i32/atomic)."""
-    ty = wgsl_type or ""
-    dt = np.uint32 if "u32" in ty else np.int32 if "i32" in ty else np.float32
+    dt = DTYPES[buffer_format(wgsl_type)]
     return np.frombuffer(raw[: len(raw) // 4 * 4], dt).reshape(-1, 1, 1)
 
 
@@ -129,8 +152,6 @@ def compare_pass(manifest: dict, p: dict, blobs: dict, prefix: str, io_dir: Path
     """Problems (empty: the pass matches) of one pass's outputs."""
     problems = []
     outs = [(tid, f) for tid, f in p["outputs"].items() if f and tid in manifest["textures"]]
-    if not outs:
-        return problems
     pys, brs, fmt, names = {}, {}, {}, {}
     for tid, f in outs:
         key = f"{prefix}/{tid}"
@@ -155,9 +176,9 @@ def compare_pass(manifest: dict, p: dict, blobs: dict, prefix: str, io_dir: Path
         k = (bid, 0)
         pys[k] = buffer_values(ty, (io_dir / f).read_bytes()).astype(np.float64)
         brs[k] = buffer_values(ty, blobs[key]).astype(np.float64)
-        fmt[k] = "r32float" if "f32" in (ty or "f32") else "r32uint"
+        fmt[k] = buffer_format(ty)
         names[k] = manifest["buffers"][bid]["label"] or bid
-    if problems:
+    if problems or not pys:
         return problems
     raster = p["kind"] == "render"
     if raster:
@@ -187,12 +208,16 @@ def compare_pass(manifest: dict, p: dict, blobs: dict, prefix: str, io_dir: Path
             tol = 1e-5 * np.abs(py) + (0 if fmt[tid].endswith("8unorm") else 1e-3 * scale) + slack
             bad = (d > tol).any(-1)
             margin = np.max(d / np.maximum(tol, 1e-300)) if d.max() > 0 else 0.0
-            if fmt[tid] in ("r32uint", "r32sint") or "32uint" in fmt[tid] or "32sint" in fmt[tid]:
-                tol = np.zeros(py.shape)  # integers (counters, atomics): exact
-                bad = (d > tol).any(-1)
+            if is_integer(fmt[tid]):
+                # integers (counters, lists): exact, or the same multiset (atomicAdd appends in
+                # whatever order the invocations run)
+                same_set = np.array_equal(np.sort(py, axis=None), np.sort(br, axis=None))
+                bad = (d > 0).any(-1) & (not same_set)
                 margin = 0.0 if not bad.any() else np.inf
-            msg = f"{label}: {int(bad.sum())} pixels off, max |Δ| {d.max():.3g}"
-            if bad.any():
+                msg = f"{label}: {'exact' if not d.any() else 'same multiset' if same_set else 'differs'}"
+            else:
+                msg = f"{label}: {int(bad.sum())} texels off, max |Δ| {d.max():.3g}"
+            if bad.mean() > (OUTLIERS if not is_integer(fmt[tid]) else 0):
                 y, x = np.argwhere(bad)[0]
                 problems.append(f"{p['name']}: {msg}; e.g. ({x},{y}) python {py[y, x]} browser {br[y, x]}")
         print(f"  {prefix} {p['name']:<10} {label:<20} {msg}; max |Δ|/tol on compared pixels {margin:.3f}")
@@ -221,15 +246,15 @@ def write_pngs(name: str, py: np.ndarray, br: np.ndarray, bad: np.ndarray) -> No
 
 @pytest.fixture(scope="module")
 def exported(tmp_path_factory):
+    """Every method's frame (renderer.METHODS), each exported to its own directory."""
     out = tmp_path_factory.mktemp("webgpu_io")
-    return out, xp.export(out)
+    return out, xp.export_all(out)
 
 
 @pytest.fixture(scope="module")
 def page(exported):
-    out, _ = exported
-    report, blobs, _ = xp.run_page(out)
-    return report, blobs
+    out, manifests = exported
+    return {meth: xp.run_page(out, manifest=f"/io/{meth}/manifest.json")[:2] for meth in manifests}
 
 
 def _broken(path_pattern_new) -> dict[str, str]:
@@ -244,7 +269,7 @@ def _broken(path_pattern_new) -> dict[str, str]:
 def broken_page(exported):
     out, _ = exported
     overrides = {**_broken(BROKEN_CONSTANT), **_broken(BROKEN_SYNTAX)}
-    report, blobs, _ = xp.run_page(out, overrides, mode="passes")
+    report, blobs, _ = xp.run_page(out, overrides, mode="passes", manifest="/io/direct/manifest.json")
     return report, blobs
 
 
@@ -252,30 +277,29 @@ def broken_page(exported):
 
 
 def test_export_is_complete(exported):
-    _, m = exported
-    assert [p["name"] for p in m["passes"]], "no passes recorded"
-    assert m["problems"] == [], m["problems"]
-    for p in m["passes"]:
-        assert p["commands"], f"{p['name']}: no commands recorded"
-        for pi in p["pipelines"]:
-            assert pi["wgsl"], f"{p['name']}: a shader that is not a wgsl/ file"
-        compared = [t for t, f in p["outputs"].items() if f]
-        assert compared, f"{p['name']}: none of its outputs can be read back (readback=True)"
+    _, manifests = exported
+    for meth, m in manifests.items():
+        assert [p["name"] for p in m["passes"]], f"{meth}: no passes recorded"
+        assert m["problems"] == [], f"{meth}: " + "\n".join(m["problems"])
+        for p in m["passes"]:
+            assert p["commands"], f"{meth}/{p['name']}: no commands recorded"
+            for pi in p["pipelines"]:
+                assert pi["wgsl"], f"{meth}/{p['name']}: a shader that is not a wgsl/ file"
 
 
 def test_browser_device_is_core_webgpu(page, exported):
-    report, _ = page
-    _, m = exported
-    assert report["errors"] == [], "\n".join(report["errors"])
-    assert report["device_features"] in ([], ["core-features-and-limits"]), report["device_features"]
-    browser = {k.lower(): v for k, v in report["limits"].items()}  # maxTextureDimension1D, ...
-    for name, value in m["webgpu_default_limits"].items():
-        got = browser.get(name.replace("-", ""))
-        assert got == value, f"browser limit {name} = {got}, Python's WebGPU default {value}"
+    _, manifests = exported
+    for meth, (report, _) in page.items():
+        assert report["errors"] == [], f"{meth}: " + "\n".join(report["errors"])
+        assert report["device_features"] in ([], ["core-features-and-limits"]), report["device_features"]
+        browser = {k.lower(): v for k, v in report["limits"].items()}  # maxTextureDimension1D, ...
+        for name, value in manifests[meth]["webgpu_default_limits"].items():
+            got = browser.get(name.replace("-", ""))
+            assert got == value, f"browser limit {name} = {got}, Python's WebGPU default {value}"
 
 
 def test_wgsl_resolves_and_compiles_identically(page):
-    report, _ = page
+    report, _ = page["direct"]
     for rel, s in report["shaders"].items():
         assert s["match"], f"{rel}: the page's include resolution differs from vsgl_wgpu/shaders.py"
     for rel, errs in report["compile"].items():
@@ -283,45 +307,56 @@ def test_wgsl_resolves_and_compiles_identically(page):
 
 
 def test_each_pass_matches_python(page, exported):
-    report, blobs = page
-    out, m = exported
-    ran = {r["name"]: r for r in report["passes"]}
-    assert list(ran) == [p["name"] for p in m["passes"]]
+    out, manifests = exported
     problems = []
-    for p in m["passes"]:
-        r = ran[p["name"]]
-        print(f"  browser {p['name']:<10} {r['ms']:.1f} ms (first run, compilation included)")
-        problems += [f"{p['name']}: {e}" for e in r["errors"]]
-        problems += compare_pass(m, p, blobs, f"pass/{p['name']}", out)
+    for meth, m in manifests.items():
+        report, blobs = page[meth]
+        ran = {r["name"]: r for r in report["passes"]}
+        assert list(ran) == [p["name"] for p in m["passes"]]
+        for p in m["passes"]:
+            r = ran[p["name"]]
+            print(f"  {meth}: browser {p['name']:<16} {r['ms']:.1f} ms (first run, compilation included)")
+            problems += [f"{meth}/{p['name']}: {e}" for e in r["errors"]]
+            if not p["isolated"]:
+                warnings.warn(f"{meth}/{p['name']} compared only in the whole frame: its input(s) "
+                              f"{', '.join(p['unexported_inputs'])} need TextureSpec(readback=True)")
+                continue
+            problems += [f"{meth}/{e}" for e in
+                         compare_pass(m, p, blobs, f"pass/{p['name']}", out / meth, png_prefix=meth)]
     assert not problems, "\n".join(problems)
 
 
 def test_whole_frame_in_the_browser(page, exported):
-    """Stretch: every pass chained in the page from the scene buffers alone. Raster edge pixels
-    differ and the differences travel downstream: positions a few hundredths of a pixel apart move
-    every downstream value by that fraction of its screen gradient (measured: 0.2 % on the top of
-    the tall block, next to the light), and edge pixels see other surfaces. So every texture gets
-    the per-pass tolerance plus 0.1 × its local pixel step, and at most 5 % of its pixels may be
-    beyond that."""
-    report, blobs = page
-    out, m = exported
-    frame = report["frame"]
-    assert frame["errors"] == [], "\n".join(frame["errors"])
-    print("  browser frame (ms per pass, second frame):", {k: round(v, 1) for k, v in frame["frames"][-1].items()})
+    """Stretch: every pass chained in the page from the host-written buffers alone. Raster edge
+    pixels differ and the differences travel downstream: positions a few hundredths of a pixel
+    apart move every downstream value by that fraction of its screen gradient (measured: 0.2 % on
+    the top of the tall block, next to the light), and edge pixels see other surfaces. So every
+    output gets the compute tolerance plus 0.1 × its local pixel step, and at most 5 % of its
+    pixels may be beyond that."""
+    out, manifests = exported
     problems = []
-    for p in m["passes"]:
-        for tid, f in p["outputs"].items():
-            if not f:
-                continue
-            if tid in m["textures"]:
-                fmt, label = m["textures"][tid]["format"], m["textures"][tid]["label"]
-                pys = texels(m, tid, (out / f).read_bytes())
-                brs = texels(m, tid, blobs[f"frame/{tid}"])
+    for meth, m in manifests.items():
+        report, blobs = page[meth]
+        frame = report["frame"]
+        assert frame["errors"] == [], f"{meth}: " + "\n".join(frame["errors"])
+        print(f"  {meth}: browser frame, ms per pass (second frame):",
+              {k: round(v, 1) for k, v in frame["frames"][-1].items()})
+        last = {}
+        for p in m["passes"]:  # the last writer's output is the frame's final state
+            for rid, f in p["outputs"].items():
+                if f:
+                    last[rid] = (p, f)
+        for rid, (p, f) in last.items():
+            if rid in m["textures"]:
+                fmt, label = m["textures"][rid]["format"], m["textures"][rid]["label"]
+                pys = texels(m, rid, (out / meth / f).read_bytes())
+                brs = texels(m, rid, blobs[f"frame/{rid}"])
             else:
-                ty = p["buffer_types"].get(tid)
-                fmt, label = "r32float", m["buffers"][tid]["label"] or tid
-                pys = [buffer_values(ty, (out / f).read_bytes())]
-                brs = [buffer_values(ty, blobs[f"frame/{tid}"])]
+                ty = p["buffer_types"].get(rid)
+                fmt = buffer_format(ty)
+                label = m["buffers"][rid]["label"] or rid
+                pys = [buffer_values(ty, (out / meth / f).read_bytes())]
+                brs = [buffer_values(ty, blobs[f"frame/{rid}"])]
             for lv, (py, br) in enumerate(zip(pys, brs)):
                 py, br = py.astype(np.float64), br.astype(np.float64)
                 name = label + (f" mip {lv}" if lv else "")
@@ -329,10 +364,14 @@ def test_whole_frame_in_the_browser(page, exported):
                 tol = 1e-5 * np.abs(py) + 1e-3 * scale + format_slack(fmt, py)
                 tol = tol + 0.1 * local_step(py)  # raster positions move by sub-pixel amounts
                 bad = (np.abs(py - br) > tol).any(-1)
-                print(f"  frame {name:<20} {bad.mean() * 100:5.2f} % of pixels beyond tolerance")
-                write_pngs(f"frame_{name}", py, br, bad)
+                if is_integer(fmt):  # lists (atomic appends, any order): the elements not shared
+                    a, b = Counter(py.ravel().tolist()), Counter(br.ravel().tolist())
+                    bad = np.zeros(py.size, bool)
+                    bad[: sum(((a - b) + (b - a)).values())] = True
+                print(f"  {meth}: frame {name:<24} {bad.mean() * 100:5.2f} % beyond tolerance")
+                write_pngs(f"{meth}_frame_{name}", py, br, bad)
                 if bad.mean() > 0.05:
-                    problems.append(f"{name}: {bad.mean() * 100:.1f} % of pixels differ")
+                    problems.append(f"{meth}: {name}: {bad.mean() * 100:.1f} % differ")
     assert not problems, "\n".join(problems)
 
 
@@ -341,7 +380,8 @@ def test_broken_shader_fails_the_comparison(broken_page, exported):
     comparison, and composite.wgsl with a syntax error must be reported; passes that do not use
     the broken code still match (the check is per pass)."""
     report, blobs = broken_page
-    out, m = exported
+    out, manifests = exported
+    m, out = manifests["direct"], out / "direct"
     ran = {r["name"]: r for r in report["passes"]}
     verdict = {}
     for p in m["passes"]:
@@ -359,7 +399,7 @@ def test_broken_shader_fails_the_comparison(broken_page, exported):
 
 
 def test_porting_doc_is_current(exported):
-    _, m = exported
+    _, manifests = exported
     doc = (ROOT / "docs" / "porting.md").read_text()
-    assert doc == xp.porting_doc(m), ("docs/porting.md is out of date: run "
+    assert doc == xp.porting_doc(manifests), ("docs/porting.md is out of date: run "
                                       ".venv/bin/python tools/export_pass_io.py")

@@ -123,6 +123,7 @@ class Recorder:
         self.pass_name: str | None = None
         self.commands: dict[str, list] = {}
         self.problems: list[str] = []
+        self.paused = False  # the exporter's own readbacks are not part of the frame
         self._patches: list = []
         self._wgsl = _wgsl_files()
         self._by_text = {text: rel for rel, text in self._wgsl.items()}
@@ -190,6 +191,8 @@ class Recorder:
 
         def create(dev, *a, **kw):
             obj = orig(dev, *a, **kw)
+            if self.paused:
+                return obj
             desc = dict(sig.bind(dev, *a, **kw).arguments)
             desc.pop("self")
             if kind == "shader":
@@ -275,17 +278,23 @@ class Recorder:
 
         return command
 
-    def watch(self, p) -> None:
-        """Attribute the commands `p.encode` issues to the graph pass `p`."""
+    def watch(self, p, device, snapshot) -> None:
+        """Attribute the commands `p.encode` issues to the graph pass `p`, and run the pass as
+        its own submit so that `snapshot(p, "before" | "after")` sees the resources around it
+        (same commands in the same order as one frame encoder: the same results)."""
         self.commands[p.name] = []
         encode = p.encode
 
         def watched(encoder, timestamp_writes):
+            snapshot(p, "before")
+            own = device.create_command_encoder(label=p.name)
             self.pass_name = p.name
             try:
-                return encode(encoder, timestamp_writes)
+                encode(own, None)
             finally:
                 self.pass_name = None
+            device.queue.submit([own.finish()])
+            snapshot(p, "after")
 
         p.encode = watched
 
@@ -378,28 +387,50 @@ def export(out_dir: Path, scene_path: Path = DEFAULT_SCENE, size=DEFAULT_SIZE,
     for old in out_dir.glob("*.bin"):
         old.unlink()
     gpu = get_gpu()
+    device = gpu.device
     # the portable path: no optional features (the graph then times the frame on the host)
     portable = dataclasses.replace(gpu, features=frozenset())
     scene = load_scene(scene_path)
     rec = Recorder()
+    device = gpu.device
+    snaps: dict[tuple[str, str, str], bytes | None] = {}  # (pass, before|after, resource name)
+
+    def read_back(obj) -> bytes | None:
+        rec.paused = True
+        try:
+            if isinstance(obj, native.GPUTexture):
+                ok = obj.usage & wgpu.TextureUsage.COPY_SRC and str(obj.format) in TEXEL_BYTES
+                return _read_texture(device, obj) if ok else None
+            return bytes(device.queue.read_buffer(obj)) if obj.usage & wgpu.BufferUsage.COPY_SRC else None
+        finally:
+            rec.paused = False
+
+    def graph_object(name: str):
+        return graph.textures.get(name) or getattr(graph, "buffers", {}).get(name)
+
+    def snapshot(p, when: str) -> None:
+        specs = p.writes if when == "after" else p.reads + p.writes
+        for spec in specs:
+            snaps[(p.name, when, spec.name)] = read_back(graph_object(spec.name))
+
     with rec:
         renderer = Renderer(portable, scene, size[0], size[1], method,
                             RenderSettings(rsm_size=rsm_size))
         graph = renderer.graph
         for p in graph.passes:
-            rec.watch(p)
+            rec.watch(p, device, snapshot)
         renderer.frame()
-    device = gpu.device
     by_id = {r["id"]: (r, obj) for obj in rec.keep if (r := rec.objects.get(id(obj)))}
     objects = {r["id"]: r for r, _ in by_id.values()}
 
-    # final contents of every texture and buffer that can be copied out
+    # every texture's and buffer's contents after the frame; buffers also as the host wrote them
     files: dict[str, dict] = {}
     for rid, (r, obj) in by_id.items():
         if r["type"] == "texture":
             entry = files.setdefault(rid, {})
-            if obj.usage & wgpu.TextureUsage.COPY_SRC and str(obj.format) in TEXEL_BYTES:
-                (out_dir / f"{rid}.final.bin").write_bytes(_read_texture(device, obj))
+            data = read_back(obj)
+            if data is not None:
+                (out_dir / f"{rid}.final.bin").write_bytes(data)
                 entry["final"] = f"{rid}.final.bin"
         elif r["type"] == "buffer":
             if obj.usage & (wgpu.BufferUsage.MAP_READ | wgpu.BufferUsage.MAP_WRITE):
@@ -407,13 +438,22 @@ def export(out_dir: Path, scene_path: Path = DEFAULT_SCENE, size=DEFAULT_SIZE,
             entry = files.setdefault(rid, {})
             (out_dir / f"{rid}.initial.bin").write_bytes(bytes(rec.shadow[rid]))
             entry["initial"] = f"{rid}.initial.bin"
-            if obj.usage & wgpu.BufferUsage.COPY_SRC:
-                (out_dir / f"{rid}.final.bin").write_bytes(bytes(device.queue.read_buffer(obj)))
+            data = read_back(obj)
+            if data is not None:
+                (out_dir / f"{rid}.final.bin").write_bytes(data)
                 entry["final"] = f"{rid}.final.bin"
 
-    tex_by_label = {}
-    for name, tex in graph.textures.items():
-        tex_by_label[name] = rec.objects[id(tex)]["id"]
+    res_by_name = {name: rec.objects[id(obj)]["id"] for name, obj in
+                   [*graph.textures.items(), *getattr(graph, "buffers", {}).items()]}
+    graph_ids = set(res_by_name.values())
+
+    def snap_file(p, when: str, name: str, keep_zeros: bool) -> str | None:
+        data = snaps.get((p.name, when, name))
+        if data is None or (not keep_zeros and not any(data)):
+            return None  # unreadable, or all zeros (what a fresh object holds)
+        f = f"{res_by_name[name]}.{p.name}.{when}.bin"
+        (out_dir / f).write_bytes(data)
+        return f
 
     def resolve(ref: str) -> dict:
         return objects[ref]
@@ -423,11 +463,11 @@ def export(out_dir: Path, scene_path: Path = DEFAULT_SCENE, size=DEFAULT_SIZE,
         return r["texture"]["$ref"] if r["type"] == "view" else (ref if r["type"] == "texture" else None)
 
     passes = []
-    written_buffers: set[str] = set()
     for p in graph.passes:
         cmds = rec.commands[p.name]
         info = {"name": p.name, "kind": p.kind.value, "commands": cmds, "pipelines": [],
-                "bindings": [], "dispatch": [], "draws": [], "attachments": [], "buffer_types": {}}
+                "bindings": [], "dispatch": [], "draws": [], "attachments": [], "buffer_types": {},
+                "unexported_inputs": []}
         pipeline = None
         buffers_read, buffers_written, textures_bound = set(), set(), set()
         for c in cmds:
@@ -478,7 +518,7 @@ def export(out_dir: Path, scene_path: Path = DEFAULT_SCENE, size=DEFAULT_SIZE,
             elif c["op"] in ("set_vertex_buffer", "set_index_buffer"):
                 buffers_read.add(args[1 if c["op"] == "set_vertex_buffer" else 0]["$ref"])
             elif c["op"].startswith("dispatch"):
-                info["dispatch"].append(args)
+                info["dispatch"].append({"op": c["op"], "args": args})
             elif c["op"].startswith("draw"):
                 info["draws"].append({"op": c["op"], "args": args})
             elif c["op"] == "begin_render_pass":
@@ -491,33 +531,31 @@ def export(out_dir: Path, scene_path: Path = DEFAULT_SCENE, size=DEFAULT_SIZE,
                     info["attachments"].append({"texture": texture_of(ds["view"]["$ref"]), "role": "depth",
                                                 "load_op": ds.get("depth_load_op"),
                                                 "store_op": ds.get("depth_store_op")})
-        reads = [tex_by_label[t.name] for t in p.reads]
-        writes = [tex_by_label[t.name] for t in p.writes]
-        undeclared = textures_bound - set(reads) - set(writes)
+        reads = [res_by_name[t.name] for t in p.reads]
+        writes = [res_by_name[t.name] for t in p.writes]
+        undeclared = (textures_bound | buffers_read | buffers_written) & graph_ids - set(reads) - set(writes)
         for t in sorted(undeclared):
-            rec.problems.append(f"{p.name}: binds texture {objects[t]['desc'].get('label')} it does not declare")
+            rec.problems.append(f"{p.name}: binds {objects[t]['desc'].get('label')} it does not declare")
+        for b in sorted(buffers_written - graph_ids):
+            rec.problems.append(f"{p.name}: writes buffer {objects[b]['desc'].get('label') or b}, "
+                                "which is not a graph resource")
+        # inputs: graph resources as they were just before the pass (None: zeros); other buffers
+        # as the host wrote them
         inputs = {}
-        for t in reads:
-            f = files.get(t, {}).get("final")
-            inputs[t] = f
-            if f is None:
-                rec.problems.append(f"{p.name}: input {objects[t]['desc'].get('label')} cannot be "
-                                    "exported (no COPY_SRC: declare it readback=True)")
-        for b in sorted(buffers_read | buffers_written):
-            state = "final" if b in written_buffers else "initial"
-            inputs[b] = files[b].get(state)
-            if inputs[b] is None:
-                rec.problems.append(f"{p.name}: input buffer {objects[b]['desc'].get('label') or b} is "
-                                    "written by an earlier pass but has no COPY_SRC to export it")
+        for spec in p.reads + p.writes:
+            rid = res_by_name[spec.name]
+            inputs[rid] = snap_file(p, "before", spec.name, keep_zeros=False)
+            if snaps.get((p.name, "before", spec.name)) is None and spec in p.reads \
+                    and any(spec in q.writes for q in graph.passes[: graph.passes.index(p)]):
+                info["unexported_inputs"].append(spec.name)
+        for b in sorted((buffers_read | buffers_written) - graph_ids):
+            inputs[b] = files[b]["initial"]
         outputs = {}
-        for t in writes:
-            outputs[t] = files.get(t, {}).get("final")  # None: not comparable (no COPY_SRC)
-        for b in sorted(buffers_written):
-            outputs[b] = files[b].get("final")
-            if outputs[b] is None:
-                rec.problems.append(f"{p.name}: output buffer {objects[b]['desc'].get('label') or b} "
-                                    "has no COPY_SRC: it cannot be compared")
-        written_buffers |= buffers_written
+        for spec in p.writes:  # None: cannot be read back (e.g. depth), not compared
+            outputs[res_by_name[spec.name]] = snap_file(p, "after", spec.name, keep_zeros=True)
+        # Without all its inputs a pass cannot run alone on Python's data; the whole-frame run in
+        # the page still covers it. The fix: declare the input readback=True.
+        info["isolated"] = not info["unexported_inputs"]
         info["reads"], info["writes"] = reads, writes
         info["inputs"], info["outputs"] = inputs, outputs
         passes.append(info)
@@ -542,7 +580,8 @@ def export(out_dir: Path, scene_path: Path = DEFAULT_SCENE, size=DEFAULT_SIZE,
                            **files.get(tid, {})}
                      for tid in objects if objects[tid]["type"] == "texture"},
         "buffers": {bid: {"label": objects[bid]["desc"].get("label"),
-                          "size": objects[bid]["desc"]["size"], **files[bid]}
+                          "size": objects[bid]["desc"]["size"], "graph": bid in graph_ids,
+                          "usage": objects[bid]["desc"]["usage"], **files[bid]}
                     for bid in files if objects[bid]["type"] == "buffer"},
         "shaders": {rel: sha256(text) for rel, text in rec._wgsl.items()},
         "objects": objects,
@@ -563,17 +602,81 @@ def _extent_formula(n: int, wg: int, extents: dict, axis: int) -> str:
     return str(n)
 
 
-def porting_doc(m: dict) -> str:
-    ext = m["extents"]
+def _extent_name(d: dict) -> str:
+    known = {"screen": "W×H", "rsm": "R×R"}
+    if d.get("extent") in known:
+        return known[d["extent"]]
+    size = "×".join(map(str, d["size"][:2]))
+    return f"`{d['extent']}` extent [{size}]" if d.get("extent") else size
+
+
+def _pass_section(m: dict, p: dict, ext: dict) -> list[str]:
     tex, buf = m["textures"], m["buffers"]
 
     def tname(t):
         d = tex[t]
-        e = {"screen": "W×H", "rsm": "R×R"}.get(d["extent"], "×".join(map(str, d["size"][:2])))
-        return f"`{d['label']}` ({d['format']}, {e})"
+        mips = d["subresources"][-1][0] + 1 if d.get("subresources") else 1
+        return f"`{d['label']}` ({d['format']}, {_extent_name(d)}{f', {mips} mips' if mips > 1 else ''})"
 
     def bname(b):
-        return f"`{buf[b]['label'] or b}` ({buf[b]['size']} B at this size)"
+        return f"`{buf[b]['label'] or b}` ({buf[b]['size']} B)"
+
+    lines = []
+    lines.append(f"### `{p['name']}` ({p['kind']})")
+    lines.append("")
+    for pi in p["pipelines"]:
+        stages = ", ".join(f"{k} `{v}`" for k, v in pi["stages"].items())
+        lines.append(f"- Shader: `wgsl/{pi['wgsl']}` ({stages}); layout `auto`.")
+        if "workgroup_size" in pi and pi["workgroup_size"]:
+            wg = pi["workgroup_size"]
+            lines.append(f"- Workgroup size: {wg[0]}×{wg[1]}×{wg[2]}.")
+        if "vertex_buffers" in pi:
+            for vb in pi["vertex_buffers"]:
+                attrs = ", ".join(f"@location({a['shader_location']}) {a['format']} at {a['offset']}"
+                                  for a in vb["attributes"])
+                lines.append(f"- Vertex buffer: stride {vb['array_stride']} B, "
+                             f"{vb.get('step_mode', 'vertex')} step: {attrs}.")
+            prim = pi["primitive"]
+            lines.append(f"- Primitive: {prim.get('topology', 'triangle-list')}, cull "
+                         f"{prim.get('cull_mode', 'none')}.")
+            ds = pi["depth_stencil"]
+            if ds:
+                lines.append(f"- Depth: {ds['format']}, compare `{ds.get('depth_compare')}`, "
+                             f"write {str(ds.get('depth_write_enabled')).lower()}.")
+            lines.append("- Colour targets: " + ", ".join(pi["targets"]) + ".")
+    lines += ["", "| binding | WGSL | kind | bound to |", "|---|---|---|---|"]
+    for b in p["bindings"]:
+        what = (tname(b["texture"]) if "texture" in b else bname(b["buffer"]) if "buffer" in b
+                else f"`{b.get('object')}`")
+        lines.append(f"| {b['group']}.{b['binding']} | `{b['name']}: {b['type']}` | {b['kind']} | {what} |")
+    if p["attachments"]:
+        lines += ["", "| attachment | texture | load / store |", "|---|---|---|"]
+        for a in p["attachments"]:
+            lines.append(f"| {a['role']} | {tname(a['texture'])} | {a['load_op']} / {a['store_op']} |")
+    lines.append("")
+    for dd in p["dispatch"]:
+        wg = (p["pipelines"][-1].get("workgroup_size") or [1, 1, 1])
+        d = dd["args"]
+        if dd["op"] == "dispatch_workgroups_indirect":
+            b = d[0]["$ref"]
+            lines.append(f"- Indirect dispatch: the workgroup counts are read from {bname(b)} at byte "
+                         f"{d[1]} (written by an earlier pass); workgroup {wg[0]}×{wg[1]}×{wg[2]}.")
+            continue
+        d = (list(d) + [1, 1])[:3]
+        f = [_extent_formula(d[k], wg[k], ext, k) if k < 2 else str(d[k]) for k in range(3)]
+        lines.append(f"- Dispatch: {f[0]} × {f[1]} × {f[2]} workgroups "
+                     f"[{' × '.join(str(x) for x in d)}].")
+    for d in p["draws"]:
+        lines.append(f"- `{d['op']}`({', '.join(map(str, d['args']))}): the scene's de-indexed "
+                     "triangles (3 vertices each, from `vsgl_wgpu/gpu_scene.py`).")
+    lines.append("")
+    return lines
+
+
+def porting_doc(manifests: dict[str, dict]) -> str:
+    """The porting guide for every method's frame (`manifests`: method -> export manifest)."""
+    m = next(iter(manifests.values()))
+    ext = m["extents"]
 
     lines = [
         "# Porting to WebGPU",
@@ -604,9 +707,9 @@ def porting_doc(m: dict) -> str:
         "- Optional features: none are needed. `timestamp-query` is used by the Python side only to",
         "  time passes; without it the graph times the whole frame on the host, and the page times",
         "  each pass with `queue.onSubmittedWorkDone()`.",
-        "- Bind groups: one per pass (group 0). Order of bindings, which the WGSL files follow:",
-        "  0 the `Frame` uniform, then the pass's buffers, then every texture it reads, then every",
-        "  texture it writes.",
+        "- Bind groups: listed per pass below (group.binding); every pipeline layout is `auto`,",
+        "  derived from the WGSL. Group 0 starts with the `Frame` uniform, then the pass's buffers,",
+        "  the textures it reads, the textures it writes (`vsgl_wgpu/passes/base.py`).",
         "- Textures are created with the usages their readers and writers need (TEXTURE_BINDING for",
         "  reads, RENDER_ATTACHMENT or STORAGE_BINDING for writes, COPY_SRC for readback); only",
         "  `textureLoad` is used, so no float32-filterable is needed.",
@@ -616,62 +719,43 @@ def porting_doc(m: dict) -> str:
         "",
         "## Frame resources",
         "",
-        "| texture | format | size | usage |",
+        "| texture | format | size | usage (all methods) |",
         "|---|---|---|---|",
     ]
     usage_names = [(1, "COPY_SRC"), (2, "COPY_DST"), (4, "TEXTURE_BINDING"), (8, "STORAGE_BINDING"),
                    (16, "RENDER_ATTACHMENT")]
-    for t, d in tex.items():
-        if d["extent"] is None:
-            continue
-        u = m["objects"][t]["desc"]["usage"]
-        e = {"screen": "W×H", "rsm": "R×R"}[d["extent"]]
-        lines.append(f"| `{d['label']}` | {d['format']} | {e} | "
+    buf_usage = [(4, "COPY_SRC"), (8, "COPY_DST"), (32, "VERTEX"), (64, "UNIFORM"), (128, "STORAGE"),
+                 (256, "INDIRECT")]
+    seen, buffers_rows, tex_rows = set(), [], {}
+    for mm in manifests.values():  # usages: the union over the methods
+        for t, d in mm["textures"].items():
+            if d["extent"] is None:
+                continue
+            row = tex_rows.setdefault(d["label"], [d, 0])
+            row[1] |= mm["objects"][t]["desc"]["usage"]
+    for label, (d, u) in tex_rows.items():
+        lines.append(f"| `{label}` | {d['format']} | {_extent_name(d)} | "
                      + " \\| ".join(n for bit, n in usage_names if u & bit) + " |")
-    lines += ["", "## Passes, in order", ""]
-    for i, p in enumerate(m["passes"], 1):
-        lines.append(f"### {i}. `{p['name']}` ({p['kind']})")
-        lines.append("")
-        for pi in p["pipelines"]:
-            stages = ", ".join(f"{k} `{v}`" for k, v in pi["stages"].items())
-            lines.append(f"- Shader: `wgsl/{pi['wgsl']}` ({stages}); layout `auto`.")
-            if "workgroup_size" in pi and pi["workgroup_size"]:
-                wg = pi["workgroup_size"]
-                lines.append(f"- Workgroup size: {wg[0]}×{wg[1]}×{wg[2]}.")
-            if "vertex_buffers" in pi:
-                for vb in pi["vertex_buffers"]:
-                    attrs = ", ".join(f"@location({a['shader_location']}) {a['format']} at {a['offset']}"
-                                      for a in vb["attributes"])
-                    lines.append(f"- Vertex buffer: stride {vb['array_stride']} B, "
-                                 f"{vb.get('step_mode', 'vertex')} step: {attrs}.")
-                prim = pi["primitive"]
-                lines.append(f"- Primitive: {prim.get('topology', 'triangle-list')}, cull "
-                             f"{prim.get('cull_mode', 'none')}.")
-                ds = pi["depth_stencil"]
-                if ds:
-                    lines.append(f"- Depth: {ds['format']}, compare `{ds.get('depth_compare')}`, "
-                                 f"write {str(ds.get('depth_write_enabled')).lower()}.")
-                lines.append("- Colour targets: " + ", ".join(pi["targets"]) + ".")
-        lines += ["", "| binding | WGSL | kind | bound to |", "|---|---|---|---|"]
-        for b in p["bindings"]:
-            what = (tname(b["texture"]) if "texture" in b else bname(b["buffer"]) if "buffer" in b
-                    else f"`{b.get('object')}`")
-            lines.append(f"| {b['group']}.{b['binding']} | `{b['name']}: {b['type']}` | {b['kind']} | {what} |")
-        if p["attachments"]:
-            lines += ["", "| attachment | texture | load / store |", "|---|---|---|"]
-            for a in p["attachments"]:
-                lines.append(f"| {a['role']} | {tname(a['texture'])} | {a['load_op']} / {a['store_op']} |")
-        lines.append("")
-        for d in p["dispatch"]:
-            wg = (p["pipelines"][-1].get("workgroup_size") or [1, 1, 1])
-            f = [_extent_formula(d[k] if k < len(d) else 1, wg[k], ext, k) if k < 2 else str(d[k] if k < len(d) else 1)
-                 for k in range(3)]
-            lines.append(f"- Dispatch: {f[0]} × {f[1]} × {f[2]} workgroups "
-                         f"[{' × '.join(str(x) for x in (list(d) + [1, 1])[:3])}].")
-        for d in p["draws"]:
-            lines.append(f"- `{d['op']}`({', '.join(map(str, d['args']))}): the scene's de-indexed "
-                         "triangles (3 vertices each, from `vsgl_wgpu/gpu_scene.py`).")
-        lines.append("")
+    for mm in manifests.values():
+        for b, d in mm["buffers"].items():
+            if not d.get("graph") or d["label"] in seen:
+                continue
+            seen.add(d["label"])
+            buffers_rows.append(f"| `{d['label']}` | {d['size']} B | "
+                                + " \\| ".join(n for bit, n in buf_usage if d["usage"] & bit) + " |")
+    if buffers_rows:
+        lines += ["", "| buffer (graph) | size [at the example size] | usage |", "|---|---|---|", *buffers_rows]
+    lines += ["", "## Methods: the passes of each frame, in order", ""]
+    for method, mm in manifests.items():
+        lines.append(f"- `{method}`: " + " → ".join(f"`{p['name']}`" for p in mm["passes"]))
+    lines += ["", "## Passes", ""]
+    described = set()
+    for mm in manifests.values():
+        for p in mm["passes"]:
+            if p["name"] in described:
+                continue
+            described.add(p["name"])
+            lines += _pass_section(mm, p, ext)
     lines += [
         "## Running the passes in a browser",
         "",
@@ -679,10 +763,11 @@ def porting_doc(m: dict) -> str:
         ".venv/bin/python tools/export_pass_io.py --out out/webgpu_io --serve",
         "```",
         "",
-        "renders the example frame in Python, exports every pass's inputs and outputs to",
-        "`out/webgpu_io/` and serves the repository on http://127.0.0.1:8000/ — open",
-        "http://127.0.0.1:8000/web/index.html in a browser with WebGPU (Chrome: on Linux start it",
-        "with `--enable-unsafe-webgpu`). The page (`web/harness.js`, plain JavaScript, no build",
+        "renders the example frame of every method in Python, exports every pass's inputs and",
+        "outputs to `out/webgpu_io/<method>/` and serves the repository on http://127.0.0.1:8000/ —",
+        "open http://127.0.0.1:8000/web/index.html?manifest=/io/direct/manifest.json (or another",
+        "method) in a browser with WebGPU (Chrome on Linux: start it with `--enable-unsafe-webgpu`;",
+        "`--chromium` instead of `--serve` runs it headless and prints the report). The page (`web/harness.js`, plain JavaScript, no build",
         "step) fetches the WGSL files as they are, resolves the includes, recreates the recorded",
         "pipelines and bind groups, runs each pass on Python's inputs, then the whole frame from the",
         "scene buffers alone, and shows each output's largest difference from the Python result.",
@@ -786,7 +871,8 @@ def find_chromium() -> str | None:
 
 
 def run_page(io_dir: Path, overrides: dict[str, str] | None = None, mode: str = "passes,frame",
-             timeout: float = 180.0, chromium: str | None = None) -> tuple[dict, dict[str, bytes], str]:
+             timeout: float = 180.0, chromium: str | None = None,
+             manifest: str = "/io/manifest.json") -> tuple[dict, dict[str, bytes], str]:
     """Serve the page, open it in headless Chromium, wait for its report.
 
     Returns (report, posted blobs by key, Chromium's log). Raises RuntimeError when the page
@@ -801,7 +887,7 @@ def run_page(io_dir: Path, overrides: dict[str, str] | None = None, mode: str = 
     if chromium is None:
         raise RuntimeError("Chromium not found (apt-get install chromium, or set $VSGL_CHROMIUM)")
     server, results = make_server(io_dir, 0, overrides)
-    url = (f"http://127.0.0.1:{server.server_port}/web/index.html?manifest=/io/manifest.json"
+    url = (f"http://127.0.0.1:{server.server_port}/web/index.html?manifest={manifest}"
            f"&report=/report&mode={mode}")
     with tempfile.TemporaryDirectory(prefix="vsgl-chromium-") as profile, \
             tempfile.TemporaryFile() as log:
@@ -832,41 +918,53 @@ def run_page(io_dir: Path, overrides: dict[str, str] | None = None, mode: str = 
     return results.report, results.blobs, text
 
 
+def export_all(out: Path, scene: Path = DEFAULT_SCENE, size=DEFAULT_SIZE, rsm_size: int = DEFAULT_RSM,
+               methods=None) -> dict[str, dict]:
+    """Every method's frame, each into out/<method>/."""
+    from vsgl_wgpu.renderer import METHODS
+
+    return {meth: export(out / meth, scene, size, rsm_size, meth) for meth in (methods or METHODS)}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", type=Path, default=ROOT / "out" / "webgpu_io")
     ap.add_argument("--scene", type=Path, default=DEFAULT_SCENE)
     ap.add_argument("--size", default=f"{DEFAULT_SIZE[0]}x{DEFAULT_SIZE[1]}")
     ap.add_argument("--rsm-size", type=int, default=DEFAULT_RSM)
+    ap.add_argument("--method", action="append", help="only these methods (default: all)")
     ap.add_argument("--docs", type=Path, default=ROOT / "docs" / "porting.md",
-                    help="where to write the porting guide (only for the default scene and sizes)")
+                    help="where to write the porting guide (default scene, sizes and all methods only)")
     ap.add_argument("--serve", action="store_true", help="then serve the page on 127.0.0.1")
     ap.add_argument("--port", type=int, default=8000)
     ap.add_argument("--chromium", action="store_true",
-                    help="then run the page once in headless Chromium and print its report")
+                    help="then run the page in headless Chromium and print its report")
     args = ap.parse_args(argv)
     w, h = (int(s) for s in args.size.split("x"))
-    m = export(args.out, args.scene, (w, h), args.rsm_size)
-    print(f"exported {len(m['passes'])} passes ({', '.join(p['name'] for p in m['passes'])}) "
-          f"to {args.out}")
-    for p in m["problems"]:
-        print(f"problem: {p}", file=sys.stderr)
-    if (args.scene.resolve(), (w, h), args.rsm_size) == (DEFAULT_SCENE, DEFAULT_SIZE, DEFAULT_RSM):
+    manifests = export_all(args.out, args.scene, (w, h), args.rsm_size, args.method)
+    for meth, m in manifests.items():
+        print(f"{meth}: exported {len(m['passes'])} passes ({', '.join(p['name'] for p in m['passes'])}) "
+              f"to {args.out / meth}")
+        for p in m["problems"]:
+            print(f"  problem: {p}", file=sys.stderr)
+    default = (args.scene.resolve(), (w, h), args.rsm_size) == (DEFAULT_SCENE, DEFAULT_SIZE, DEFAULT_RSM)
+    if default and not args.method:
         args.docs.parent.mkdir(parents=True, exist_ok=True)
-        args.docs.write_text(porting_doc(m))
+        args.docs.write_text(porting_doc(manifests))
         print(f"wrote {args.docs}")
     if args.chromium:
-        report, blobs, _ = run_page(args.out)
-        print(json.dumps({k: report.get(k) for k in ("adapter", "errors", "summary", "compile")}, indent=1))
-        for p in report.get("passes", []):
-            print(f"{p['name']:<12} {p['ms'] or 0:8.2f} ms  errors={p['errors']}  {p['outputs']}")
-        if report.get("frame"):
-            print("frame:", report["frame"]["errors"], report["frame"]["frames"])
-            for k, o in report["frame"]["outputs"].items():
-                print(f"  {m['textures'][k]['label']:<20} {o}")
+        for meth, m in manifests.items():
+            report, _, _ = run_page(args.out, manifest=f"/io/{meth}/manifest.json")
+            print(f"== {meth}: adapter {report.get('adapter')}, errors {report.get('errors')}")
+            for p in report.get("passes", []):
+                print(f"  {p['name']:<16} {p['ms'] or 0:8.2f} ms  errors={p['errors']}")
+            if report.get("frame"):
+                print("  frame errors:", report["frame"]["errors"])
     if args.serve:
         server, results = make_server(args.out, args.port, quiet=False)
-        print(f"serving: open http://127.0.0.1:{server.server_port}/web/index.html (Ctrl-C stops)")
+        for meth in manifests:
+            print(f"open http://127.0.0.1:{server.server_port}/web/index.html?manifest=/io/{meth}/manifest.json")
+        print("(Ctrl-C stops)")
         try:
             while True:
                 results.done.wait()

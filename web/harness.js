@@ -14,7 +14,7 @@
 // every output is POSTed back (raw texels, tightly packed rows) and then a JSON report.
 
 const params = new URLSearchParams(location.search);
-const MANIFEST_URL = new URL(params.get("manifest") || "/io/manifest.json", location.href);
+const MANIFEST_URL = new URL(params.get("manifest") || "/io/direct/manifest.json", location.href);
 const MODES = (params.get("mode") || "passes,frame").split(",");
 const REPORT = params.get("report");
 const WGSL_BASE = new URL(params.get("wgsl") || "/wgsl/", location.href);
