@@ -3,6 +3,7 @@
     direct: G-buffer → RSM (as shadow map) → direct → composite
     rsm:    ... → RSM gather (low-res, or full-res) [→ interleave blur] [→ interpolation →
             refinement of the pixels that could not be interpolated] → composite
+    vsgl:   ... → RSM mip pyramid → VSGL build (one level) → VSGL shading → composite
 """
 
 from __future__ import annotations
@@ -19,10 +20,14 @@ from .passes.rsm import rsm_pass
 from .passes.rsm_blur import rsm_blur_pass
 from .passes.rsm_gather import rsm_gather_pass, rsm_refine_pass
 from .passes.rsm_interpolate import rsm_interpolate_pass
+from .passes.rsm_mips import RsmMipsPass
+from .passes.vsgl_build import vsgl_build_pass
+from .passes.vsgl_shade import vsgl_shade_pass
 from .resources import INDIRECT, RSM_GATHER_LOW, RSM_GATHER_LOW_RAW, RSM_GATHER_RAW
 from .rsm_settings import RsmSettings
+from .vsgl_settings import VsglSettings
 
-METHODS = ("direct", "rsm")
+METHODS = ("direct", "rsm", "vsgl")
 
 
 @dataclass
@@ -32,6 +37,7 @@ class MethodContext:
     scene: object  # GpuScene
     rsm_size: int
     rsm: RsmSettings
+    vsgl: VsglSettings
 
 
 def _storage(device, label, data) -> wgpu.GPUBuffer:
@@ -57,9 +63,18 @@ def rsm_indirect_passes(ctx: MethodContext) -> list[Pass]:
     return passes
 
 
+def vsgl_indirect_passes(ctx: MethodContext) -> list[Pass]:
+    s = ctx.vsgl
+    params = _storage(ctx.device, "vsgl.params", s.params_bytes(ctx.rsm_size))
+    return [RsmMipsPass(ctx.frame, sg_diffuse=s.lobes == "sg"), vsgl_build_pass(ctx.frame, params, s.count),
+            vsgl_shade_pass(ctx.frame, params)]
+
+
 def build_passes(method: str, ctx: MethodContext) -> list[Pass]:
     passes = [gbuffer_pass(ctx.frame, ctx.scene), rsm_pass(ctx.frame, ctx.scene),
               direct_pass(ctx.frame)]
     if method == "rsm":
         passes += rsm_indirect_passes(ctx)
+    elif method == "vsgl":
+        passes += vsgl_indirect_passes(ctx)
     return passes + [composite_pass(ctx.frame)]

@@ -17,6 +17,7 @@ from .resources import DIRECT, DISPLAY, INDIRECT, TOTAL
 from .rsm_settings import RsmSettings
 from .scene import Scene
 from .settings import setting
+from .vsgl_settings import VsglSettings
 
 
 @dataclass(frozen=True)
@@ -25,6 +26,7 @@ class RenderSettings:
     exposure: float = setting(1.0, "display: PNG = sRGB(clamp(exposure × radiance))", 1e-6, 1e6)
     shadow: ShadowSettings = field(default_factory=ShadowSettings)
     rsm: RsmSettings = field(default_factory=RsmSettings)
+    vsgl: VsglSettings = field(default_factory=VsglSettings)
 
 
 @dataclass
@@ -56,7 +58,7 @@ class Renderer:
         self.frame_index = 0
         self._pack_uniforms()
         ctx = MethodContext(device, self.frame_buffer, self.gpu_scene, settings.rsm_size,
-                            settings.rsm)
+                            settings.rsm, settings.vsgl)
         k = settings.rsm.k
         self.graph = FrameGraph(
             gpu, build_passes(method, ctx),

@@ -33,3 +33,7 @@ RSM_GATHER_LOW_RAW = TextureSpec("rsm_gather.low_raw", "rgba32float", Extent.LOW
 RSM_REFINED = TextureSpec("rsm_gather.refined", "rgba8unorm", S, readback=True)  # debug: 1 = refined
 # [count, dispatch x, y, z, one packed pixel per refined pixel]
 RSM_REFINE_LIST = BufferSpec("rsm_gather.refine_list", stride=4, extent=S, extra=16, indirect=True)
+
+# RSM mip pyramid (shared by RSM and VSGL) and the VSGLs built from one of its levels
+RSM_CLUSTERS = BufferSpec("rsm.clusters", stride=80, extent=R, mips=True)  # struct Cluster
+VSGLS = BufferSpec("vsgl.lights", stride=80, extent=R)  # struct Vsgl, up to one per texel

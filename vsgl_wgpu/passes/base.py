@@ -29,7 +29,7 @@ class ComputePass(Pass):
     """One dispatch over `extent` with 8×8 workgroups, one invocation per texel; or, with
     `indirect`, a dispatch whose workgroup counts a previous pass wrote into that buffer (at
     byte 4; workgroup size then up to the shader). `work_list` resources are bound in group 1;
-    `clear` buffers are zeroed before the pass."""
+    `clear` buffers are zeroed before the pass; `invocations` makes it a 1D dispatch."""
 
     name: str
     shader: str
@@ -42,6 +42,7 @@ class ComputePass(Pass):
     work_list: tuple[BufferSpec, ...] = ()
     indirect: BufferSpec | None = None
     clear: tuple[BufferSpec, ...] = ()
+    invocations: int | None = None  # a 1D dispatch of this many, in workgroups of 64
     kind: PassKind = PassKind.COMPUTE
 
     def __post_init__(self) -> None:
@@ -72,6 +73,8 @@ class ComputePass(Pass):
         self.indirect_buffer = graph.buffer(self.indirect) if self.indirect else None
         w, h = graph.size(self.extent)
         self.groups = ((w + WORKGROUP - 1) // WORKGROUP, (h + WORKGROUP - 1) // WORKGROUP)
+        if self.invocations is not None:
+            self.groups = (-(-self.invocations // 64), 1)
 
     def encode(self, encoder, timestamp_writes) -> None:
         for buf in self.clear_buffers:

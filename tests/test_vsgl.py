@@ -1,0 +1,121 @@
+"""VSGL: its convergence limit (one VPL per VSGL equals the RSM full gather), agreement with
+the reference without indirect visibility on the Cornell box and the glossy scene, the
+foreshortening question settled against the reference, and degenerate clusters."""
+
+import json
+
+import numpy as np
+import pytest
+
+from conftest import SCENES, plane_scene
+from vsgl_wgpu.metrics import energy_ratio, noise_relmse, relmse, silhouette_mask
+from vsgl_wgpu.reference import ReferenceRenderer, ReferenceSettings
+from vsgl_wgpu.renderer import Renderer, RenderSettings
+from vsgl_wgpu.resources import GBUFFER_NORMAL, GBUFFER_POSITION
+from vsgl_wgpu.rsm_settings import RsmSettings
+from vsgl_wgpu.scene import load_scene
+from vsgl_wgpu.vsgl_settings import VsglSettings
+
+RSM = 64
+
+
+def render(gpu, scene, method, size, rsm_size=RSM, **kw):
+    settings = (RenderSettings(rsm_size=rsm_size, vsgl=VsglSettings(**kw)) if method == "vsgl"
+                else RenderSettings(rsm_size=rsm_size, rsm=RsmSettings(**kw)))
+    r = Renderer(gpu, scene, *size, method, settings)
+    r.frame()
+    return r, r.images()
+
+
+def mask_of(r):
+    return silhouette_mask(r.graph.read_texture(GBUFFER_POSITION),
+                           r.graph.read_texture(GBUFFER_NORMAL))
+
+
+@pytest.fixture(scope="module")
+def cornell():
+    return load_scene(SCENES / "cornell_box.json")
+
+
+@pytest.fixture(scope="module")
+def cornell_ref(gpu, cornell):
+    return ReferenceRenderer(gpu, cornell, 48, 48, ReferenceSettings(spp=256, seed=5)).render()
+
+
+def test_one_vpl_per_vsgl_equals_rsm_full_gather(gpu, cornell):
+    """Finest level, diffuse reflectors: the clamped-cosine emission is exact and a texel-sized
+    Gaussian is, seen from anywhere but its own texel, a point: measured relMSE 2.4e-7."""
+    size = (40, 40)
+    _, full = render(gpu, cornell, "rsm", size, gather="full", vpl_clamp=0.0)
+    r, img = render(gpu, cornell, "vsgl", size, count=RSM * RSM)
+    m = mask_of(r)
+    assert relmse(img.indirect, full.indirect, m) < 1e-5
+    assert np.allclose(energy_ratio(img.indirect, full.indirect, m), 1, atol=1e-3)
+
+
+@pytest.mark.parametrize("count,bias,energy", [(1024, 4e-3, 0.02), (256, 3e-2, 0.05)])
+def test_cornell_agrees_with_reference_without_visibility(gpu, cornell, cornell_ref, count,
+                                                          bias, energy):
+    """Measured at 64², RSM 128², 1024 spp: relMSE 3.3e-3 at 1024 VSGLs, 1.9e-2 at 256 (noise
+    4.8e-4), energy −0.9 % and −2.5 %. Bounds: the reference's noise plus that bias."""
+    r, img = render(gpu, cornell, "vsgl", (48, 48), rsm_size=128, count=count)
+    m = mask_of(r)
+    ref, var = cornell_ref.indirect_novis, cornell_ref.variance["indirect_novis"]
+    err, noise = relmse(img.indirect, ref, m), noise_relmse(var, ref, m)
+    assert err < noise + bias, (err, noise)
+    assert np.all(np.abs(energy_ratio(img.indirect, ref, m) - 1) < energy)
+
+
+def test_face_on_gaussian_matches_reference_and_cos_factor_does_not(gpu, cornell, cornell_ref):
+    """The seed document's 1/|ω·n| against the author's face-on Gaussian: the reference
+    settles it (measured energy ×0.98 face-on, ×1.8 with the factor; ×3.3-4.4 with SG lobes)."""
+    ref = cornell_ref.indirect_novis
+    ratios = {}
+    for fs in ("none", "cos"):
+        r, img = render(gpu, cornell, "vsgl", (48, 48), count=256, foreshortening=fs)
+        ratios[fs] = energy_ratio(img.indirect, ref, mask_of(r)).mean()
+    assert abs(ratios["none"] - 1) < 0.05 and ratios["cos"] > 1.5, ratios
+
+
+def test_glossy_scene_agrees_with_reference_within_the_sg_error(gpu):
+    """Glossy floor (α = 0.15) as receiver and reflector. Measured at 96×72, 1024 spp: the RSM
+    full gather agrees with the reference to 0.3 %; VSGL (1024) is +18 % in energy, relMSE
+    8e-3: the SG approximations of GGX overestimate broad lobes (tests/test_sg.py measures the
+    receiver side: +10-40 %)."""
+    scene = load_scene(SCENES / "glossy.json")
+    size = (64, 48)
+    ref = ReferenceRenderer(gpu, scene, *size, ReferenceSettings(spp=192, seed=1)).render()
+    r, img = render(gpu, scene, "vsgl", size, rsm_size=128, count=1024)
+    m = mask_of(r)
+    b, var = ref.indirect_novis, ref.variance["indirect_novis"]
+    ratio = energy_ratio(img.indirect, b, m)
+    assert np.all((ratio > 1.0) & (ratio < 1.3)), ratio
+    assert relmse(img.indirect, b, m) < noise_relmse(var, b, m) + 1.5e-2
+
+
+@pytest.mark.parametrize("case", ["coplanar", "single_vpl", "zero_flux", "grazing", "glossy"])
+def test_degenerate_clusters_are_finite_and_non_negative(gpu, write_scene, case):
+    light = {"type": "spot", "position": [0.0, 1.0, 0.0], "target": [0.0, 0.0, 0.0],
+             "intensity": [1.0, 1.0, 1.0], "cutoff_deg": 40, "beam_width_deg": 25}
+    wall = {"name": "wall", "quad": {"corners": [[-2, 0, -1], [2, 0, -1], [2, 2, -1], [-2, 2, -1]]},
+            "albedo": [0.5, 0.5, 0.5], "roughness": None}
+    extra, count, kw = [wall], 16, {}
+    if case == "coplanar":
+        extra = []  # every VPL on the one plane: the clusters have no spread along n
+    elif case == "single_vpl":
+        count = RSM * RSM
+    elif case == "zero_flux":
+        light["intensity"] = [0.0, 0.0, 0.0]
+    elif case == "grazing":
+        light.update(position=[-3.0, 0.02, 0.0], target=[0.0, 0.0, 0.0])
+    elif case == "glossy":
+        kw = {"roughness": 0.05, "diffuse_weight": 0.0}
+    doc = plane_scene(light=light, extra_meshes=extra, **kw)
+    scene = load_scene(write_scene(doc))
+    for lobes in ("cosine", "sg"):
+        _, img = render(gpu, scene, "vsgl", (32, 32), count=count, lobes=lobes)
+        assert np.all(np.isfinite(img.indirect)) and img.indirect.min() >= 0, (case, lobes)
+        if case == "zero_flux":
+            assert img.indirect.max() == 0
+        if case in ("single_vpl", "glossy"):
+            assert img.indirect.max() > 0

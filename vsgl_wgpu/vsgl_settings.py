@@ -1,0 +1,40 @@
+"""Settings of virtual spherical Gaussian lights (Tokuyoshi 2015) and their GPU form."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import UserError
+from .settings import setting
+from .shaders import struct_layout
+
+PARAMS_LAYOUT = struct_layout("common/vsgl.wgsl", "VsglParams")
+
+
+@dataclass(frozen=True)
+class VsglSettings:
+    count: int = setting(256, "VSGL: number of lights, (R/2^level)²: a power of 4 from 1 up to "
+                         "R² (one per RSM texel, the convergence limit)", 1, 1 << 26)
+    foreshortening: str = setting(
+        "none", "VSGL: 'none' takes each Gaussian face-on (the author's code); 'cos' divides the "
+        "emitted radiance by |ω·n| (the seed document's formula)", choices=("none", "cos"))
+    lobes: str = setting(
+        "cosine", "VSGL: diffuse VPLs emit as a clamped cosine about the cluster's mean normal "
+        "('cosine', exact for coplanar VPLs) or as an SG lobe of sharpness 2.29 ('sg', the "
+        "paper); glossy VPLs always as SG lobes", choices=("cosine", "sg"))
+
+    def level(self, rsm_size: int) -> int:
+        side = math.isqrt(self.count)
+        if side * side != self.count or side & (side - 1) or side > rsm_size:
+            raise UserError(f"--vsgl-count must be a power of 4 up to the RSM's {rsm_size}² "
+                            f"texels, got {self.count}")
+        return int(math.log2(rsm_size // side))
+
+    def params_bytes(self, rsm_size: int) -> np.ndarray:
+        return PARAMS_LAYOUT.pack({
+            "count": self.count, "level": self.level(rsm_size),
+            "foreshortening": int(self.foreshortening == "cos"), "lobes": int(self.lobes == "sg"),
+        })

@@ -1,0 +1,30 @@
+// A cluster of RSM texels (VPLs): the flux-weighted sums of the RSM mip pyramid. Every level
+// holds the same sums, so a parent is the plain sum of its four children, and both methods read
+// what they need: RSM its flux-weighted position and normal, VSGL (Tokuyoshi 2015) the moments.
+//
+// A VPL's flux splits by its material's diffuse weight d into a diffuse part (emitting
+// Φ_d/π·max(0, n·ω)) and a glossy part (an SG lobe); see `lobes` in rsm_mips.wgsl for the option
+// that puts the diffuse part into the SG lobe too, as the paper does.
+struct Cluster {
+  sum_wy: vec3<f32>,     // S_y = Σ w y            (w = Φ.r + Φ.g + Φ.b; y relative to the light)
+  sum_w: f32,            // S_w = Σ w
+  sum_wra: vec3<f32>,    // S_a = Σ w_g r a        (the SG lobes: axis a, mean cosine r)
+  sum_wyy: f32,          // S_yy = Σ w (|y|² + the texel's own spread)
+  flux_diffuse: vec3<f32>,  // Σ Φ_d  [W, RGB]
+  sum_wg: f32,           // Σ w_g: the SG lobes' weight
+  sum_wn: vec3<f32>,     // Σ w_d n                (w_d = the diffuse part's luminance weight)
+  sum_wd: f32,           // Σ w_d
+  flux_glossy: vec3<f32>,   // Σ Φ_g  [W, RGB]
+  _pad: f32,
+}
+
+// Level l of the pyramid over an R×R map starts at this cluster index.
+fn level_offset(rsm_size: u32, level: u32) -> u32 {
+  var offset = 0u;
+  var n = rsm_size;
+  for (var l = 0u; l < level; l++) {
+    offset += n * n;
+    n = max(n / 2u, 1u);
+  }
+  return offset;
+}

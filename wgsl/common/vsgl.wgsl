@@ -1,0 +1,22 @@
+// A virtual spherical Gaussian light (Tokuyoshi 2015): a cluster of VPLs as a spatial Gaussian
+// around its flux-weighted mean, emitting through one SG lobe. Needs sg.wgsl.
+struct Vsgl {
+  mean: vec3<f32>,       // μ = S_y / S_w (world space)
+  variance: f32,         // σ² = (S_yy / S_w − |μ|²) / 2: per axis of the (planar) cluster
+  axis: vec3<f32>,       // ξ = S_a / |S_a|: the SG lobe
+  sharpness: f32,        // λ from r̄ = |S_a| / Σ w_g
+  glossy: vec3<f32>,     // S_Φg / ∫G(λ) / (2πσ²): the SG lobe's radiance scale, RGB
+  _pad0: f32,
+  normal: vec3<f32>,     // Σ w_d n / Σ w_d, NOT normalised: Σ Φ_i/π max(0, n_i·ω) =
+                         // S_Φd/π (n̄·ω) wherever every VPL faces ω (shrinks as normals spread)
+  _pad1: f32,
+  diffuse: vec3<f32>,    // S_Φd / π / (2πσ²): the clamped cosine's radiance scale, RGB
+  _pad2: f32,
+}
+
+struct VsglParams {
+  count: u32,           // VSGLs to shade
+  level: u32,           // the RSM mip level they were built from
+  foreshortening: u32,  // 1: divide by |ω·n| (the seed document's formula); 0: face-on (code)
+  lobes: u32,           // 1: diffuse VPLs as SG lobes too (the paper); 0: as clamped cosines
+}

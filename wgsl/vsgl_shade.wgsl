@@ -1,0 +1,83 @@
+// VSGL shading (Tokuyoshi 2015): indirect light at each pixel from every VSGL, analytically.
+//
+// Seen from x, a VSGL is a spatial Gaussian at distance d: the incident radiance is an SG toward
+// its centre ω_c with sharpness d²/σ², scaled by the emission evaluated toward x (REFERENCE.md,
+// the author's code), here a clamped cosine for the diffuse part and an SG lobe for the rest:
+//   L_i(ω) = [S_Φd/π max(0, −n̄·ω_c) + S_Φg G(−ω_c; ξ, λ)/∫G] / (2πσ²) · G(ω; ω_c, d²/σ²)
+// (face-on; `foreshortening` = 1 divides by |ω_c·n|, the seed document's variant).
+// Diffuse receivers integrate it against the clamped cosine (Hill's fit); glossy receivers
+// against the GGX NDF as an SG warped to the reflection direction (sharpness 2/α², amplitude
+// 1/(πα²); warp λ/(4 n·v)), with Smith G1 at the product's axis and F = 1.
+#include "common/frame.wgsl"
+#include "common/brdf.wgsl"
+#include "common/gbuffer_read.wgsl"
+#include "common/sg.wgsl"
+#include "common/vsgl.wgsl"
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(1) var<storage, read> params: VsglParams;
+@group(0) @binding(2) var gbuffer_position: texture_2d<f32>;
+@group(0) @binding(3) var gbuffer_normal: texture_2d<f32>;
+@group(0) @binding(4) var gbuffer_material: texture_2d<f32>;
+@group(0) @binding(5) var<storage, read> vsgls: array<Vsgl>;
+@group(0) @binding(6) var indirect_out: texture_storage_2d<rgba32float, write>;
+
+const TILE: u32 = 64u;
+var<workgroup> tile: array<Vsgl, 64>;
+
+// Indirect radiance at surface s toward v from one VSGL.
+fn vsgl_radiance(l: Vsgl, s: Surface, v: vec3<f32>, ndf: SG, n_dot_v: f32) -> vec3<f32> {
+  let to = l.mean - s.position;
+  let d2 = dot(to, to);
+  let wc = to * inverseSqrt(d2);
+  let emit_d = wc + l.axis;  // G(−ω_c; ξ, λ) = exp(−½λ|ω_c + ξ|²)
+  var scale = l.diffuse * max(-dot(wc, l.normal), 0.0)
+            + l.glossy * exp(-0.5 * l.sharpness * dot(emit_d, emit_d));
+  if (params.foreshortening != 0u) {
+    scale /= max(abs(dot(wc, select(l.axis, normalize(l.normal), dot(l.normal, l.normal) > 0.0))),
+                 0.05);
+  }
+  let spatial = SG(wc, min(d2 / l.variance, SG_MAX_SHARPNESS), 1.0);
+  var f = s.material.diffuse_weight / PI * sg_clamped_cosine(spatial, s.normal);
+  if (s.material.diffuse_weight < 1.0) {
+    let prod = sg_product(spatial, ndf);
+    let n_dot_l = dot(s.normal, prod.axis);
+    if (n_dot_l > 0.0) {
+      let a2 = s.material.alpha * s.material.alpha;
+      f += (1.0 - s.material.diffuse_weight) * sg_integral(prod)
+         * ggx_g1(n_dot_l, a2) * ggx_g1(n_dot_v, a2) / (4.0 * n_dot_v);
+    }
+  }
+  return s.material.albedo * scale * f;
+}
+
+@compute @workgroup_size(8, 8)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>,
+        @builtin(local_invocation_index) lid: u32) {
+  let size = textureDimensions(indirect_out);
+  let inside = all(gid.xy < size);
+  let px = vec2<i32>(min(gid.xy, size - vec2<u32>(1u)));
+  let s = read_surface(gbuffer_position, gbuffer_normal, gbuffer_material, px);
+  let v = normalize(frame.eye.xyz - s.position);
+  let n_dot_v = max(dot(s.normal, v), 1e-4);
+  let a2 = max(s.material.alpha * s.material.alpha, 1e-6);
+  let ndf = SG(reflect(-v, s.normal), min((2.0 / a2) / (4.0 * n_dot_v), SG_MAX_SHARPNESS),
+               1.0 / (PI * a2));
+  var radiance = vec3<f32>(0.0);
+  // the VSGLs pass through workgroup memory in tiles of 64: one load per invocation per tile
+  for (var base = 0u; base < params.count; base += TILE) {
+    let i = base + lid;
+    tile[lid] = vsgls[min(i, params.count - 1u)];
+    workgroupBarrier();
+    let n = min(TILE, params.count - base);
+    if (s.covered) {
+      for (var j = 0u; j < n; j++) {
+        radiance += vsgl_radiance(tile[j], s, v, ndf, n_dot_v);
+      }
+    }
+    workgroupBarrier();
+  }
+  if (inside) {
+    textureStore(indirect_out, px, vec4<f32>(radiance, 1.0));
+  }
+}
