@@ -14,8 +14,10 @@ Tolerances (per output texture, per channel; measured margins are printed with -
   1e-5 relative covers f32 arithmetic differences; the absolute term is WGSL's accuracy for
   transcendentals: acos (spot falloff) is inherited from atan2, 4096 ULP in f32, i.e. up to
   2.4e-4 rad near the 50° cutoff, which moves the linear falloff by 2.4e-4 / (γ − β = 15°) ≈ 1e-3
-  of the unattenuated radiance. Measured: Δθ ≈ 5e-5 rad (≈ 900 ULP, SwiftShader vs lavapipe) in
-  the falloff ring, Δ ≤ 2.3e-4 W m⁻² sr⁻¹ there; composite (add, mul, pow) matched bit for bit.
+  of the unattenuated radiance. Measured: with the spot's θ from acos, Δθ ≈ 5e-5 rad in the
+  falloff ring (Δ ≤ 2.3e-4 W m⁻² sr⁻¹, 0.11 of the tolerance; lavapipe's acos was the biased
+  one); with θ from atan2 (spot.wgsl since ec7e54b) Δ ≤ 1.2e-5. composite (add, mul, pow),
+  rsm_mips, vsgl_build and vsgl_shade match to ≤ 5e-7.
   At most 0.5 % of the texels may be beyond that: the RSM gather's sample positions are
   floor(centre + r·(sin, cos)) and WGSL's sin/cos are only accurate to 2⁻¹¹ absolute, so a few
   pixels pick a neighbouring RSM texel (another VPL); measured 4 of 4096 in rsm_refine.

@@ -764,7 +764,7 @@ def porting_doc(manifests: dict[str, dict]) -> str:
         "```",
         "",
         "renders the example frame of every method in Python, exports every pass's inputs and",
-        "outputs to `out/webgpu_io/<method>/` and serves the repository on http://127.0.0.1:8000/ —",
+        "outputs to `out/webgpu_io/<method>/` and serves `web/`, `wgsl/` and the export on http://127.0.0.1:8000/ —",
         "open http://127.0.0.1:8000/web/index.html?manifest=/io/direct/manifest.json (or another",
         "method) in a browser with WebGPU (Chrome on Linux: start it with `--enable-unsafe-webgpu`;",
         "`--chromium` instead of `--serve` runs it headless and prints the report). The page (`web/harness.js`, plain JavaScript, no build",
@@ -792,7 +792,7 @@ class Results:
 
 def make_server(io_dir: Path, port: int = 0, overrides: dict[str, str] | None = None,
                 results: Results | None = None, quiet: bool = True):
-    """A loopback HTTP server: the repository at /, `io_dir` at /io/, `overrides` (path ->
+    """A loopback HTTP server: the repository's web/ and wgsl/, `io_dir` at /io/, `overrides` (path ->
     text) served instead of files (the test's broken shaders), POST /report/... into results."""
     overrides = overrides or {}
     results = results if results is not None else Results()
@@ -818,8 +818,10 @@ def make_server(io_dir: Path, port: int = 0, overrides: dict[str, str] | None = 
                 return self._send(200, overrides[path].encode(), "text/plain; charset=utf-8")
             if path.startswith("/io/"):
                 base, rel = io_root, path[4:]
-            else:
+            elif path.startswith(("/web/", "/wgsl/")):  # the page and the shaders, nothing else
                 base, rel = root, path.lstrip("/")
+            else:
+                return self._send(404, b"not found", "text/plain")
             target = (base / rel).resolve()
             if not target.is_relative_to(base) or not target.is_file():
                 return self._send(404, b"not found", "text/plain")
