@@ -39,11 +39,25 @@ def test_render_writes_float_images_and_png(tmp_path):
     assert png.shape == (48, 64, 3) and png.dtype == np.uint8
 
 
+def test_reference_writes_all_four_images_with_progress(tmp_path):
+    out = tmp_path / "ref"
+    p = run("render", SCENES / "cornell_box.json", "--method", "reference", "--spp", "8",
+            "--size", "32x24", "--out", out)
+    assert p.returncode == 0, p.stderr
+    assert "8/8 spp" in p.stderr and "est. error" in p.stderr  # the progress lines
+    imgs = {n: np.load(out / f"{n}.npy") for n in ("direct", "indirect", "indirect_novis", "total")}
+    assert all(a.shape == (24, 32, 3) for a in imgs.values())
+    assert np.allclose(imgs["total"], imgs["direct"] + imgs["indirect"], rtol=1e-5, atol=1e-7)
+    assert imgs["indirect_novis"].mean() >= imgs["indirect"].mean() > 0
+    assert all((out / f"{n}.png").exists() for n in imgs)
+
+
 def test_help_documents_every_option():
     p = run("render", "--help")
     assert p.returncode == 0
     for flag in ("--method", "--out", "--size", "--timings", "--adapter", "--rsm-size",
-                 "--exposure", "--shadow-normal-offset", "--shadow-depth-bias"):
+                 "--exposure", "--shadow-normal-offset", "--shadow-depth-bias", "--rsm-samples",
+                 "--rsm-low-factor", "--vsgl-count", "--spp", "--time-limit", "--target-error"):
         assert flag in p.stdout
 
 

@@ -14,9 +14,17 @@ if ! have_icd; then
   echo "setup: no Vulkan driver found; installing lavapipe (mesa-vulkan-drivers)" >&2
   apt_install mesa-vulkan-drivers
 fi
-# Mitsuba's llvm variant (cross-checks) needs libLLVM >= 17; Debian 12's default 15 aborts it.
-if command -v dpkg >/dev/null && ! dpkg -s libllvm19 >/dev/null 2>&1; then
-  apt_install libllvm19 || echo "setup: libllvm19 not installed; Mitsuba falls back to scalar_rgb" >&2
+# Test and tool dependencies from Debian: libLLVM >= 17 for Mitsuba's llvm variant (Debian 12's
+# default 15 aborts it), Xvfb/xdotool/xwd for the window test, Chromium for the WebGPU port test.
+if command -v dpkg >/dev/null; then
+  missing=()
+  for pkg in libllvm19 xvfb xdotool x11-apps chromium; do
+    dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")
+  done
+  if [ ${#missing[@]} -gt 0 ]; then
+    echo "setup: installing ${missing[*]}" >&2
+    apt_install "${missing[@]}" || echo "setup: could not install ${missing[*]}; those tests skip" >&2
+  fi
 fi
 if [ ! -x .venv/bin/python ]; then
   python3 -m venv .venv

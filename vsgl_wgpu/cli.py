@@ -46,8 +46,9 @@ def build_parser() -> argparse.ArgumentParser:
         ".npy and .exr (float32 H×W×3 linear radiance, row 0 at the top) and DIR/total.png.",
     )
     r.add_argument("scene", type=Path, help="scene JSON file")
-    r.add_argument("--method", default="direct", choices=METHODS,
-                   help="lighting method (default direct: no indirect light)")
+    r.add_argument("--method", default="direct", choices=METHODS + ("reference",),
+                   help="lighting method (default direct: no indirect light); 'reference' is the "
+                   "progressive one-bounce ground truth, which also writes indirect_novis")
     r.add_argument("--out", type=Path, required=True, help="output directory (created)")
     r.add_argument("--size", type=_size, default=None,
                    help="image size WxH (default: the scene's render size, else 256x256)")
@@ -58,6 +59,15 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--adapter-limits", action="store_true",
                    help="request the adapter's maximum limits instead of the WebGPU defaults")
     settings_mod.add_arguments(r, RenderSettings)
+    ref = r.add_argument_group("reference (--method reference): stops at the first limit reached")
+    ref.add_argument("--spp", type=int, default=None,
+                     help="samples per pixel (default 256 unless --time-limit/--target-error)")
+    ref.add_argument("--time-limit", type=float, default=None, metavar="S",
+                     help="stop after S seconds")
+    ref.add_argument("--target-error", type=float, default=None, metavar="E",
+                     help="stop when the indirect image's estimated relative error is below E "
+                     "(sqrt of its expected relMSE)")
+    ref.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     add_demo_parser(sub)
     return parser
 
@@ -81,6 +91,8 @@ def cmd_render(args: argparse.Namespace) -> int:
         adapter=args.adapter or env.adapter,
         limits="adapter" if args.adapter_limits else env.limits,
     ))
+    if args.method == "reference":
+        return render_reference(args, gpu, scene, width, height)
     settings = settings_mod.from_arguments(args, RenderSettings)
     renderer = Renderer(gpu, scene, width, height, args.method, settings)
     renderer.frame()
@@ -89,6 +101,7 @@ def cmd_render(args: argparse.Namespace) -> int:
         args.out,
         {"direct": images.direct, "indirect": images.indirect, "total": images.total},
         images.display,
+        exposure=settings.exposure,
     )
     print(f"{args.method} {width}x{height} on {gpu.description}: wrote "
           + ", ".join(p.name for p in written) + f" to {args.out}")
@@ -104,6 +117,47 @@ def cmd_render(args: argparse.Namespace) -> int:
         print(f"  {'host frame':<12} {np.median([f.host_ms for f in frames]):8.3f} ms")
         print(f"  {'python':<12} {np.median([f.encode_ms for f in frames]):8.3f} ms (uniforms + encode)")
         print(f"  {'submit':<12} {np.median([f.submit_ms for f in frames]):8.3f} ms")
+    return 0
+
+
+def render_reference(args, gpu, scene, width: int, height: int) -> int:
+    import time
+
+    from .images import save_radiance
+    from .reference import ReferenceRenderer, ReferenceSettings
+
+    spp = args.spp
+    if spp is None and args.time_limit is None and args.target_error is None:
+        spp = 256
+    for name, value in (("--spp", spp), ("--time-limit", args.time_limit),
+                        ("--target-error", args.target_error)):
+        if value is not None and value <= 0:
+            raise UserError(f"{name} must be > 0, got {value}")
+    settings = ReferenceSettings(spp=spp, time_limit_s=args.time_limit,
+                                 target_rel_error=args.target_error, seed=args.seed)
+    ref = ReferenceRenderer(gpu, scene, width, height, settings)
+    start = time.perf_counter()
+    tty = sys.stderr.isatty()
+
+    def progress(passes: int, done: int, err: float) -> None:
+        goal = f"/{spp}" if spp else ""
+        bar = ""
+        if spp:
+            filled = int(30 * done / spp)
+            bar = "[" + "#" * filled + "." * (30 - filled) + "] "
+        line = (f"reference {bar}{done}{goal} spp, {passes} passes, est. error "
+                f"{err:.4f}, {time.perf_counter() - start:.1f} s")
+        print(("\r" if tty else "") + line, end="" if tty else "\n", file=sys.stderr, flush=True)
+
+    result = ref.render(progress=progress)
+    if tty:
+        print(file=sys.stderr)
+    images = {"direct": result.direct, "indirect": result.indirect,
+              "indirect_novis": result.indirect_novis, "total": result.total}
+    written = save_radiance(args.out, images, None, exposure=args.exposure or 1.0)
+    print(f"reference {width}x{height}, {result.spp} spp in {result.seconds:.1f} s "
+          f"({result.rays_per_second / 1e6:.2f} Mrays/s, est. error {result.rel_error:.4f}) on "
+          f"{gpu.description}: wrote " + ", ".join(p.name for p in written) + f" to {args.out}")
     return 0
 
 

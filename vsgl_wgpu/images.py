@@ -48,7 +48,8 @@ def tonemap(rgb: np.ndarray, exposure: float = 1.0) -> np.ndarray:
 
 def save_radiance(out_dir: Path, images: dict[str, np.ndarray], display: np.ndarray | None,
                   exposure: float = 1.0) -> list[Path]:
-    """Write NAME.npy and NAME.exr for each float image, and total.png; return the paths."""
+    """Write NAME.npy, NAME.exr and NAME.png for each float image (total.png from `display`
+    when given: the GPU's own tone map); return the paths."""
     out_dir.mkdir(parents=True, exist_ok=True)
     written = []
     exr = have_exr()
@@ -59,7 +60,10 @@ def save_radiance(out_dir: Path, images: dict[str, np.ndarray], display: np.ndar
         if exr:
             write_exr(out_dir / f"{name}.exr", img)
             written.append(out_dir / f"{name}.exr")
-    png = out_dir / "total.png"
-    write_png(png, display if display is not None else tonemap(images["total"], exposure))
-    written.append(png)
+        png = out_dir / f"{name}.png"
+        if name == "total" and display is not None:
+            write_png(png, display)
+        else:
+            write_png(png, tonemap(img, exposure))
+        written.append(png)
     return written

@@ -27,9 +27,9 @@ TOTAL = TextureSpec("radiance.total", "rgba32float", S, readback=True)
 DISPLAY = TextureSpec("display.srgb", "rgba8unorm", S, readback=True)
 
 # RSM gather (indirect light) and its screen-space interpolation
-RSM_GATHER_RAW = TextureSpec("rsm_gather.raw", "rgba32float", S)  # before the interleave blur
+RSM_GATHER_RAW = TextureSpec("rsm_gather.raw", "rgba32float", S, readback=True)  # before the interleave blur
 RSM_GATHER_LOW = TextureSpec("rsm_gather.low", "rgba32float", Extent.LOW, readback=True)
-RSM_GATHER_LOW_RAW = TextureSpec("rsm_gather.low_raw", "rgba32float", Extent.LOW)
+RSM_GATHER_LOW_RAW = TextureSpec("rsm_gather.low_raw", "rgba32float", Extent.LOW, readback=True)
 RSM_REFINED = TextureSpec("rsm_gather.refined", "rgba8unorm", S, readback=True)  # debug: 1 = refined
 # [count, dispatch x, y, z, one packed pixel per refined pixel]
 RSM_REFINE_LIST = BufferSpec("rsm_gather.refine_list", stride=4, extent=S, extra=16, indirect=True)
