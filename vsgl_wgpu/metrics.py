@@ -54,3 +54,22 @@ def silhouette_mask(position: np.ndarray, normal: np.ndarray, rel: float = 0.02)
             same = cq & (np.sum(n * nq, -1) > 0.99) & (np.abs(np.sum(n * (q - p), -1)) < scale)
             ok &= same
     return ok
+
+
+def flip_map(test: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    """Per-pixel NVIDIA ꟻLIP error (H, W) in [0, 1], HDR mode (`flip-evaluator` on PyPI), of
+    linear radiance images; negative values are clipped to 0 (FLIP's HDR input domain)."""
+    import flip_evaluator as flip
+
+    r = np.ascontiguousarray(np.clip(np.asarray(ref, np.float32), 0, None))
+    t = np.ascontiguousarray(np.clip(np.asarray(test, np.float32), 0, None))
+    if not np.any(r > 0) and not np.any(t > 0):
+        return np.zeros(r.shape[:2], np.float32)
+    err, _, _ = flip.evaluate(r, t, "HDR", applyMagma=False)
+    return np.asarray(err, np.float32).reshape(r.shape[:2])
+
+
+def mean_flip(test: np.ndarray, ref: np.ndarray, mask: np.ndarray | None = None) -> float:
+    """Mean HDR-ꟻLIP over the (unmasked) pixels: CONVENTIONS.md's fourth metric."""
+    e = flip_map(test, ref)
+    return float(e[mask].mean() if mask is not None else e.mean())
