@@ -156,3 +156,34 @@ def choose(scene, scene_path, adapter: str, width: int, height: int, *, budget_m
     msg = (f"budget: chose {r['label']} ({t:.3g} ms, {metric} relMSE {e:.3g}): {why}; "
            f"from {src}")
     return Choice(r["method"], dict(r["config"]), settings, msg, True)
+
+
+# ----------------------------------------------------------------------------- command line
+
+
+def add_budget_arguments(parser) -> None:
+    """`render --budget-ms T` / `--budget-error E` (the reference owns `--target-error`)."""
+    g = parser.add_argument_group(
+        "budget: choose the method and setting from the measured fronts (docs/sweep/*.json, "
+        "tools/sweep.py) for this scene and adapter; overrides --method and its settings")
+    g.add_argument("--budget-ms", type=float, default=None, metavar="T",
+                   help="the most accurate measured configuration within T ms per frame")
+    g.add_argument("--budget-error", type=float, default=None, metavar="E",
+                   help="the cheapest measured configuration with noise-corrected relMSE ≤ E "
+                   "(with --budget-ms: the cheapest meeting both)")
+    g.add_argument("--budget-metric", choices=METRICS, default="indirect",
+                   help="the image whose relMSE --budget-error and the choice refer to (default indirect)")
+
+
+def apply_cli(args, scene, gpu, width: int, height: int, settings):
+    """(method, settings) for the render command; prints what was chosen and why."""
+    if args.budget_ms is None and args.budget_error is None:
+        return args.method, settings
+    import os
+
+    c = choose(scene, args.scene, gpu.description, width, height, budget_ms=args.budget_ms,
+               target_error=args.budget_error, metric=args.budget_metric, base=settings,
+               fallback_method=args.method,
+               sweep_dir=Path(os.environ.get("VSGL_SWEEP_DIR", SWEEP_DIR)))
+    print(c.message)
+    return (c.method, c.settings) if c.measured else (args.method, settings)

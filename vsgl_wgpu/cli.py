@@ -59,6 +59,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--adapter-limits", action="store_true",
                    help="request the adapter's maximum limits instead of the WebGPU defaults")
     settings_mod.add_arguments(r, RenderSettings)
+    from .budget import add_budget_arguments
+    add_budget_arguments(r)
     ref = r.add_argument_group("reference (--method reference): stops at the first limit reached")
     ref.add_argument("--spp", type=int, default=None,
                      help="samples per pixel (default 256 unless --time-limit/--target-error)")
@@ -94,6 +96,8 @@ def cmd_render(args: argparse.Namespace) -> int:
     if args.method == "reference":
         return render_reference(args, gpu, scene, width, height)
     settings = settings_mod.from_arguments(args, RenderSettings)
+    from .budget import apply_cli
+    args.method, settings = apply_cli(args, scene, gpu, width, height, settings)
     renderer = Renderer(gpu, scene, width, height, args.method, settings)
     renderer.frame()
     images = renderer.images()
