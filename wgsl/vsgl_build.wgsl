@@ -24,6 +24,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     v.mean = mu + frame.light_pos.xyz;
     // σ² ≥ |μ|²·2⁻⁴¹ (the author's clamp): numerically never a delta
     v.variance = max(0.5 * (c.sum_wyy / c.sum_w - d2_light), d2_light * 4.5e-13);
+    v.inv_variance = 1.0 / v.variance;
     let spatial = 1.0 / (2.0 * PI * v.variance);
     let len_a = length(c.sum_wra);
     v.axis = select(vec3<f32>(0.0, 1.0, 0.0), c.sum_wra / len_a, len_a > 0.0);

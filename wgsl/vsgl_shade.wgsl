@@ -30,14 +30,18 @@ fn vsgl_radiance(l: Vsgl, s: Surface, v: vec3<f32>, ndf: SG, n_dot_v: f32) -> ve
   let to = l.mean - s.position;
   let d2 = dot(to, to);
   let wc = to * inverseSqrt(d2);
-  let emit_d = wc + l.axis;  // G(−ω_c; ξ, λ) = exp(−½λ|ω_c + ξ|²)
-  var scale = l.diffuse * max(-dot(wc, l.normal), 0.0)
-            + l.glossy * exp(-0.5 * l.sharpness * dot(emit_d, emit_d));
+  var scale = l.diffuse * max(-dot(wc, l.normal), 0.0);
+  // every lane reads the same VSGL: a branch on it is uniform, and skips the lobe's exp for
+  // clusters without glossy flux
+  if (any(l.glossy != vec3<f32>(0.0))) {
+    let emit_d = wc + l.axis;  // G(−ω_c; ξ, λ) = exp(−½λ|ω_c + ξ|²)
+    scale += l.glossy * exp(-0.5 * l.sharpness * dot(emit_d, emit_d));
+  }
   if (params.foreshortening != 0u) {
     scale /= max(abs(dot(wc, select(l.axis, normalize(l.normal), dot(l.normal, l.normal) > 0.0))),
                  0.05);
   }
-  let spatial = SG(wc, min(d2 / l.variance, SG_MAX_SHARPNESS), 1.0);
+  let spatial = SG(wc, min(d2 * l.inv_variance, SG_MAX_SHARPNESS), 1.0);
   var f = s.material.diffuse_weight / PI * sg_clamped_cosine(spatial, s.normal);
   if (s.material.diffuse_weight < 1.0) {
     let prod = sg_product(spatial, ndf);

@@ -78,7 +78,8 @@ fn sg_clamped_cosine(g: SG, n: vec3<f32>) -> f32 {
   if (abs(x0) <= x1 && x > 0.0) {
     y = s * s / x;
   }
-  return max(scale * y + bias, 0.0) * sg_integral(g);
+  // the exact integral 2π(1 − e^{−2λ})/λ, reusing e^{−2λ}
+  return max(scale * y + bias, 0.0) * g.amplitude * 2.0 * PI * (1.0 - em2l) * rl;
 }
 
 // Mean cosine of the vMF with sharpness λ: A(λ) = coth λ − 1/λ (series λ/3 near 0).

@@ -6,7 +6,7 @@ struct Vsgl {
   axis: vec3<f32>,       // ξ = S_a / |S_a|: the SG lobe
   sharpness: f32,        // λ from r̄ = |S_a| / Σ w_g
   glossy: vec3<f32>,     // S_Φg / ∫G(λ) / (2πσ²): the SG lobe's radiance scale, RGB
-  _pad0: f32,
+  inv_variance: f32,     // 1/σ²
   normal: vec3<f32>,     // Σ w_d n / Σ w_d, NOT normalised: Σ Φ_i/π max(0, n_i·ω) =
                          // S_Φd/π (n̄·ω) wherever every VPL faces ω (shrinks as normals spread)
   _pad1: f32,

@@ -1,0 +1,157 @@
+"""VSGL: time and error against the VSGL count and resolution, beside RSM at equal time; the
+emission-lobe and foreshortening choices settled against the reference; and the shading
+kernel against the bound set by its transcendental operations. Writes docs/vsgl_bench.md.
+
+    .venv/bin/python tools/bench_vsgl.py [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import wgpu
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from vsgl_wgpu.device import get_gpu  # noqa: E402
+from vsgl_wgpu.evaluate import indirect_errors, measure, reference_images  # noqa: E402
+from vsgl_wgpu.renderer import RenderSettings  # noqa: E402
+from vsgl_wgpu.rsm_settings import RsmSettings  # noqa: E402
+from vsgl_wgpu.scene import load_scene  # noqa: E402
+from vsgl_wgpu.vsgl_settings import VsglSettings  # noqa: E402
+
+# Per pixel-VSGL pair, diffuse receiver (vsgl_shade.wgsl → sg_clamped_cosine, Hill's branch):
+# exp ×2 (emission lobe, e^{−λ}), sqrt ×1, inverseSqrt ×1, divisions ×2 (1/λ, y = s²/x).
+OPS_PER_PAIR = {"exp": 2, "sqrt": 1, "inverseSqrt": 1, "div": 2}
+MICRO = {"exp": "exp(x * -0.5)", "sqrt": "sqrt(x + 1.0)", "inverseSqrt": "inverseSqrt(x + 1.0)",
+         "div": "1.0 / (x + 1.0)"}
+
+
+def op_throughput(device, op: str, n: int = 1 << 20, iters: int = 256) -> float:
+    """Operations per second of one WGSL builtin: 4 independent chains per invocation."""
+    expr = MICRO[op]
+    code = f"""
+@group(0) @binding(0) var<storage, read_write> out: array<f32>;
+@compute @workgroup_size(64)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {{
+  var a = f32(gid.x & 7u) * 0.1; var b = a + 0.3; var c = a + 0.6; var d = a + 0.9;
+  for (var i = 0u; i < {iters}u; i++) {{
+    var x = a; a = {expr}; x = b; b = {expr}; x = c; c = {expr}; x = d; d = {expr};
+  }}
+  out[gid.x] = a + b + c + d;
+}}"""
+    module = device.create_shader_module(code=code)
+    pipe = device.create_compute_pipeline(layout="auto", compute={"module": module,
+                                                                   "entry_point": "main"})
+    buf = device.create_buffer(size=4 * n, usage=wgpu.BufferUsage.STORAGE | wgpu.BufferUsage.COPY_SRC)
+    group = device.create_bind_group(layout=pipe.get_bind_group_layout(0),
+                                     entries=[{"binding": 0, "resource": {"buffer": buf}}])
+    times = []
+    for _ in range(4):
+        enc = device.create_command_encoder()
+        cp = enc.begin_compute_pass()
+        cp.set_pipeline(pipe)
+        cp.set_bind_group(0, group)
+        cp.dispatch_workgroups(n // 64, 1, 1)
+        cp.end()
+        t = time.perf_counter()
+        device.queue.submit([enc.finish()])
+        device.queue.read_buffer(buf, 0, 4)
+        times.append(time.perf_counter() - t)
+    return 4 * n * iters / float(np.median(times[1:]))
+
+
+def row(cells) -> str:
+    return "| " + " | ".join(str(c) for c in cells) + " |"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="small sizes, few frames (a smoke run)")
+    ap.add_argument("--out", type=Path, default=ROOT / "docs" / "vsgl_bench.md")
+    args = ap.parse_args()
+    gpu = get_gpu()
+    size, spp, frames = ((64, 48), 64, 3) if args.quick else ((160, 120), 512, 7)
+    rsm_size = 256
+    counts = (16, 64, 256, 1024, 4096)
+    lines = [
+        "# VSGL benchmark",
+        "",
+        f"- adapter: {gpu.description}; {'GPU timestamps' if gpu.has_timestamps else 'host clock'}"
+        f"; median of {frames} frames after warm-up",
+        f"- date: {datetime.date.today().isoformat()}; command: `.venv/bin/python "
+        f"tools/bench_vsgl.py{' --quick' if args.quick else ''}`",
+        f"- errors on {size[0]}×{size[1]} against the reference at {spp} spp without indirect "
+        f"visibility (what VSGL models), silhouettes masked; RSM {rsm_size}²",
+        "",
+    ]
+
+    def vsgl(scene, sz=size, **kw):
+        return measure(gpu, scene, "vsgl", RenderSettings(rsm_size=rsm_size, vsgl=VsglSettings(**kw)),
+                       *sz, frames=frames)
+
+    def rsm(scene, sz=size, **kw):
+        return measure(gpu, scene, "rsm", RenderSettings(rsm_size=rsm_size, rsm=RsmSettings(**kw)),
+                       *sz, frames=frames)
+
+    for name in ("cornell_box", "glossy"):
+        scene = load_scene(ROOT / "scenes" / f"{name}.json")
+        ref = reference_images(gpu, scene, *size, spp)
+        rsm_runs = []
+        for n in (16, 64, 256, 1024):
+            for k in (1, 2, 4):
+                print(f"{name}: rsm N={n} k={k}", file=sys.stderr)
+                m = rsm(scene, samples=n, low_factor=k)
+                rsm_runs.append((m.indirect_ms, n, k, indirect_errors(m, ref)["relmse_novis"]))
+        lines += [f"## {name}: VSGL count, emission lobes, foreshortening; RSM at equal time", "",
+                  row(["VSGLs", "lobes", "1/|ω·n|", "indirect ms", "relMSE", "energy",
+                       "RSM at ≤ equal time: N, k, ms, relMSE"]), "|---" * 7 + "|"]
+        for count in counts:
+            for lobes, fs in (("cosine", "none"), ("sg", "none"), ("cosine", "cos")):
+                if fs == "cos" and count != 256:
+                    continue
+                print(f"{name}: vsgl {count} {lobes} {fs}", file=sys.stderr)
+                m = vsgl(scene, count=count, lobes=lobes, foreshortening=fs)
+                e = indirect_errors(m, ref)
+                fit = [r for r in rsm_runs if r[0] <= m.indirect_ms]
+                best = min(fit, key=lambda r: r[3]) if fit else None
+                eq = f"{best[1]}, {best[2]}, {best[0]:.2f}, {best[3]:.2e}" if best else "none as fast"
+                lines.append(row([count, lobes, fs, f"{m.indirect_ms:.2f}",
+                                  f"{e['relmse_novis']:.2e}", f"{e['energy_novis']:.3f}", eq]))
+        lines.append("")
+
+    scene = load_scene(ROOT / "scenes" / "cornell_box.json")
+    lines += ["## Shading time against resolution and count (Cornell box)", "",
+              row(["size", "VSGLs", "vsgl_shade ms", "ns per pixel-VSGL pair"]), "|---|---|---|---|"]
+    pair_ns = []
+    sizes = ((64, 64), (128, 128)) if args.quick else ((128, 128), (256, 256))
+    for sz in sizes:
+        for count in (256, 1024):
+            m = vsgl(scene, sz, count=count)
+            ns = 1e6 * m.passes["vsgl_shade"] / (sz[0] * sz[1] * count)
+            pair_ns.append(ns)
+            lines.append(row([f"{sz[0]}×{sz[1]}", count, f"{m.passes['vsgl_shade']:.2f}",
+                              f"{ns:.2f}"]))
+    rates = {op: op_throughput(gpu.device, op) for op in OPS_PER_PAIR}
+    bound = sum(1e9 * k / rates[op] for op, k in OPS_PER_PAIR.items())
+    lines += ["", "## The transcendental bound", "",
+              "Throughput of each builtin measured by a compute kernel of four independent "
+              "chains per invocation (1M invocations × 256):", "",
+              row(["op", "G ops/s", "per pair"]), "|---|---|---|"]
+    lines += [row([op, f"{rates[op] / 1e9:.2f}", OPS_PER_PAIR[op]]) for op in OPS_PER_PAIR]
+    lines += ["", f"Bound: {bound:.2f} ns per pair; measured {min(pair_ns):.2f}–{max(pair_ns):.2f} "
+              f"ns, i.e. {min(pair_ns) / bound:.1f}–{max(pair_ns) / bound:.1f}× the bound."]
+    text = "\n".join(lines) + "\n"
+    print(text)
+    args.out.write_text(text)
+
+
+if __name__ == "__main__":
+    main()
