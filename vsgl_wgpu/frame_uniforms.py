@@ -51,6 +51,27 @@ def rsm_texel_area(scene: Scene, rsm_size: int) -> float:
     return (2 * math.tan(math.radians(scene.light.cutoff_deg)) / rsm_size) ** 2
 
 
+def _v4(v, w: float = 0.0) -> np.ndarray:
+    return np.array([*np.asarray(v, np.float64), w])
+
+
+def view_and_light(scene: Scene, width: int, height: int) -> dict:
+    """The pinhole rays of CONVENTIONS.md (eye, r·tan(fov/2)·W/H, u·tan(fov/2), f) and the spot
+    (position, axis, intensity) as vec4s: shared by `struct Frame` and the reference's params."""
+    cam, light = scene.camera, scene.light
+    r, u, f = cam.basis()
+    t = math.tan(math.radians(cam.fov_y_deg) / 2)
+    return {
+        "eye": _v4(cam.eye, 1.0),
+        "cam_right": _v4(r * t * width / height),
+        "cam_up": _v4(u * t),
+        "cam_forward": _v4(f),
+        "light_pos": _v4(light.position, 1.0),
+        "light_axis": _v4(light.axis),
+        "light_intensity": _v4(light.intensity),
+    }
+
+
 def frame_values(
     scene: Scene,
     width: int,
@@ -60,23 +81,11 @@ def frame_values(
     exposure: float = 1.0,
     frame_index: int = 0,
 ) -> dict:
-    cam, light = scene.camera, scene.light
-    r, u, f = cam.basis()
-    t = math.tan(math.radians(cam.fov_y_deg) / 2)
-
-    def v4(v, w=0.0):
-        return np.array([*np.asarray(v, float), w])
-
+    light = scene.light
     return {
+        **view_and_light(scene, width, height),
         "view_proj": camera_view_proj(scene, width, height),
         "light_view_proj": light_view_proj(scene),
-        "eye": v4(cam.eye, 1.0),
-        "cam_right": v4(r * t * width / height),
-        "cam_up": v4(u * t),
-        "cam_forward": v4(f),
-        "light_pos": v4(light.position, 1.0),
-        "light_axis": v4(light.axis),
-        "light_intensity": v4(light.intensity),
         "light_cone": np.array(
             [
                 math.radians(light.cutoff_deg),

@@ -25,6 +25,7 @@ import wgpu
 
 from .bvh import GpuBvh
 from .device import Gpu
+from .frame_uniforms import view_and_light
 from .gpu_scene import material_table
 from .scene import Scene
 from .shaders import load_shader, struct_layout
@@ -135,24 +136,14 @@ class ReferenceRenderer:
 
     def _pack_params(self) -> np.ndarray:
         scene, light = self.scene, self.scene.light
-        r, u, f = scene.camera.basis()
-        t = math.tan(math.radians(scene.camera.fov_y_deg) / 2)
         pts = scene.triangles.reshape(-1, 3)
         lo, hi = scene.bounds
         scale = max(float(np.abs(pts).max()), float(np.max(hi - lo)), float(np.abs(scene.camera.eye).max()))
-
-        def v4(v, w=0.0):
-            return np.array([*np.asarray(v, np.float64), w])
-
+        values = view_and_light(scene, self.width, self.height)
+        values["eye"][3] = RAY_OFFSET_REL * scale  # eye.w carries the ray offset
         return struct_layout(SHADER, "RefParams").pack(
             {
-                "eye": v4(scene.camera.eye, RAY_OFFSET_REL * scale),
-                "cam_right": v4(r * t * self.width / self.height),
-                "cam_up": v4(u * t),
-                "cam_forward": v4(f),
-                "light_pos": v4(light.position, 1.0),
-                "light_axis": v4(light.axis),
-                "light_intensity": v4(light.intensity),
+                **values,
                 "light_cone": np.array(
                     [math.radians(light.cutoff_deg), math.radians(light.beam_width_deg), 0.0, 0.0]
                 ),
