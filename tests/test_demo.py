@@ -138,26 +138,25 @@ def test_offscreen_demo_matches_the_renderer(gpu, monkeypatch, tmp_path):
     assert _diff(png, tonemap(moved.direct))[0] <= SRGB_TOL_MAX
 
     # error view: the progressive reference starts once camera and light stand still
-    if demo.reference.available():
-        demo.handle_key("e")
-        assert demo.view == "error"
-        time.sleep(0.3)  # > REFERENCE_SETTLE_S
-        for _ in range(3):
-            canvas.draw()
-        assert not demo.reference.stale and demo.reference.spp == 3
-        demo.handle_key("s")
+    demo.handle_key("e")
+    assert demo.view == "error"
+    time.sleep(0.3)  # > REFERENCE_SETTLE_S
+    for _ in range(3):
         canvas.draw()
-        shot = tmp_path / "shot-001"
-        state = json.loads((shot / "state.json").read_text())
-        assert state["view"] == "error" and state["reference_spp"] == 4
-        ref_total = np.load(shot / "reference_total.npy")
-        assert ref_total.shape == (H, W, 3) and ref_total.mean() > 0
-        err = iio.imread(shot / "screenshot.png").astype(float)
-        if METHODS[0] == "direct":  # no indirect light: darker than the reference, blue
-            assert err[..., 2].mean() > 2 * err[..., 0].mean()
-        demo.handle_event({"event_type": "wheel", "dx": 0, "dy": 100, "x": 0, "y": 0,
-                           "modifiers": ()})
-        assert demo.reference.stale  # a camera move restarts the reference
+    assert not demo.reference.stale and demo.reference.spp == 3
+    demo.handle_key("s")
+    canvas.draw()
+    shot = tmp_path / "shot-001"
+    state = json.loads((shot / "state.json").read_text())
+    assert state["view"] == "error" and state["reference_spp"] == 4
+    ref_total = np.load(shot / "reference_total.npy")
+    assert ref_total.shape == (H, W, 3) and ref_total.mean() > 0
+    err = iio.imread(shot / "screenshot.png").astype(float)
+    if METHODS[0] == "direct":  # no indirect light: darker than the reference, blue
+        assert err[..., 2].mean() > 2 * err[..., 0].mean()
+    demo.handle_event({"event_type": "wheel", "dx": 0, "dy": 100, "x": 0, "y": 0,
+                       "modifiers": ()})
+    assert demo.reference.stale  # a camera move restarts the reference
     assert not demo.failed
     canvas.close()
 

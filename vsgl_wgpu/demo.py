@@ -205,71 +205,39 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 
 class ProgressiveReference:
-    """The ground truth accumulating while camera and light stand still, for the error view.
-
-    Wraps `reference.ReferenceRenderer`. It needs: construction from (gpu, scene, w, h,
-    ReferenceSettings), `_run_pass(index, samples_before, samples, want_error)` (one progressive
-    pass, statistics kept on the GPU) and `_mean`, the storage buffer of the running means
-    (array<vec4<f32>>, images direct, indirect, indirect_novis, total, W·H each, row-major).
-    `available()` checks for exactly these and the view is disabled with a reason otherwise.
-    """
-
-    IMAGES = ("direct", "indirect", "indirect_novis", "total")
+    """The ground truth accumulating while camera and light stand still, for the error view:
+    `reference.ReferenceRenderer` driven pass by pass (`reset`, `step`), its running means read
+    on the GPU by the present pass."""
 
     def __init__(self, gpu, spp_max: int, spp_per_pass: int):
         self.gpu, self.spp_max, self.spp_per_pass = gpu, max(1, spp_max), max(1, spp_per_pass)
         self.renderer = None
-        self.spp = 0
-        self.passes = 0
         self.stale = True
-        self.reason = self._check()
 
-    @staticmethod
-    def _check() -> str | None:
-        try:
-            from .reference import ReferenceRenderer, ReferenceSettings  # noqa: F401
-        except Exception as exc:  # not in the tree yet, or broken
-            return f"reference renderer not available ({type(exc).__name__}: {exc})"
-        if not callable(getattr(ReferenceRenderer, "_run_pass", None)):
-            return "reference renderer has no progressive pass (_run_pass)"
-        return None
-
-    def available(self) -> bool:
-        return self.reason is None
+    @property
+    def spp(self) -> int:
+        return self.renderer.spp_done if self.renderer is not None else 0
 
     def invalidate(self) -> None:
         self.stale = True
 
     def rebuild(self, scene, width: int, height: int):
-        """A fresh accumulation for this camera, light and size; returns its ReferenceBinding
-        (or None when the reference cannot be used)."""
+        """A fresh accumulation for this camera, light and size; returns its ReferenceBinding."""
         from .passes.present import ReferenceBinding
         from .reference import ReferenceRenderer, ReferenceSettings
 
         self.renderer = ReferenceRenderer(
             self.gpu, scene, width, height,
             ReferenceSettings(spp=self.spp_max, spp_per_pass=self.spp_per_pass))
-        mean = getattr(self.renderer, "_mean", None)
-        if mean is None:
-            self.reason = "reference renderer exposes no mean buffer (_mean)"
-            self.renderer = None
-            return None
-        enc = self.gpu.device.create_command_encoder()
-        enc.clear_buffer(mean)
-        enc.clear_buffer(self.renderer._m2)
-        self.gpu.device.queue.submit([enc.finish()])
-        self.spp = self.passes = 0
+        self.renderer.reset()
         self.stale = False
-        n = width * height
-        return ReferenceBinding(mean, self.IMAGES.index("total") * n, width, height)
+        return ReferenceBinding(self.renderer.mean_buffer, self.renderer.image_offset("total"),
+                                width, height)
 
     def step(self) -> None:
         if self.renderer is None or self.stale or self.spp >= self.spp_max:
             return
-        k = min(self.spp_per_pass, self.spp_max - self.spp)
-        self.renderer._run_pass(self.passes, self.spp, k, False)
-        self.spp += k
-        self.passes += 1
+        self.renderer.step(min(self.spp_per_pass, self.spp_max - self.spp))
 
     def read_total(self) -> np.ndarray | None:
         """The accumulated total (float32 H×W×3), for screenshots."""
@@ -277,9 +245,8 @@ class ProgressiveReference:
             return None
         r = self.renderer
         n = r.width * r.height
-        q = self.gpu.device.queue
-        raw = np.frombuffer(q.read_buffer(r._mean, self.IMAGES.index("total") * n * 16, n * 16),
-                            np.float32)
+        raw = np.frombuffer(self.gpu.device.queue.read_buffer(
+            r.mean_buffer, r.image_offset("total") * 16, n * 16), np.float32)
         return raw.reshape(r.height, r.width, 4)[..., :3].copy()
 
 
@@ -317,9 +284,6 @@ class Demo:
         self.context.configure(device=gpu.device, format=self.format)
         self.presenter = Presenter(gpu.device, self.format)
         self.reference = ProgressiveReference(gpu, reference_spp, reference_spp_per_pass)
-        if view == "error" and not self.reference.available():
-            print(f"demo: error view unavailable: {self.reference.reason}", file=sys.stderr)
-            self.view = "total"
 
         self.renderer = None
         self._renderers: dict[str, object] = {}  # per method, for the current size
@@ -386,9 +350,6 @@ class Demo:
             print(f"demo: method {method}", flush=True)
 
     def set_view(self, view: str) -> None:
-        if view == "error" and not self.reference.available():
-            print(f"demo: error view unavailable: {self.reference.reason}", file=sys.stderr)
-            return
         self.view = view
         print(f"demo: view {view}", flush=True)
 
@@ -465,9 +426,7 @@ class Demo:
         elif k in ("t", "d", "i", "e"):
             self.set_view({"t": "total", "d": "direct", "i": "indirect", "e": "error"}[k])
         elif k == "v":
-            views = [v for v in VIEWS if v != "error" or self.reference.available()]
-            self.set_view(views[(views.index(self.view) + 1) % len(views)] if self.view in views
-                          else views[0])
+            self.set_view(VIEWS[(VIEWS.index(self.view) + 1) % len(VIEWS)])
         elif key in ("+", "="):
             self.exposure *= EXPOSURE_STEP
         elif key in ("-", "_"):
@@ -533,11 +492,7 @@ class Demo:
         if self.view == "error":
             ref = self.reference
             if ref.stale and now - self.last_change >= REFERENCE_SETTLE_S:
-                binding = ref.rebuild(replace(self.scene), *self.render_size)
-                self.presenter.set_reference(binding)
-                if binding is None:
-                    print(f"demo: error view unavailable: {ref.reason}", file=sys.stderr)
-                    self.view = "total"
+                self.presenter.set_reference(ref.rebuild(replace(self.scene), *self.render_size))
             if self.view == "error" and not ref.stale:
                 ref.step()
                 mode = 1

@@ -189,33 +189,56 @@ class ReferenceRenderer:
         mean, m2 = self._ind[0, :, :3], self._ind[1, :, :3]
         return relative_error(mean, m2 / (spp * (spp - 1)))
 
-    def render(self, progress: Callable[[int, int, float], None] | None = None) -> ReferenceResult:
-        s = self.settings
-        want_error = progress is not None or s.target_rel_error is not None
+    # --- progressive use (the demo's error view): reset, then step while nothing moves ---------
+
+    def reset(self) -> None:
+        """Start a fresh accumulation."""
         enc = self.device.create_command_encoder()
         enc.clear_buffer(self._mean)
         enc.clear_buffer(self._m2)
         self.device.queue.submit([enc.finish()])
+        self.spp_done = self.passes_done = 0
 
+    def step(self, samples: int, want_error: bool = False) -> int:
+        """One progressive pass of `samples` spp; returns the rays it traced."""
+        rays = self._run_pass(self.passes_done, self.spp_done, samples, want_error)
+        self.spp_done += samples
+        self.passes_done += 1
+        return rays
+
+    @property
+    def mean_buffer(self) -> wgpu.GPUBuffer:
+        """The running means on the GPU: array<vec4<f32>>, one W×H row-major image per name of
+        IMAGES, in that order (see `image_offset`)."""
+        return self._mean
+
+    def image_offset(self, name: str) -> int:
+        """Where image `name` starts in `mean_buffer`, in vec4 elements."""
+        return IMAGES.index(name) * self.width * self.height
+
+    def render(self, progress: Callable[[int, int, float], None] | None = None) -> ReferenceResult:
+        s = self.settings
+        want_error = progress is not None or s.target_rel_error is not None
+        self.reset()
         start = time.perf_counter()
-        done, passes, rays, err, pass_time = 0, 0, 0, math.inf, 0.0
-        while s.spp is None or done < s.spp:
-            if s.time_limit_s is not None and passes > 0:
+        rays, err, pass_time = 0, math.inf, 0.0
+        while s.spp is None or self.spp_done < s.spp:
+            if s.time_limit_s is not None and self.passes_done > 0:
                 if time.perf_counter() - start + pass_time > s.time_limit_s:
                     break  # the next pass would end after the limit
-            samples = s.spp_per_pass if s.spp is None else min(s.spp_per_pass, s.spp - done)
+            samples = (s.spp_per_pass if s.spp is None
+                       else min(s.spp_per_pass, s.spp - self.spp_done))
             t0 = time.perf_counter()
-            rays += self._run_pass(passes, done, samples, want_error)
+            rays += self.step(samples, want_error)
             pass_time = time.perf_counter() - t0
-            done += samples
-            passes += 1
             if want_error:
-                err = self._indirect_error(done)
+                err = self._indirect_error(self.spp_done)
             if progress is not None:
-                progress(passes, done, err)
+                progress(self.passes_done, self.spp_done, err)
             if s.target_rel_error is not None and err <= s.target_rel_error:
                 break
         seconds = time.perf_counter() - start
+        done, passes = self.spp_done, self.passes_done
 
         mean, m2 = self._read_stats()
         shape = (len(IMAGES), self.height, self.width, 3)
