@@ -58,7 +58,7 @@ from vsgl_wgpu.scene import load_scene  # noqa: E402
 
 OUT = ROOT / "docs" / "sweep"
 CACHE = ROOT / "out" / "sweep_cache"
-DEFAULT_SCENES = ("cornell_box", "glossy", "light_leak")
+DEFAULT_SCENES = ("cornell_box", "glossy", "light_leak", "vpl_corner", "glossy_receiver", "thin_geometry")
 COLORS = {"direct": "#7f7f7f", "rsm": "#1f77b4", "vsgl": "#d62728", "ism": "#2ca02c"}
 
 # Settings per method: dicts of RenderSettings fields (rsm_size) and the method's own settings
@@ -270,6 +270,7 @@ def chart(doc, path, machine):
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
 
     rows = doc["rows"]
     panels = [("indirect", "relmse_corrected", "indirect relMSE (noise-corrected)"),
@@ -302,6 +303,9 @@ def chart(doc, path, machine):
                     " reference noise (subtracted)", fontsize=7, color="0.4", va="bottom")
         ax.set_xscale("log")
         ax.set_yscale("log")
+        ax.xaxis.set_major_locator(matplotlib.ticker.LogLocator(base=10, subs=(1, 2, 5)))
+        ax.xaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda v, _: f"{v:g}"))
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.set_xlabel("GPU time per frame [ms]" + ("" if doc["timestamps"] else " (host clock)"))
         ax.set_title(title, fontsize=10)
         ax.grid(True, which="both", alpha=0.25)
@@ -573,7 +577,7 @@ def main(argv=None):
     gpu = get_gpu()
     machine = machine_line(gpu)
     methods = [m for m in (a.methods or METHODS) if m in METHODS]
-    total = sum(2 + sum(len(configs_for(m, q)) for m in methods) + 3 for _ in scenes)
+    total = sum(4 + sum(len(configs_for(m, q)) for m in methods) for _ in scenes)
     prog = Progress(total)
     docs = [sweep_scene(gpu, s, a, prog, machine) for s in scenes]
     argv_line = " ".join([".venv/bin/python tools/sweep.py", *(argv if argv is not None else sys.argv[1:])])
