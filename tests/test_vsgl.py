@@ -47,18 +47,21 @@ def test_one_vpl_per_vsgl_equals_rsm_full_gather(gpu, cornell):
     Gaussian is, seen from anywhere but its own texel, a point: measured relMSE 2.4e-7."""
     size = (40, 40)
     _, full = render(gpu, cornell, "rsm", size, gather="full", vpl_clamp=0.0)
-    r, img = render(gpu, cornell, "vsgl", size, count=RSM * RSM)
+    r, img = render(gpu, cornell, "vsgl", size, count=RSM * RSM, placement="level")
     m = mask_of(r)
     assert relmse(img.indirect, full.indirect, m) < 1e-5
     assert np.allclose(energy_ratio(img.indirect, full.indirect, m), 1, atol=1e-3)
 
 
-@pytest.mark.parametrize("count,bias,energy", [(1024, 4e-3, 0.02), (256, 3e-2, 0.05)])
-def test_cornell_agrees_with_reference_without_visibility(gpu, cornell, cornell_ref, count,
-                                                          bias, energy):
-    """Measured at 64², RSM 128², 1024 spp: relMSE 3.3e-3 at 1024 VSGLs, 1.9e-2 at 256 (noise
-    4.8e-4), energy −0.9 % and −2.5 %. Bounds: the reference's noise plus that bias."""
-    r, img = render(gpu, cornell, "vsgl", (48, 48), rsm_size=128, count=count)
+@pytest.mark.parametrize("placement,count,bias,energy", [
+    ("level", 1024, 4e-3, 0.02), ("level", 256, 3e-2, 0.05), ("cut", 256, 8e-3, 0.02)])
+def test_cornell_agrees_with_reference_without_visibility(gpu, cornell, cornell_ref, placement,
+                                                          count, bias, energy):
+    """Measured at 64², RSM 128², 1024 spp (noise 4.8e-4): relMSE 3.3e-3 at 1024 VSGLs of one
+    level, 1.9e-2 at 256, and 6.0e-3 with the cut at 256 (312 lights); energy −0.9 %, −2.5 %,
+    −0.9 %. Bounds: the reference's noise plus that bias."""
+    r, img = render(gpu, cornell, "vsgl", (48, 48), rsm_size=128, count=count,
+                    placement=placement)
     m = mask_of(r)
     ref, var = cornell_ref.indirect_novis, cornell_ref.variance["indirect_novis"]
     err, noise = relmse(img.indirect, ref, m), noise_relmse(var, ref, m)
@@ -72,7 +75,8 @@ def test_face_on_gaussian_matches_reference_and_cos_factor_does_not(gpu, cornell
     ref = cornell_ref.indirect_novis
     ratios = {}
     for fs in ("none", "cos"):
-        r, img = render(gpu, cornell, "vsgl", (48, 48), count=256, foreshortening=fs)
+        r, img = render(gpu, cornell, "vsgl", (48, 48), count=256, foreshortening=fs,
+                        placement="level")
         ratios[fs] = energy_ratio(img.indirect, ref, mask_of(r)).mean()
     assert abs(ratios["none"] - 1) < 0.05 and ratios["cos"] > 1.5, ratios
 
@@ -91,6 +95,35 @@ def test_glossy_scene_agrees_with_reference_within_the_sg_error(gpu):
     ratio = energy_ratio(img.indirect, b, m)
     assert np.all((ratio > 1.0) & (ratio < 1.3)), ratio
     assert relmse(img.indirect, b, m) < noise_relmse(var, b, m) + 1.5e-2
+
+
+def test_cut_partitions_the_vpls_and_beats_one_level(gpu, cornell, cornell_ref):
+    """The importance-driven cut covers every lit RSM texel exactly once (no flux lost or
+    doubled), holds about `count` lights, and errs less than one mip level of as many lights
+    (measured at RSM 128²: 2.6e-2 against 6.0e-2 at count 64, 6.0e-3 against 2.4e-2 at 256)."""
+    from vsgl_wgpu.resources import RSM_CLUSTERS, VSGL_CUT
+
+    r, img = render(gpu, cornell, "vsgl", (48, 48), rsm_size=RSM, count=64)
+    cut = np.frombuffer(r.graph.read_buffer(VSGL_CUT).tobytes(), np.uint32)
+    clusters = np.frombuffer(r.graph.read_buffer(RSM_CLUSTERS).tobytes(), np.float32).reshape(-1, 20)
+    n_lights, slots = int(cut[0]), cut[4:]
+    assert 0.8 * 64 <= n_lights <= 1.6 * 64
+    cover = np.zeros((RSM, RSM), int)
+    offset, size = 0, RSM
+    while size >= 1:
+        level_slots = slots[offset: offset + size * size].reshape(size, size)
+        block = RSM // size
+        for y, x in zip(*np.nonzero(level_slots != 0xFFFFFFFF)):
+            cover[y * block:(y + 1) * block, x * block:(x + 1) * block] += 1
+        offset += size * size
+        size //= 2
+    lit = clusters[: RSM * RSM, 3].reshape(RSM, RSM) > 0  # sum_w of the leaves
+    assert np.all(cover[lit] == 1) and np.all(cover[~lit] <= 1)
+    assert sorted(slots[slots != 0xFFFFFFFF].tolist()) == list(range(n_lights))
+    m = mask_of(r)
+    ref = cornell_ref.indirect_novis
+    _, level = render(gpu, cornell, "vsgl", (48, 48), rsm_size=RSM, count=64, placement="level")
+    assert relmse(img.indirect, ref, m) < 0.6 * relmse(level.indirect, ref, m)
 
 
 @pytest.mark.parametrize("case", ["coplanar", "single_vpl", "zero_flux", "grazing", "glossy"])

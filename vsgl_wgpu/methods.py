@@ -20,8 +20,8 @@ from .passes.rsm import rsm_pass
 from .passes.rsm_blur import rsm_blur_pass
 from .passes.rsm_gather import rsm_gather_pass, rsm_refine_pass
 from .passes.rsm_interpolate import rsm_interpolate_pass
-from .passes.rsm_mips import RsmMipsPass
-from .passes.vsgl_build import vsgl_build_pass
+from .passes.rsm_mips import RsmMipsPass, mip_levels
+from .passes.vsgl_build import vsgl_build_passes
 from .passes.vsgl_shade import vsgl_shade_pass
 from .resources import INDIRECT, RSM_GATHER_LOW, RSM_GATHER_LOW_RAW, RSM_GATHER_RAW
 from .rsm_settings import RsmSettings
@@ -66,7 +66,9 @@ def rsm_indirect_passes(ctx: MethodContext) -> list[Pass]:
 def vsgl_indirect_passes(ctx: MethodContext) -> list[Pass]:
     s = ctx.vsgl
     params = _storage(ctx.device, "vsgl.params", s.params_bytes(ctx.rsm_size))
-    return [RsmMipsPass(ctx.frame, sg_diffuse=s.lobes == "sg"), vsgl_build_pass(ctx.frame, params, s.count),
+    clusters = sum(4**k for k in range(mip_levels(ctx.rsm_size)))
+    return [RsmMipsPass(ctx.frame, sg_diffuse=s.lobes == "sg"),
+            *vsgl_build_passes(ctx.frame, params, s.placement, s.count, clusters),
             vsgl_shade_pass(ctx.frame, params)]
 
 

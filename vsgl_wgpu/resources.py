@@ -37,3 +37,5 @@ RSM_REFINE_LIST = BufferSpec("rsm_gather.refine_list", stride=4, extent=S, extra
 # RSM mip pyramid (shared by RSM and VSGL) and the VSGLs built from one of its levels
 RSM_CLUSTERS = BufferSpec("rsm.clusters", stride=80, extent=R, mips=True)  # struct Cluster
 VSGLS = BufferSpec("vsgl.lights", stride=80, extent=R)  # struct Vsgl, up to one per texel
+# [VSGL count, 0, 0, 0, per pyramid cluster: its slot in the cut placement]
+VSGL_CUT = BufferSpec("vsgl.cut", stride=4, extent=R, mips=True, extra=16)

@@ -113,3 +113,47 @@ class StructLayout:
 @lru_cache(maxsize=None)
 def struct_layout(rel: str, struct: str) -> StructLayout:
     return StructLayout.from_wgsl(load_shader(rel), struct)
+
+
+# --- bind group layouts from the WGSL declarations ----------------------------------------------
+
+_BINDING = re.compile(
+    r"@group\((\d+)\)\s*@binding\((\d+)\)\s*var(?:<([^>]*)>)?\s+\w+\s*:\s*([^;]+);")
+_ACCESS = {"read": "read-only", "write": "write-only", "read_write": "read-write"}
+_SAMPLE = {"f32": "unfilterable-float", "u32": "uint", "i32": "sint"}
+
+
+def _layout_entry(binding: int, space: str, wgsl_type: str, visibility: int) -> dict:
+    entry = {"binding": binding, "visibility": visibility}
+    t = wgsl_type.strip()
+    if space:
+        parts = [p.strip() for p in space.split(",")]
+        if parts[0] == "uniform":
+            entry["buffer"] = {"type": "uniform"}
+        else:
+            writable = len(parts) > 1 and parts[1] == "read_write"
+            entry["buffer"] = {"type": "storage" if writable else "read-only-storage"}
+    elif t.startswith("texture_storage_2d<"):
+        fmt, access = (p.strip() for p in t[len("texture_storage_2d<"):-1].split(","))
+        entry["storage_texture"] = {"access": _ACCESS[access], "format": fmt,
+                                    "view_dimension": "2d"}
+    elif t.startswith("texture_2d<"):
+        entry["texture"] = {"sample_type": _SAMPLE[t[len("texture_2d<"):-1].strip()],
+                            "view_dimension": "2d"}
+    elif t == "texture_depth_2d":
+        entry["texture"] = {"sample_type": "depth", "view_dimension": "2d"}
+    elif t in ("sampler", "sampler_comparison"):
+        entry["sampler"] = {"type": "comparison" if t == "sampler_comparison" else "non-filtering"}
+    else:
+        raise ValueError(f"no bind group layout for a binding of type {t!r}")
+    return entry
+
+
+def bind_group_layout_entries(source: str, visibility: int) -> dict[int, list[dict]]:
+    """Per group, the layout entries the WGSL declares: explicit layouts let one bind group
+    serve every entry point of a shader, whichever bindings each of them uses (an `auto` layout
+    holds only the bindings its entry point touches)."""
+    groups: dict[int, list[dict]] = {}
+    for g, b, space, t in _BINDING.findall(source):
+        groups.setdefault(int(g), []).append(_layout_entry(int(b), space, t, visibility))
+    return groups

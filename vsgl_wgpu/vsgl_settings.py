@@ -16,8 +16,14 @@ PARAMS_LAYOUT = struct_layout("common/vsgl.wgsl", "VsglParams")
 
 @dataclass(frozen=True)
 class VsglSettings:
-    count: int = setting(256, "VSGL: number of lights, (R/2^level)²: a power of 4 from 1 up to "
-                         "R² (one per RSM texel, the convergence limit)", 1, 1 << 26)
+    count: int = setting(256, "VSGL: number of lights; with --vsgl-placement level a power of 4 "
+                         "up to R² (one per RSM texel, the convergence limit), with cut about it",
+                         1, 1 << 26)
+    placement: str = setting(
+        "cut", "VSGL: 'level' clusters one RSM mip level (equal footprints); 'cut' cuts the "
+        "mip pyramid where each cluster carries ≤ 2/count of the flux (importance-driven, "
+        "≈ count lights)",
+        choices=("level", "cut"))
     foreshortening: str = setting(
         "none", "VSGL: 'none' takes each Gaussian face-on (the author's code); 'cos' divides the "
         "emitted radiance by |ω·n| (the seed document's formula)", choices=("none", "cos"))
@@ -27,6 +33,10 @@ class VsglSettings:
         "paper); glossy VPLs always as SG lobes", choices=("cosine", "sg"))
 
     def level(self, rsm_size: int) -> int:
+        if self.placement == "cut":
+            if rsm_size > 1024:
+                raise UserError("--vsgl-placement cut supports RSMs up to 1024² (dispatch size)")
+            return 0
         side = math.isqrt(self.count)
         if side * side != self.count or side & (side - 1) or side > rsm_size:
             raise UserError(f"--vsgl-count must be a power of 4 up to the RSM's {rsm_size}² "
@@ -34,7 +44,10 @@ class VsglSettings:
         return int(math.log2(rsm_size // side))
 
     def params_bytes(self, rsm_size: int) -> np.ndarray:
+        levels = int(rsm_size).bit_length()
         return PARAMS_LAYOUT.pack({
             "count": self.count, "level": self.level(rsm_size),
             "foreshortening": int(self.foreshortening == "cos"), "lobes": int(self.lobes == "sg"),
+            "clusters": sum(4**k for k in range(levels)), "levels": levels,
+            "_pad0": 0, "_pad1": 0,
         })

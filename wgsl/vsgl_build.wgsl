@@ -1,4 +1,12 @@
-// VSGL construction (Tokuyoshi 2015): one VSGL per cluster of the chosen RSM mip level.
+// VSGL construction (Tokuyoshi 2015): one VSGL per cluster of the RSM mip pyramid.
+//
+// Placement `level` takes every cluster of one mip level (N = (R/2^level)² lights of equal
+// texel footprint). Placement `cut` is importance-driven: a cut through the pyramid whose
+// clusters each carry at most 2/N of the total flux (S_w ≤ T < S_w(parent), T = 2 S_w(root)/N:
+// splitting a parent gives ~2 children above T/2 on average, so the cut holds ≈ N lights —
+// measured 0.9–1.1 N), so bright regions get small clusters and dim ones large; the cut
+// partitions the VPLs, so no flux is lost or counted twice. It is compacted in a deterministic order: `cut_mark` flags
+// the clusters, `cut_scan` turns the flags into slots (one workgroup), `cut_build` fills them.
 #include "common/frame.wgsl"
 #include "common/brdf.wgsl"
 #include "common/cluster.wgsl"
@@ -9,15 +17,17 @@
 @group(0) @binding(1) var<storage, read> params: VsglParams;
 @group(0) @binding(2) var<storage, read> clusters: array<Cluster>;
 @group(0) @binding(3) var<storage, read_write> vsgls: array<Vsgl>;
+// [VSGL count, 0, 0, 0, then per cluster of the pyramid: its slot in the cut, or NOT_IN_CUT]
+@group(0) @binding(4) var<storage, read_write> cut: array<u32>;
 
-@compute @workgroup_size(64)
-fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
-  if (gid.x >= params.count) {
-    return;
-  }
-  let c = clusters[level_offset(u32(frame.rsm.x), params.level) + gid.x];
+const NOT_IN_CUT: u32 = 0xffffffffu;
+const SCAN: u32 = 256u;
+var<workgroup> partial: array<u32, 256>;
+
+fn make_vsgl(c: Cluster) -> Vsgl {
   var v: Vsgl;
   v.variance = 1.0;  // an empty cluster: zero flux, finite everything else
+  v.inv_variance = 1.0;
   if (c.sum_w > 0.0) {
     let mu = c.sum_wy / c.sum_w;
     let d2_light = dot(mu, mu);
@@ -34,5 +44,100 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     v.normal = c.sum_wn / max(c.sum_wd, 1e-30);
     v.diffuse = c.flux_diffuse * spatial / PI;
   }
-  vsgls[gid.x] = v;
+  return v;
+}
+
+@compute @workgroup_size(64)
+fn level(@builtin(global_invocation_id) gid: vec3<u32>) {
+  if (gid.x == 0u) {
+    cut[0] = params.count;
+  }
+  if (gid.x >= params.count) {
+    return;
+  }
+  vsgls[gid.x] = make_vsgl(clusters[level_offset(u32(frame.rsm.x), params.level) + gid.x]);
+}
+
+// The parent of pyramid cluster `index` (NOT_IN_CUT for the root).
+fn parent_of(index: u32) -> u32 {
+  let r = u32(frame.rsm.x);
+  var offset = 0u;
+  var n = r;
+  for (var l = 0u; l + 1u < params.levels; l++) {
+    if (index < offset + n * n) {
+      let local = index - offset;
+      let x = local % n;
+      let y = local / n;
+      let m = max(n / 2u, 1u);
+      return offset + n * n + (y / 2u) * m + x / 2u;
+    }
+    offset += n * n;
+    n = max(n / 2u, 1u);
+  }
+  return NOT_IN_CUT;
+}
+
+@compute @workgroup_size(64)
+fn cut_mark(@builtin(global_invocation_id) gid: vec3<u32>) {
+  if (gid.x >= params.clusters) {
+    return;
+  }
+  let r = u32(frame.rsm.x);
+  let root = clusters[params.clusters - 1u].sum_w;
+  let threshold = 2.0 * root / f32(params.count);
+  let w = clusters[gid.x].sum_w;
+  let parent = parent_of(gid.x);
+  var in_cut = w > 0.0;
+  if (parent == NOT_IN_CUT) {
+    in_cut = in_cut && w <= threshold;
+  } else {
+    // a leaf (level 0) cannot split further: it joins whenever its parent is too bright
+    let leaf = gid.x < r * r;
+    in_cut = in_cut && (w <= threshold || leaf) && clusters[parent].sum_w > threshold;
+  }
+  cut[VSGL_CUT_HEADER + gid.x] = select(0u, 1u, in_cut);
+}
+
+@compute @workgroup_size(256)
+fn cut_scan(@builtin(local_invocation_index) lid: u32) {
+  let n = params.clusters;
+  let chunk = (n + SCAN - 1u) / SCAN;
+  let begin = min(lid * chunk, n);
+  let end = min(begin + chunk, n);
+  var sum = 0u;
+  for (var i = begin; i < end; i++) {
+    sum += cut[VSGL_CUT_HEADER + i];
+  }
+  partial[lid] = sum;  // written before any read: lavapipe keeps workgroup memory between groups
+  workgroupBarrier();
+  // inclusive Hillis–Steele scan of the 256 chunk sums
+  for (var step = 1u; step < SCAN; step *= 2u) {
+    var add = 0u;
+    if (lid >= step) {
+      add = partial[lid - step];
+    }
+    workgroupBarrier();
+    partial[lid] += add;
+    workgroupBarrier();
+  }
+  var slot = partial[lid] - sum;
+  for (var i = begin; i < end; i++) {
+    let flag = cut[VSGL_CUT_HEADER + i];
+    cut[VSGL_CUT_HEADER + i] = select(NOT_IN_CUT, slot, flag == 1u);
+    slot += flag;
+  }
+  if (lid == SCAN - 1u) {
+    cut[0] = partial[lid];
+  }
+}
+
+@compute @workgroup_size(64)
+fn cut_build(@builtin(global_invocation_id) gid: vec3<u32>) {
+  if (gid.x >= params.clusters) {
+    return;
+  }
+  let slot = cut[VSGL_CUT_HEADER + gid.x];
+  if (slot != NOT_IN_CUT) {
+    vsgls[slot] = make_vsgl(clusters[gid.x]);
+  }
 }

@@ -20,7 +20,8 @@
 @group(0) @binding(3) var gbuffer_normal: texture_2d<f32>;
 @group(0) @binding(4) var gbuffer_material: texture_2d<f32>;
 @group(0) @binding(5) var<storage, read> vsgls: array<Vsgl>;
-@group(0) @binding(6) var indirect_out: texture_storage_2d<rgba32float, write>;
+@group(0) @binding(6) var<storage, read> cut: array<u32>;  // cut[0]: how many VSGLs
+@group(0) @binding(7) var indirect_out: texture_storage_2d<rgba32float, write>;
 
 const TILE: u32 = 64u;
 var<workgroup> tile: array<Vsgl, 64>;
@@ -69,11 +70,12 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>,
                1.0 / (PI * a2));
   var radiance = vec3<f32>(0.0);
   // the VSGLs pass through workgroup memory in tiles of 64: one load per invocation per tile
-  for (var base = 0u; base < params.count; base += TILE) {
+  let count = cut[0];
+  for (var base = 0u; base < count; base += TILE) {
     let i = base + lid;
-    tile[lid] = vsgls[min(i, params.count - 1u)];
+    tile[lid] = vsgls[min(i, count - 1u)];
     workgroupBarrier();
-    let n = min(TILE, params.count - base);
+    let n = min(TILE, count - base);
     if (s.covered) {
       for (var j = 0u; j < n; j++) {
         radiance += vsgl_radiance(tile[j], s, v, ndf, n_dot_v);

@@ -1,6 +1,8 @@
 """The two shapes of pass in the frame: a raster of the scene's triangles into attachments, and
 a compute pass over a 2D extent. Both bind in one fixed order, which the WGSL files follow:
-binding 0 the Frame uniform, then `buffers`, then every read texture, then every written one."""
+binding 0 the Frame uniform, then `buffers`, then every read texture, then every written one.
+Compute passes use explicit layouts read from the shader's declarations, so one shader file
+can hold several entry points that each use part of its bindings."""
 
 from __future__ import annotations
 
@@ -10,7 +12,7 @@ import wgpu
 
 from ..gpu_scene import VERTEX_LAYOUT, GpuScene
 from ..graph import BufferSpec, Extent, FrameGraph, Pass, PassKind, Resource, TextureSpec
-from ..shaders import load_shader
+from ..shaders import bind_group_layout_entries, load_shader
 
 WORKGROUP = 8  # 8×8 = 64 invocations, well inside WebGPU's 256
 
@@ -52,20 +54,25 @@ class ComputePass(Pass):
 
     def build(self, graph: FrameGraph) -> None:
         device = graph.device
-        module = device.create_shader_module(label=self.shader, code=load_shader(self.shader))
+        code = load_shader(self.shader)
+        module = device.create_shader_module(label=self.shader, code=code)
+        declared = bind_group_layout_entries(code, wgpu.ShaderStage.COMPUTE)
+        layouts = [device.create_bind_group_layout(label=f"{self.name}.{g}", entries=declared[g])
+                   for g in ((0, 1) if self.work_list else (0,))]
         self.pipeline = device.create_compute_pipeline(
-            label=self.name, layout="auto",
+            label=self.name,
+            layout=device.create_pipeline_layout(bind_group_layouts=layouts),
             compute={"module": module, "entry_point": self.entry_point},
         )
         listed = set(self.work_list) | ({self.indirect} if self.indirect else set())
         self.bind_group = _bind_group(
-            graph, self.pipeline.get_bind_group_layout(0), self.frame, self.buffers,
+            graph, layouts[0], self.frame, self.buffers,
             tuple(r for r in self.reads if r not in listed) + self.writes,
         )
         self.list_group = None
         if self.work_list:
             self.list_group = device.create_bind_group(
-                layout=self.pipeline.get_bind_group_layout(1),
+                layout=layouts[1],
                 entries=[{"binding": i, "resource": graph.binding(b)}
                          for i, b in enumerate(self.work_list)],
             )

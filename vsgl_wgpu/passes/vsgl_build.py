@@ -1,16 +1,17 @@
-"""VSGL construction: one spherical Gaussian light per cluster of the chosen RSM mip level."""
+"""VSGL construction from the RSM mip pyramid: every cluster of one level, or an importance-
+driven cut through the pyramid (flagged, scanned and filled in three dispatches)."""
 
-from ..resources import RSM_CLUSTERS, VSGLS
+from ..resources import RSM_CLUSTERS, VSGL_CUT, VSGLS
 from .base import ComputePass
 
 
-def vsgl_build_pass(frame, params, count: int) -> ComputePass:
-    return ComputePass(
-        name="vsgl_build",
-        shader="vsgl_build.wgsl",
-        frame=frame,
-        buffers=(params,),
-        reads=(RSM_CLUSTERS,),
-        writes=(VSGLS,),
-        invocations=count,
-    )
+def vsgl_build_passes(frame, params, placement: str, count: int, clusters: int) -> list:
+    def stage(entry, invocations, name):
+        return ComputePass(name=name, shader="vsgl_build.wgsl", entry_point=entry, frame=frame,
+                           buffers=(params,), reads=(RSM_CLUSTERS,), writes=(VSGLS, VSGL_CUT),
+                           invocations=invocations)
+
+    if placement == "level":
+        return [stage("level", count, "vsgl_build")]
+    return [stage("cut_mark", clusters, "vsgl_cut_mark"), stage("cut_scan", 1, "vsgl_cut_scan"),
+            stage("cut_build", clusters, "vsgl_build")]

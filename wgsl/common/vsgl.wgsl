@@ -15,8 +15,15 @@ struct Vsgl {
 }
 
 struct VsglParams {
-  count: u32,           // VSGLs to shade
-  level: u32,           // the RSM mip level they were built from
+  count: u32,           // level placement: the VSGLs to build; cut placement: the target N
+  level: u32,           // level placement: the RSM mip level they are built from
   foreshortening: u32,  // 1: divide by |ω·n| (the seed document's formula); 0: face-on (code)
   lobes: u32,           // 1: diffuse VPLs as SG lobes too (the paper); 0: as clamped cosines
+  clusters: u32,        // cut placement: clusters in the whole pyramid
+  levels: u32,          // levels in the pyramid (R, R/2, ..., 1)
+  _pad0: u32,
+  _pad1: u32,
 }
+
+// The VSGL list's header, written by the build: how many VSGLs the shading loops over.
+const VSGL_CUT_HEADER: u32 = 4u;
