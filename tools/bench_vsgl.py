@@ -23,6 +23,7 @@ sys.path.insert(0, str(ROOT))
 from vsgl_wgpu.device import get_gpu  # noqa: E402
 from vsgl_wgpu.evaluate import indirect_errors, measure, reference_images  # noqa: E402
 from vsgl_wgpu.renderer import RenderSettings  # noqa: E402
+from vsgl_wgpu.resources import VSGL_CUT  # noqa: E402
 from vsgl_wgpu.rsm_settings import RsmSettings  # noqa: E402
 from vsgl_wgpu.scene import load_scene  # noqa: E402
 from vsgl_wgpu.vsgl_settings import VsglSettings  # noqa: E402
@@ -94,8 +95,11 @@ def main() -> None:
     ]
 
     def vsgl(scene, sz=size, **kw):
-        return measure(gpu, scene, "vsgl", RenderSettings(rsm_size=rsm_size, vsgl=VsglSettings(**kw)),
-                       *sz, frames=frames)
+        settings = RenderSettings(rsm_size=rsm_size, vsgl=VsglSettings(**kw))
+        m = measure(gpu, scene, "vsgl", settings, *sz, frames=frames)
+        m.lights = int(np.frombuffer(m.renderer.graph.read_buffer(VSGL_CUT)[:4].tobytes(),
+                                     np.uint32)[0])
+        return m
 
     def rsm(scene, sz=size, **kw):
         return measure(gpu, scene, "rsm", RenderSettings(rsm_size=rsm_size, rsm=RsmSettings(**kw)),
@@ -111,19 +115,22 @@ def main() -> None:
                 m = rsm(scene, samples=n, low_factor=k)
                 rsm_runs.append((m.indirect_ms, n, k, indirect_errors(m, ref)["relmse_novis"]))
         lines += [f"## {name}: VSGL count, emission lobes, foreshortening; RSM at equal time", "",
-                  row(["VSGLs", "lobes", "1/|ω·n|", "indirect ms", "relMSE", "energy",
-                       "RSM at ≤ equal time: N, k, ms, relMSE"]), "|---" * 7 + "|"]
+                  row(["count", "placement", "lights", "lobes", "1/|ω·n|", "indirect ms",
+                       "relMSE", "energy", "RSM at ≤ equal time: N, k, ms, relMSE"]),
+                  "|---" * 9 + "|"]
+        variants = (("cut", "cosine", "none"), ("level", "cosine", "none"),
+                    ("level", "sg", "none"), ("level", "cosine", "cos"))
         for count in counts:
-            for lobes, fs in (("cosine", "none"), ("sg", "none"), ("cosine", "cos")):
+            for placement, lobes, fs in variants:
                 if fs == "cos" and count != 256:
                     continue
-                print(f"{name}: vsgl {count} {lobes} {fs}", file=sys.stderr)
-                m = vsgl(scene, count=count, lobes=lobes, foreshortening=fs)
+                print(f"{name}: vsgl {count} {placement} {lobes} {fs}", file=sys.stderr)
+                m = vsgl(scene, count=count, lobes=lobes, foreshortening=fs, placement=placement)
                 e = indirect_errors(m, ref)
                 fit = [r for r in rsm_runs if r[0] <= m.indirect_ms]
                 best = min(fit, key=lambda r: r[3]) if fit else None
                 eq = f"{best[1]}, {best[2]}, {best[0]:.2f}, {best[3]:.2e}" if best else "none as fast"
-                lines.append(row([count, lobes, fs, f"{m.indirect_ms:.2f}",
+                lines.append(row([count, placement, m.lights, lobes, fs, f"{m.indirect_ms:.2f}",
                                   f"{e['relmse_novis']:.2e}", f"{e['energy_novis']:.3f}", eq]))
         lines.append("")
 
@@ -134,8 +141,8 @@ def main() -> None:
     sizes = ((64, 64), (128, 128)) if args.quick else ((128, 128), (256, 256))
     for sz in sizes:
         for count in (256, 1024):
-            m = vsgl(scene, sz, count=count)
-            ns = 1e6 * m.passes["vsgl_shade"] / (sz[0] * sz[1] * count)
+            m = vsgl(scene, sz, count=count, placement="level")
+            ns = 1e6 * m.passes["vsgl_shade"] / (sz[0] * sz[1] * m.lights)
             pair_ns.append(ns)
             lines.append(row([f"{sz[0]}×{sz[1]}", count, f"{m.passes['vsgl_shade']:.2f}",
                               f"{ns:.2f}"]))

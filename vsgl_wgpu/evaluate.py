@@ -44,6 +44,7 @@ class Measurement:
     indirect_ms: float  # median time of the passes after direct light, before composite
     images: Images
     mask: np.ndarray  # silhouette mask
+    renderer: Renderer  # for method-specific read-backs
 
 
 FOUNDATION = ("gbuffer", "rsm", "direct", "composite")
@@ -61,7 +62,7 @@ def measure(gpu: Gpu, scene: Scene, method: str, settings: RenderSettings, width
     indirect = sum(ms for n, ms in passes.items() if n not in FOUNDATION)
     mask = silhouette_mask(r.graph.read_texture(GBUFFER_POSITION),
                            r.graph.read_texture(GBUFFER_NORMAL))
-    return Measurement(passes, total, indirect, r.images(), mask)
+    return Measurement(passes, total, indirect, r.images(), mask, r)
 
 
 def indirect_errors(m: Measurement, ref: dict[str, np.ndarray], mask=None) -> dict[str, float]:
