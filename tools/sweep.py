@@ -18,7 +18,7 @@ the mean × spp, a Mitsuba pilot's batches) gives the spp a path tracer needs fo
 e, N = mean(σ²/(r² + ε))/e (at least 1), and its time N × (seconds per spp, timed in this run).
 Speedup = that time / the method's frame time.
 
-Writes docs/sweep/<scene>.json (read by `render --budget-ms/--target-error`, see
+Writes docs/sweep/<scene>.json (read by `render --budget-ms/--budget-error`, see
 vsgl_wgpu/budget.py), docs/sweep/README.md (tables), docs/sweep/<scene>_pareto.png (time vs error,
 log-log, one curve per method, the Pareto front over all methods marked) and
 docs/sweep/<scene>_equal_time.png (each method's best configuration within one frame time beside
@@ -408,8 +408,13 @@ def fmt(v, f="{:.3g}"):
 def markdown(docs, args_line):
     L = ["# Speed against accuracy", "",
          f"Written by `{args_line}`. Method, definitions and caveats: the docstring of "
-         "`tools/sweep.py`; the JSON beside this file is what `render --budget-ms/--target-error` "
-         "reads (`vsgl_wgpu/budget.py`).", ""]
+         "`tools/sweep.py`; the JSON beside this file is what "
+         "reads (`render --budget-ms T` / `--budget-error E`, `vsgl_wgpu/budget.py`). Temporal stability: [temporal.md](temporal.md) "
+         "(`tools/temporal.py`). Failure cases (`scenes/vpl_corner.json`, `glossy_receiver.json`, "
+         "`thin_geometry.json`, `light_leak.json`; bounds in `tests/test_failure_cases.py`) are "
+         "swept like the other scenes: their equal-time sheets are their pictures.", "",
+         "Scenes: " + ", ".join(f"[{d['scene']}](#{d['scene'].replace('_', '_')}-{d['size'][0]}{d['size'][1]}-{d['mode']})"
+                                for d in docs), ""]
     for doc in docs:
         w, h = doc["size"]
         ref, mi = doc["reference"], doc.get("mitsuba")
@@ -561,7 +566,19 @@ def main(argv=None):
     ap.add_argument("--mitsuba-spp", type=int, default=None, help="Mitsuba pilot spp (256; quick 64)")
     ap.add_argument("--no-mitsuba", action="store_true")
     ap.add_argument("--out", type=Path, default=OUT)
+    ap.add_argument("--markdown-only", action="store_true",
+                    help="rewrite README.md and the Pareto charts from the JSON in --out (no rendering)")
     a = ap.parse_args(argv)
+    if a.markdown_only:
+        docs = [json.loads(p.read_text()) for p in sorted(a.out.glob("*.json"))
+                if not p.name.startswith("temporal_")]
+        order = {s: i for i, s in enumerate(DEFAULT_SCENES)}
+        docs.sort(key=lambda d: order.get(d["scene"], len(order)))
+        for d in docs:
+            chart(d, a.out / f"{d['scene']}_pareto.png", d["machine"])
+        cmd = docs[0].get("command", ".venv/bin/python tools/sweep.py") if docs else ""
+        (a.out / "README.md").write_text(markdown(docs, cmd))
+        return 0
     q = a.quick
     a.scale = a.scale or (0.25 if q else 0.5)
     a.frames = a.frames or (4 if q else 15)
@@ -581,6 +598,9 @@ def main(argv=None):
     prog = Progress(total)
     docs = [sweep_scene(gpu, s, a, prog, machine) for s in scenes]
     argv_line = " ".join([".venv/bin/python tools/sweep.py", *(argv if argv is not None else sys.argv[1:])])
+    for d in docs:
+        d["command"] = argv_line
+        (a.out / f"{d['scene']}.json").write_text(json.dumps(d, indent=1))
     text = markdown(docs, argv_line)
     (a.out / "README.md").write_text(text)
     print(text)

@@ -72,6 +72,26 @@ def flicker(frames, ref, mask):
     return np.abs(dm - dr)[:, mask].mean(-1) / scale
 
 
+def write_markdown(out: Path) -> None:
+    """docs/sweep/temporal.md from every temporal_<scene>.json there."""
+    L = ["# Temporal stability", "",
+         "Written by `.venv/bin/python tools/temporal.py [--scene NAME]`; the figure F and the "
+         "reference floor are defined in the docstring of `tools/temporal.py`.", ""]
+    for p in sorted(out.glob("temporal_*.json")):
+        d = json.loads(p.read_text())
+        w, h = d["size"]
+        L += [f"## {d['scene']} ({w}×{h}, {d['frames']} frames, reference {d['reference_spp']} spp "
+              "per frame)", "", f"- machine: {d['machine']}",
+              f"- reference floor (its own residual noise): {d['reference_floor']:.4f}", "",
+              f"![flicker](temporal_{d['scene']}.png)", "",
+              f"![worst case: reference | method | 4 × abs(ΔM − ΔR)](temporal_{d['scene']}.gif)", "",
+              "| configuration | flicker F | F − floor |", "|---|---|---|"]
+        for r in sorted(d["results"], key=lambda r: r["flicker"]):
+            L.append(f"| {r['label']} | {r['flicker']:.4f} | {r['flicker'] - d['reference_floor']:+.4f} |")
+        L.append("")
+    (out / "temporal.md").write_text("\n".join(L))
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--scene", default="cornell_box")
@@ -193,6 +213,7 @@ def main(argv=None):
                               tonemap(4 * np.abs(dm - dr), e)], 1)
         gif.append((np.clip(row, 0, 1) * 255).astype(np.uint8).repeat(k, 0).repeat(k, 1))
     iio.imwrite(a.out / f"temporal_{stem}.gif", np.stack(gif), duration=120, loop=0)
+    write_markdown(a.out)
     print(f"{stem} {w}x{h}, {n} frames, reference {spp} spp (floor {floor:.4f}):")
     for res in sorted(results, key=lambda r: r["flicker"]):
         print(f"  {res['label']:<32} F = {res['flicker']:.4f}")
