@@ -408,8 +408,8 @@ def fmt(v, f="{:.3g}"):
 def markdown(docs, args_line):
     L = ["# Speed against accuracy", "",
          f"Written by `{args_line}`. Method, definitions and caveats: the docstring of "
-         "`tools/sweep.py`; the JSON beside this file is what "
-         "reads (`render --budget-ms T` / `--budget-error E`, `vsgl_wgpu/budget.py`). Temporal stability: [temporal.md](temporal.md) "
+         "`tools/sweep.py`; the JSON beside this file is what the budget "
+         "chooser reads (`render --budget-ms T` / `--budget-error E`, `vsgl_wgpu/budget.py`). Temporal stability: [temporal.md](temporal.md) "
          "(`tools/temporal.py`). Failure cases (`scenes/vpl_corner.json`, `glossy_receiver.json`, "
          "`thin_geometry.json`, `light_leak.json`; bounds in `tests/test_failure_cases.py`) are "
          "swept like the other scenes: their equal-time sheets are their pictures.", "",
