@@ -52,6 +52,18 @@ def test_reference_writes_all_four_images_with_progress(tmp_path):
     assert all((out / f"{n}.png").exists() for n in imgs)
 
 
+def test_rsm_interpolation_reports_refined_pixels(tmp_path):
+    p = run("render", SCENES / "cornell_box.json", "--method", "rsm", "--rsm-low-factor", "4",
+            "--size", "64x64", "--rsm-samples", "16", "--out", tmp_path)
+    assert p.returncode == 0, p.stderr
+    line = next(x for x in p.stdout.splitlines() if x.startswith("rsm interpolation"))
+    fraction = float(line.split("%")[0].split()[-1]) / 100
+    assert 0.05 < fraction < 0.6  # edges are refined, flat walls interpolated
+    import imageio.v3 as iio
+
+    assert iio.imread(tmp_path / "rsm_refined.png").shape == (64, 64, 3)
+
+
 def test_help_documents_every_option():
     p = run("render", "--help")
     assert p.returncode == 0

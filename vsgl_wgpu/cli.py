@@ -9,6 +9,8 @@ import sys
 import warnings
 from pathlib import Path
 
+import numpy as np
+
 from . import settings as settings_mod
 from .demo import add_demo_parser, cmd_demo
 from .errors import UserError
@@ -75,8 +77,6 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def cmd_render(args: argparse.Namespace) -> int:
-    import numpy as np
-
     from .device import DeviceSettings, get_gpu
     from .images import save_radiance
     from .renderer import Renderer, RenderSettings
@@ -109,6 +109,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     )
     print(f"{args.method} {width}x{height} on {gpu.description}: wrote "
           + ", ".join(p.name for p in written) + f" to {args.out}")
+    report_refined(renderer, args.out)
     if args.timings:
         frames = [renderer.frame() for _ in range(10)]
         names = [p.name for p in frames[0].passes]
@@ -122,6 +123,22 @@ def cmd_render(args: argparse.Namespace) -> int:
         print(f"  {'python':<12} {np.median([f.encode_ms for f in frames]):8.3f} ms (uniforms + encode)")
         print(f"  {'submit':<12} {np.median([f.submit_ms for f in frames]):8.3f} ms")
     return 0
+
+
+def report_refined(renderer, out: Path) -> None:
+    """RSM with screen-space interpolation: the pixels evaluated fully (the paper's figure 5)
+    as DIR/rsm_refined.png, and their fraction."""
+    from .images import write_png
+    from .resources import GBUFFER_POSITION, RSM_REFINED
+
+    if RSM_REFINED.name not in renderer.graph.specs:
+        return
+    refined = renderer.graph.read_texture(RSM_REFINED)[..., 0] > 0
+    covered = renderer.graph.read_texture(GBUFFER_POSITION)[..., 3] > 0
+    picture = np.where(refined[..., None], [255, 64, 0], np.where(covered[..., None], 48, 0))
+    write_png(out / "rsm_refined.png", picture.astype(np.uint8))
+    print(f"rsm interpolation: {refined.sum() / max(covered.sum(), 1):.1%} of the covered pixels "
+          "refined (orange in rsm_refined.png)")
 
 
 def render_reference(args, gpu, scene, width: int, height: int) -> int:
