@@ -4,11 +4,13 @@
     rsm:    ... → RSM gather (low-res, or full-res) [→ interleave blur] [→ interpolation →
             refinement of the pixels that could not be interpolated] → composite
     vsgl:   ... → RSM mip pyramid → VSGL build (one level) → VSGL shading → composite
+    ism:    ... → points → VPLs from the RSM flux CDF → splats → pull-push → ISM shading
+            [→ interleave blur] → composite
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import wgpu
 
@@ -26,8 +28,9 @@ from .passes.vsgl_shade import vsgl_shade_pass
 from .resources import INDIRECT, RSM_GATHER_LOW, RSM_GATHER_LOW_RAW, RSM_GATHER_RAW
 from .rsm_settings import RsmSettings
 from .vsgl_settings import VsglSettings
+from .ism_settings import IsmSettings
 
-METHODS = ("direct", "rsm", "vsgl")
+METHODS = ("direct", "rsm", "vsgl", "ism")
 
 
 @dataclass
@@ -38,6 +41,7 @@ class MethodContext:
     rsm_size: int
     rsm: RsmSettings
     vsgl: VsglSettings
+    ism: IsmSettings = field(default_factory=IsmSettings)
 
 
 def _storage(device, label, data) -> wgpu.GPUBuffer:
@@ -72,6 +76,39 @@ def vsgl_indirect_passes(ctx: MethodContext) -> list[Pass]:
             vsgl_shade_pass(ctx.frame, params)]
 
 
+def ism_indirect_passes(ctx: MethodContext) -> list[Pass]:
+    """ISM (Ritschel et al. 2008): points → VPLs from the RSM → splats → pull-push → shading
+    [→ interleave blur]; the pieces live in passes/ism_*.py and ism_settings.py."""
+    from .ism_settings import sample_points, scene_area
+    from .passes.ism_points import ism_points_pass
+    from .passes.ism_pull_push import ism_pull_push_passes
+    from .passes.ism_shade import blur_params, ism_blur_pass, ism_shade_pass
+    from .passes.ism_splat import ism_splat_passes
+    from .passes.ism_vpls import ism_vpl_passes
+    from .resources import ISM_RAW
+
+    s, tris = ctx.ism, ctx.scene.scene.triangles
+    n = s.vpl_count(ctx.rsm_size)
+    params = _storage(ctx.device, "ism.params", s.params_bytes(ctx.rsm_size, scene_area(tris)))
+    samples = _storage(ctx.device, "ism.samples", sample_points(tris, s.points, s.seed))
+    pattern = _storage(ctx.device, "ism.pattern", s.vpl_pattern())
+    b = s.buffers(ctx.rsm_size)
+    out = INDIRECT if s.interleave == 1 else ISM_RAW
+    passes = [ism_points_pass(ctx.frame, params, samples, ctx.scene.vertices, b["points"],
+                              s.points),
+              *ism_vpl_passes(ctx.frame, params, pattern, b["vpls"], ctx.rsm_size, n,
+                              importance=s.selection == "flux"),
+              *ism_splat_passes(ctx.frame, params, b["points"], b["vpls"], b["depth"], n, s.tile,
+                                s.points_per_vpl)]
+    if s.levels:
+        passes += ism_pull_push_passes(ctx.frame, params, b["depth"], n)
+    passes.append(ism_shade_pass(ctx.frame, params, b["vpls"], b["depth"], out))
+    if out is not INDIRECT:
+        gather = _storage(ctx.device, "ism.blur_params", blur_params(s.normal_cos, s.distance_rel))
+        passes.append(ism_blur_pass(ctx.frame, gather, out, INDIRECT))
+    return passes
+
+
 def build_passes(method: str, ctx: MethodContext) -> list[Pass]:
     passes = [gbuffer_pass(ctx.frame, ctx.scene), rsm_pass(ctx.frame, ctx.scene),
               direct_pass(ctx.frame)]
@@ -79,4 +116,6 @@ def build_passes(method: str, ctx: MethodContext) -> list[Pass]:
         passes += rsm_indirect_passes(ctx)
     elif method == "vsgl":
         passes += vsgl_indirect_passes(ctx)
+    elif method == "ism":
+        passes += ism_indirect_passes(ctx)
     return passes + [composite_pass(ctx.frame)]

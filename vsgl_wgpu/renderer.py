@@ -18,6 +18,7 @@ from .rsm_settings import RsmSettings
 from .scene import Scene
 from .settings import setting
 from .vsgl_settings import VsglSettings
+from .ism_settings import IsmSettings
 
 
 @dataclass(frozen=True)
@@ -27,6 +28,7 @@ class RenderSettings:
     shadow: ShadowSettings = field(default_factory=ShadowSettings)
     rsm: RsmSettings = field(default_factory=RsmSettings)
     vsgl: VsglSettings = field(default_factory=VsglSettings)
+    ism: IsmSettings = field(default_factory=IsmSettings)
 
 
 @dataclass
@@ -58,7 +60,7 @@ class Renderer:
         self.frame_index = 0
         self._pack_uniforms()
         ctx = MethodContext(device, self.frame_buffer, self.gpu_scene, settings.rsm_size,
-                            settings.rsm, settings.vsgl)
+                            settings.rsm, settings.vsgl, ism=settings.ism)
         k = settings.rsm.k
         self.graph = FrameGraph(
             gpu, build_passes(method, ctx),

@@ -39,3 +39,8 @@ RSM_CLUSTERS = BufferSpec("rsm.clusters", stride=80, extent=R, mips=True)  # str
 VSGLS = BufferSpec("vsgl.lights", stride=80, extent=R)  # struct Vsgl, up to one per texel
 # [VSGL count, 0, 0, 0, per pyramid cluster: its slot in the cut placement]
 VSGL_CUT = BufferSpec("vsgl.cut", stride=4, extent=R, mips=True, extra=16)
+
+# Imperfect shadow maps (ISM; the sized buffers of one configuration: IsmSettings.buffers)
+ISM_RAW = TextureSpec("ism.raw", "rgba32float", S, readback=True)  # interleaved, before the blur
+# RSM flux CDF: [R² row prefix sums | up to 4096 prefix sums of the row totals]
+ISM_CDF = BufferSpec("ism.cdf", stride=4, extent=R, extra=4 * 4096)
