@@ -1,0 +1,286 @@
+"""Imperfect shadow maps: one ISM against the exact paraboloid depth map of its VPL (ray traced in
+numpy, Möller–Trumbore over every triangle), receiver-VPL visibility against exact segment tests,
+the convergence limit against the reference's indirect light with visibility, VPL selection
+(energy, stability) and the light-leak scene against RSM and VSGL. PNGs go to out/ism/."""
+
+import numpy as np
+import pytest
+
+from conftest import ROOT, SCENES
+from vsgl_wgpu.frame_uniforms import FRAME_LAYOUT
+from vsgl_wgpu.ism_settings import IsmSettings, basis, paraboloid_directions, scene_area
+from vsgl_wgpu.metrics import energy_ratio, noise_relmse, relmse, silhouette_mask
+from vsgl_wgpu.reference import ReferenceRenderer, ReferenceSettings
+from vsgl_wgpu.renderer import Renderer, RenderSettings
+from vsgl_wgpu.resources import GBUFFER_NORMAL, GBUFFER_POSITION, RSM_FLUX, RSM_POSITION
+from vsgl_wgpu.rsm_settings import RsmSettings
+from vsgl_wgpu.scene import SpotLight, load_scene
+
+OUT = ROOT / "out" / "ism"
+SIZE = 48
+EMPTY = 0xFFFFFFFF
+
+
+@pytest.fixture(scope="module")
+def cornell():
+    return load_scene(SCENES / "cornell_box.json")
+
+
+@pytest.fixture(scope="module")
+def cornell_ref(gpu, cornell):
+    return ReferenceRenderer(gpu, cornell, SIZE, SIZE, ReferenceSettings(spp=256, seed=7)).render()
+
+
+def render(gpu, scene, method="ism", size=(SIZE, SIZE), rsm_size=32, **kw):
+    if method == "ism":
+        settings = RenderSettings(rsm_size=rsm_size, ism=IsmSettings(**kw))
+    else:
+        settings = RenderSettings(rsm_size=rsm_size, rsm=RsmSettings(**kw))
+    r = Renderer(gpu, scene, *size, method, settings)
+    r.frame()
+    return r, r.images()
+
+
+def mask_of(r):
+    return silhouette_mask(r.graph.read_texture(GBUFFER_POSITION),
+                           r.graph.read_texture(GBUFFER_NORMAL))
+
+
+def ism_state(r):
+    """(VPLs (N, 12) float32, level-0 depth tiles (N, T, T) uint32) of an ISM renderer."""
+    s, rsm = r.settings.ism, r.settings.rsm_size
+    b, n, t = s.buffers(rsm), s.vpl_count(rsm), s.tile
+    vpls = np.frombuffer(r.graph.read_buffer(b["vpls"]).tobytes(), np.float32).reshape(n, 12)
+    depth = np.frombuffer(r.graph.read_buffer(b["depth"]).tobytes(), np.uint32).reshape(n, -1)
+    return vpls, depth[:, : t * t].reshape(n, t, t)
+
+
+def first_hits(origins, dirs, tris, t_min=1e-5, t_max=None):
+    """Distance to the first triangle along each ray (inf: none); with t_max, whether anything
+    lies strictly between t_min and t_max instead."""
+    v0, e1, e2 = tris[:, 0], tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]
+    out = []
+    for i in range(0, len(dirs), 2048):
+        o, d = origins[i:i + 2048, None], dirs[i:i + 2048, None]
+        p = np.cross(d, e2[None])
+        det = np.sum(e1[None] * p, -1)
+        inv = 1 / np.where(np.abs(det) < 1e-12, 1e-12, det)
+        s = o - v0[None]
+        u = np.sum(s * p, -1) * inv
+        q = np.cross(s, e1[None])
+        v = np.sum(d * q, -1) * inv
+        t = np.sum(e2[None] * q, -1) * inv
+        ok = (np.abs(det) > 1e-12) & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > t_min)
+        if t_max is None:
+            out.append(np.where(ok, t, np.inf).min(1))
+        else:
+            out.append((ok & (t < t_max[i:i + 2048, None] - t_min)).any(1))
+    return np.concatenate(out)
+
+
+def tone(x, exposure=6.0):
+    return (np.clip(x * exposure, 0, 1) ** (1 / 2.2) * 255).astype(np.uint8)
+
+
+def write_png(name, img):
+    import imageio.v3 as iio
+    OUT.mkdir(parents=True, exist_ok=True)
+    iio.imwrite(OUT / name, img)
+
+
+def depth_agreement(r, scene, vpl_ids, rel=0.1):
+    """Over the texels inside the unit disc of the given VPLs' maps, against the ray-traced
+    paraboloid map: the fraction of surface texels (exact hit) within `rel` of the exact depth,
+    the fraction of them left empty (holes), and the fraction of open texels (no hit: the
+    Cornell box's open front) left empty."""
+    vpls, tiles = ism_state(r)
+    tris = scene.triangles.astype(np.float64)
+    close = holes = hits = kept_open = opened = 0
+    for i in vpl_ids:
+        dirs, inside = paraboloid_directions(tiles.shape[1], vpls[i, 4:7])
+        exact = first_hits(np.repeat(vpls[i:i + 1, :3].astype(np.float64), inside.sum(), 0),
+                           dirs[inside], tris)
+        t = tiles[i][inside]
+        d = np.where(t == EMPTY, np.inf, t.view(np.float32))
+        hit = np.isfinite(exact)
+        close += (hit & np.isfinite(d) & (np.abs(d - np.where(hit, exact, 0)) <= rel * exact)).sum()
+        holes += (hit & np.isinf(d)).sum()
+        hits += hit.sum()
+        kept_open += (~hit & np.isinf(d)).sum()
+        opened += (~hit).sum()
+    return close / hits, holes / hits, kept_open / opened
+
+
+def test_ism_against_ray_traced_paraboloid_map(gpu, cornell):
+    """8 VPLs (flux-sampled, T = 64, 8192 points each, 2 pull-push levels), surface texels within
+    10 % of the exact depth. Measured: raw splats 82.0 % (8.7 % of the surface texels empty),
+    after pull-push 89.3 % (0.5 % empty); of the open texels (no surface) 96.4 % stay empty in
+    the raw splats, 77.1 % after pull-push (the fill reaches into 4×4 blocks that hold a splat).
+    The misses are depth edges (splats bleed 1-2 texels over them) and atomicMin's front-most
+    bias on slanted surfaces."""
+    opts = dict(vpls=64, tile=64, points_per_vpl=8192, pull_levels=2)
+    raw, _ = render(gpu, cornell, **{**opts, "pull_levels": 0})
+    full, _ = render(gpu, cornell, **opts)
+    ids = range(0, 64, 8)
+    before, holes_before, open_before = depth_agreement(raw, cornell, ids)
+    after, holes_after, open_after = depth_agreement(full, cornell, ids)
+    print(f"surface texels within 10 %: raw {before:.3f} (holes {holes_before:.3f}, open kept "
+          f"{open_before:.3f}), pull-push {after:.3f} (holes {holes_after:.3f}, open kept "
+          f"{open_after:.3f})")
+    assert holes_before > 0.05 and holes_after < 0.01, (holes_before, holes_after)
+    assert after > before + 0.05 and after > 0.87, (before, after)
+    assert open_before > 0.93 and open_after > 0.7, (open_before, open_after)
+    # the atlas as a picture: 8×8 tiles of 64², near = bright
+    _, tiles = ism_state(full)
+    d = np.where(tiles == EMPTY, np.nan, tiles.view(np.float32))
+    img = np.nan_to_num(1 - d / np.nanmax(d), nan=0.0)
+    atlas = img.reshape(8, 8, 64, 64).transpose(0, 2, 1, 3).reshape(512, 512)
+    write_png("atlas.png", (atlas * 255).astype(np.uint8))
+
+
+def test_visibility_agrees_with_exact_segments(gpu, cornell):
+    """Every RSM texel a VPL (32²), T = 64, 8192 points per VPL: 12000 random (receiver pixel,
+    VPL) pairs facing each other, ISM visibility (the shader's test, replayed in numpy on the
+    read-back maps) against exact segment tests. Measured: 73.9 % visible exactly, 72.1 % by the
+    ISM; wrongly occluded 2.8 %, wrongly lit 1.0 %."""
+    s = IsmSettings(selection="texels", tile=64, points_per_vpl=8192, interleave=1)
+    r = Renderer(gpu, cornell, SIZE, SIZE, "ism", RenderSettings(rsm_size=32, ism=s))
+    r.frame()
+    vpls, tiles = ism_state(r)
+    t = s.tile
+    pos = r.graph.read_texture(GBUFFER_POSITION).reshape(-1, 4).astype(np.float64)
+    nrm = r.graph.read_texture(GBUFFER_NORMAL).reshape(-1, 4)[:, :3].astype(np.float64)
+    rng = np.random.default_rng(0)
+    vi = rng.choice(np.nonzero(vpls[:, 3] > 0)[0], 20000)
+    pi = rng.choice(np.nonzero(pos[:, 3] > 0)[0], 20000)
+    y, n = vpls[vi, :3].astype(np.float64), vpls[vi, 4:7].astype(np.float64)
+    x, nx = pos[pi, :3], nrm[pi] / np.linalg.norm(nrm[pi], axis=1)[:, None]
+    d = np.linalg.norm(x - y, axis=1)
+    w = (x - y) / d[:, None]
+    keep = (np.sum(n * w, 1) > 0) & (np.sum(nx * w, 1) < 0)
+    vi, y, n, x, nx, d, w = (a[keep][:12000] for a in (vi, y, n, x, nx, d, w))
+    local = np.einsum("kij,kj->ki", np.stack([basis(k) for k in n]), x - y) / d[:, None]
+    f = (local[:, :2] / (1 + local[:, 2:3]) * 0.5 + 0.5) * t - 0.5
+    q, a = np.floor(f).astype(int), f - np.floor(f)
+    cos_phi = np.abs(np.sum(nx * w, 1))
+    tan_phi = np.minimum(np.sqrt(1 - cos_phi**2) / np.maximum(cos_phi, 1e-3), 10)
+    tol = (s.bias * d + s.bias_slope * d * (4 / t) * tan_phi
+           + s.bias_points * s.point_radius(scene_area(cornell.triangles)) * (1 + tan_phi))
+
+    def lit(o):
+        c = np.clip(q + o, 0, t - 1)
+        stored = tiles[vi, c[:, 1], c[:, 0]]
+        return ((stored == EMPTY) | (d <= stored.view(np.float32) + tol)).astype(float)
+
+    vis = ((lit([0, 0]) * (1 - a[:, 0]) + lit([1, 0]) * a[:, 0]) * (1 - a[:, 1])
+           + (lit([0, 1]) * (1 - a[:, 0]) + lit([1, 1]) * a[:, 0]) * a[:, 1])
+    exact = ~first_hits(y, w, cornell.triangles.astype(np.float64), t_min=1e-4, t_max=d)
+    wrong_dark = np.mean((vis < 0.5) & exact)
+    wrong_lit = np.mean((vis >= 0.5) & ~exact)
+    print(f"visible: exact {exact.mean():.3f}, ISM {vis.mean():.3f}; "
+          f"wrongly occluded {wrong_dark:.3f}, wrongly lit {wrong_lit:.3f}")
+    assert wrong_dark < 0.04 and wrong_lit < 0.03, (wrong_dark, wrong_lit)
+    assert abs(vis.mean() - exact.mean()) < 0.03
+
+
+def test_convergence_limit_equals_reference_with_visibility(gpu, cornell, cornell_ref):
+    """Every RSM texel (32²) a VPL, T = 64, 8192 points per VPL, no interleave, no clamp: the
+    reference's indirect light WITH y → x visibility. Measured at 48², 256 spp: relMSE 2.4e-3
+    of which the reference's noise 2.1e-3, energy 0.99; against the reference without
+    visibility relMSE 1.6e-2. With an infinite bias it is the RSM full gather exactly
+    (relMSE < 1e-6). Defaults (256 flux-sampled VPLs, RSM 64², T = 64, 4096 points per VPL,
+    4×4 interleave + blur): relMSE 7.6e-3, energy 0.97-0.99."""
+    opts = dict(selection="texels", tile=64, points_per_vpl=8192, interleave=1, vpl_clamp=0.0)
+    r, img = render(gpu, cornell, **opts)
+    m = mask_of(r)
+    ref, var = cornell_ref.indirect, cornell_ref.variance["indirect"]
+    err, noise = relmse(img.indirect, ref, m), noise_relmse(var, ref, m)
+    err_novis = relmse(img.indirect, cornell_ref.indirect_novis, m)
+    ratio = energy_ratio(img.indirect, ref, m)
+    print(f"ISM limit: relMSE {err:.2e} (noise {noise:.1e}) energy {ratio.round(3)}; "
+          f"against no visibility {err_novis:.2e}")
+    assert err < noise + 2e-3, (err, noise)
+    assert np.all(np.abs(ratio - 1) < 0.03), ratio
+    assert err_novis > 2 * err
+    _, nobias = render(gpu, cornell, **{**opts, "bias": 1.0, "tile": 16, "points_per_vpl": 64})
+    _, full = render(gpu, cornell, "rsm", gather="full", vpl_clamp=0.0)
+    assert relmse(nobias.indirect, full.indirect, m) < 1e-6
+    # default settings (256 flux-sampled VPLs, T = 32, 4×4 interleave + blur) stay close
+    r2, img2 = render(gpu, cornell, rsm_size=64)
+    e2 = relmse(img2.indirect, ref, m)
+    print(f"ISM default: relMSE {e2:.2e}, energy {energy_ratio(img2.indirect, ref, m).round(3)}")
+    assert e2 < noise + 1e-2, e2
+    write_png("cornell_indirect.png", np.kron(np.concatenate(
+        [tone(img2.indirect), tone(img.indirect), tone(ref), tone(cornell_ref.indirect_novis)],
+        1), np.ones((4, 4, 1), np.uint8)))
+
+
+def test_vpl_selection_energy_and_stability(gpu, cornell):
+    """Flux-sampled VPLs carry the RSM's total flux (each the same W/N, W = Σ Φ.r + Φ.g + Φ.b); moving the spot's target by 2 mm
+    moves the VPLs continuously (measured: median 1.9 mm, 95th percentile 8.5 mm; fixed random
+    numbers inverted through a continuously changing CDF, no resampling)."""
+    r, _ = render(gpu, cornell, rsm_size=64, vpls=256)
+    vpls, _ = ism_state(r)
+    flux = r.graph.read_texture(RSM_FLUX).astype(np.float64)
+    covered = r.graph.read_texture(RSM_POSITION)[..., 3] > 0
+    # the texel area (Frame.light_cone.w): the RSM stores flux / area
+    a = np.frombuffer(r._frame_bytes[FRAME_LAYOUT.offset("light_cone"):][:16].tobytes(),
+                      np.float32)[3]
+    total = (flux[..., :3][covered].sum(0)) * a
+    # importance by Φ.r + Φ.g + Φ.b: that sum is exact, each channel an estimate (measured ±1.3 %)
+    assert vpls[:, 8:11].sum() == pytest.approx(total.sum(), rel=2e-3)
+    assert np.allclose(vpls[:, 8:11].sum(0), total, rtol=0.03), (vpls[:, 8:11].sum(0), total)
+    lum = vpls[:, 8:11].sum(1)
+    assert np.allclose(lum, lum.mean(), rtol=2e-3)
+    light = cornell.light
+    moved = SpotLight(position=light.position, target=np.asarray(light.target) + [0.002, 0, 0],
+                      intensity=light.intensity, cutoff_deg=light.cutoff_deg,
+                      beam_width_deg=light.beam_width_deg)
+    r.set_light(moved)
+    r.frame()
+    vpls2, _ = ism_state(r)
+    r.set_light(light)
+    shift = np.linalg.norm(vpls2[:, :3] - vpls[:, :3], axis=1)
+    print(f"VPL shift for a 2 mm target move: median {np.median(shift) * 1e3:.2f} mm, "
+          f"95th {np.percentile(shift, 95) * 1e3:.2f} mm")
+    assert np.median(shift) < 0.005 and np.percentile(shift, 95) < 0.02
+
+
+def test_light_leak_cut_against_rsm_and_vsgl(gpu):
+    """scenes/light_leak.json at 64×48, RSM 64²: room B's (x > 0.05) mean indirect light over the
+    reference's. Measured: RSM full gather 15.2×, VSGL 14.9×, ISM (defaults) 2.26×: the leak
+    (excess over the reference) falls 11.3×; room A keeps 0.96 of the reference's light.
+    At T = 32 with 2048 points per VPL it was 6.8×: the texel footprint (4/T rad) and the point
+    radius set the bias, and a 5 cm wall is thin against them in a 4 m room."""
+    scene = load_scene(SCENES / "light_leak.json")
+    size = (64, 48)
+    ref = ReferenceRenderer(gpu, scene, *size, ReferenceSettings(spp=128, seed=4)).render()
+    r, rsm = render(gpu, scene, "rsm", size, rsm_size=64, gather="full")
+    pos = r.graph.read_texture(GBUFFER_POSITION)
+    b = mask_of(r) & (pos[..., 0] > 0.05) & (pos[..., 3] > 0)
+    vs = Renderer(gpu, scene, *size, "vsgl", RenderSettings(rsm_size=64))
+    vs.frame()
+    _, ism = render(gpu, scene, "ism", size, rsm_size=64)
+    room = {k: float(v.mean(-1)[b].mean()) for k, v in
+            (("reference", ref.indirect), ("rsm", rsm.indirect), ("vsgl", vs.images().indirect),
+             ("ism", ism.indirect))}
+    over = {k: room[k] / room["reference"] for k in room}
+    cut = (room["rsm"] - room["reference"]) / max(room["ism"] - room["reference"], 1e-9)
+    print("room B / reference:", {k: round(v, 2) for k, v in over.items()}, f"leak cut {cut:.1f}×")
+    assert over["rsm"] > 5 and over["vsgl"] > 5
+    assert room["ism"] < 0.2 * room["rsm"] and room["ism"] < 0.2 * room["vsgl"]
+    assert over["ism"] < 3.5
+    write_png("light_leak_indirect.png", np.kron(np.concatenate(
+        [tone(rsm.indirect, 20), tone(ism.indirect, 20), tone(ref.indirect, 20)], 1),
+        np.ones((4, 4, 1), np.uint8)))
+
+
+def test_cli_flags_exist():
+    import argparse
+
+    from vsgl_wgpu import settings as settings_mod
+    p = argparse.ArgumentParser()
+    settings_mod.add_arguments(p, RenderSettings)
+    args = p.parse_args(["--ism-vpls", "128", "--ism-tile", "16", "--ism-interleave", "1"])
+    s = settings_mod.from_arguments(args, RenderSettings).ism
+    assert (s.vpls, s.tile, s.interleave) == (128, 16, 1)
