@@ -481,7 +481,8 @@ def export(out_dir: Path, scene_path: Path = DEFAULT_SCENE, size=DEFAULT_SIZE,
                 stages = {k: desc[k].get("entry_point") for k in ("compute", "vertex", "fragment")
                           if k in desc}
                 pinfo = {"id": pipeline["id"], "wgsl": shader["desc"].get("wgsl"), "stages": stages,
-                         "bindings": wgsl_bindings(code)}
+                         "bindings": wgsl_bindings(code),
+                         "layout": "auto" if desc.get("layout") == "auto" else "explicit"}
                 if "compute" in stages:
                     pinfo["workgroup_size"] = wgsl_workgroup(code, stages["compute"])
                 if "vertex" in desc:
@@ -626,7 +627,9 @@ def _pass_section(m: dict, p: dict, ext: dict) -> list[str]:
     lines.append("")
     for pi in p["pipelines"]:
         stages = ", ".join(f"{k} `{v}`" for k, v in pi["stages"].items())
-        lines.append(f"- Shader: `wgsl/{pi['wgsl']}` ({stages}); layout `auto`.")
+        layout = ("`auto`" if pi.get("layout") == "auto"
+                  else "explicit, every binding the shader file declares")
+        lines.append(f"- Shader: `wgsl/{pi['wgsl']}` ({stages}); layout {layout}.")
         if "workgroup_size" in pi and pi["workgroup_size"]:
             wg = pi["workgroup_size"]
             lines.append(f"- Workgroup size: {wg[0]}×{wg[1]}×{wg[2]}.")
@@ -707,9 +710,12 @@ def porting_doc(manifests: dict[str, dict]) -> str:
         "- Optional features: none are needed. `timestamp-query` is used by the Python side only to",
         "  time passes; without it the graph times the whole frame on the host, and the page times",
         "  each pass with `queue.onSubmittedWorkDone()`.",
-        "- Bind groups: listed per pass below (group.binding); every pipeline layout is `auto`,",
-        "  derived from the WGSL. Group 0 starts with the `Frame` uniform, then the pass's buffers,",
-        "  the textures it reads, the textures it writes (`vsgl_wgpu/passes/base.py`).",
+        "- Bind groups: listed per pass below (group.binding). Raster pipelines use `auto` layouts;",
+        "  compute pipelines use explicit layouts built from the shader file's declarations",
+        "  (`vsgl_wgpu/shaders.py` `bind_group_layout_entries`), so one bind group serves every entry",
+        "  point of a file. Group 0 starts with the `Frame` uniform, then the pass's buffers, the",
+        "  resources it reads, the ones it writes (`vsgl_wgpu/passes/base.py`); group 1 holds a",
+        "  work list where a pass has one.",
         "- Textures are created with the usages their readers and writers need (TEXTURE_BINDING for",
         "  reads, RENDER_ATTACHMENT or STORAGE_BINDING for writes, COPY_SRC for readback); only",
         "  `textureLoad` is used, so no float32-filterable is needed.",

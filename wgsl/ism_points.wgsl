@@ -18,7 +18,6 @@ fn vertex(tri: u32, k: u32) -> vec3<f32> {
 
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
-  _ = &frame;  // bound at 0 in every pass (passes/base.py)
   let i = gid.x;
   if (i >= params.points) {
     return;

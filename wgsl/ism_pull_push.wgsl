@@ -41,7 +41,6 @@ fn near(d: f32, front: f32, level: u32) -> bool {
 
 @compute @workgroup_size(64)
 fn pull(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_index) li: u32) {
-  _ = &frame;
   let base = wg.x * params.tile_words;
   for (var l = 1u; l <= params.levels; l++) {
     let size = params.tile >> l;
@@ -78,7 +77,6 @@ fn pull(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_index) l
 
 @compute @workgroup_size(64)
 fn push(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_index) li: u32) {
-  _ = &frame;
   let base = wg.x * params.tile_words;
   for (var l = params.levels; l >= 1u; l--) {
     let size = params.tile >> l;  // coarse level l

@@ -23,16 +23,9 @@
 @group(0) @binding(3) var<storage, read> vpls: array<IsmVpl>;
 @group(0) @binding(4) var<storage, read_write> depth: array<atomic<u32>>;
 
-fn bind_all() {
-  _ = &frame;
-  _ = &params;
-  _ = &points;
-  _ = &vpls;
-}
 
 @compute @workgroup_size(64)
 fn clear(@builtin(global_invocation_id) gid: vec3<u32>) {
-  bind_all();
   let t = params.tile;
   if (gid.x >= t * t || gid.y >= params.vpl_count) {
     return;
@@ -42,7 +35,6 @@ fn clear(@builtin(global_invocation_id) gid: vec3<u32>) {
 
 @compute @workgroup_size(64)
 fn splat(@builtin(global_invocation_id) gid: vec3<u32>) {
-  bind_all();
   let k = gid.x;
   let i = gid.y;
   if (k >= params.points_per_vpl || i >= params.vpl_count) {

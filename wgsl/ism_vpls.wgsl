@@ -25,17 +25,6 @@
 @group(0) @binding(6) var<storage, read_write> cdf: array<f32>;
 @group(0) @binding(7) var<storage, read_write> vpls: array<IsmVpl>;
 
-// every entry point binds the same resources (the pass's fixed binding order)
-fn bind_all() {
-  _ = &frame;
-  _ = &params;
-  _ = &pattern;
-  _ = rsm_position;
-  _ = rsm_normal;
-  _ = rsm_flux;
-  _ = &cdf;
-  _ = &vpls;
-}
 
 fn weight(texel: vec2<i32>) -> f32 {
   if (textureLoad(rsm_position, texel, 0).w <= 0.0) {
@@ -47,7 +36,6 @@ fn weight(texel: vec2<i32>) -> f32 {
 
 @compute @workgroup_size(64)
 fn cdf_rows(@builtin(global_invocation_id) gid: vec3<u32>) {
-  bind_all();
   let r = params.rsm_size;
   let y = gid.x;
   if (y >= r) {
@@ -62,7 +50,6 @@ fn cdf_rows(@builtin(global_invocation_id) gid: vec3<u32>) {
 
 @compute @workgroup_size(64)
 fn cdf_total(@builtin(global_invocation_id) gid: vec3<u32>) {
-  bind_all();
   if (gid.x != 0u) {
     return;
   }
@@ -102,7 +89,6 @@ fn pack(vpl: Vpl, scale: f32) -> IsmVpl {
 
 @compute @workgroup_size(64)
 fn select_vpls(@builtin(global_invocation_id) gid: vec3<u32>) {
-  bind_all();
   let i = gid.x;
   let n = params.vpl_count;
   if (i >= n) {
