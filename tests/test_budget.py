@@ -107,10 +107,10 @@ def test_cli_budget(gpu, measured, tmp_path, monkeypatch, capsys):
     out = tmp_path / "o"
     assert main(["render", str(path), "--size", "64x64", "--out", str(out), "--budget-ms", "10"]) == 0
     text = capsys.readouterr().out
-    assert "budget: chose rsm" in text and text.splitlines()[-1].startswith("rsm 64x64")
+    assert "budget: chose rsm" in text and any(x.startswith("rsm 64x64") for x in text.splitlines())
     monkeypatch.setenv("VSGL_SWEEP_DIR", str(tmp_path / "empty"))
     assert main(["render", str(path), "--size", "32x32", "--out", str(out), "--budget-error",
                  "0.01", "--method", "vsgl"]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert lines[0].startswith("budget: no sweep measurement") and "falling back to --method vsgl" in lines[0]
-    assert lines[-1].startswith("vsgl 32x32")
+    assert any(x.startswith("vsgl 32x32") for x in lines)

@@ -455,21 +455,27 @@ def markdown(docs, args_line):
                                                      for p in doc["pass_names"]) + " |")
         L.append("")
     L += ["## Equal-error speedup against path tracing (summary)", "",
-          "Per scene and method, the most accurate configuration on the indirect Pareto front and its "
-          "speedup at that error over the reference and Mitsuba 3 (timed in the same run); ×1 spp "
-          "marks errors that one path-traced sample per pixel already beats.", "",
-          "| scene | method | configuration | GPU ms | ind. relMSE corr. | ×reference | ×Mitsuba |",
-          "|---|---|---|---|---|---|---|"]
+          "Per scene and method: its most accurate configuration, and its configuration with the "
+          "largest speedup at its own error over the reference (path tracing timed in the same run, "
+          "the reference and Mitsuba 3). Speedup = path-tracing time to the configuration's "
+          "noise-corrected indirect relMSE / its GPU frame time; (1 spp) marks errors that one "
+          "path-traced sample per pixel already reaches.", "",
+          "| scene | method | most accurate | ms | relMSE | ×ref | ×Mitsuba | largest speedup | ms | "
+          "relMSE | ×ref | ×Mitsuba |", "|---|---|" + "---|" * 10]
+
+    def cells(b):
+        one = " (1 spp)" if b.get("pt_spp_reference", 2) <= 1 else ""
+        return (f"{b['label']} | {b['gpu_ms']:.1f} | {b['indirect']['relmse_corrected']:.3g} | "
+                f"{fmt(b.get('speedup_reference'))}{one} | {fmt(b.get('speedup_mitsuba'))}")
+
     for doc in docs:
         for m in dict.fromkeys(r["method"] for r in doc["rows"]):
             if m == "direct":
                 continue
             rows = [r for r in doc["rows"] if r["method"] == m]
-            b = min(rows, key=lambda r: (r["indirect"]["relmse_corrected"], r["gpu_ms"]))
-            one = "" if b.get("pt_spp_reference", 2) > 1 else " (×1 spp)"
-            L.append(f"| {doc['scene']} | {m} | {b['label']} | {b['gpu_ms']:.2f} | "
-                     f"{b['indirect']['relmse_corrected']:.3g} | {fmt(b.get('speedup_reference'))}{one} | "
-                     f"{fmt(b.get('speedup_mitsuba'))} |")
+            acc = min(rows, key=lambda r: (r["indirect"]["relmse_corrected"], r["gpu_ms"]))
+            fast = max(rows, key=lambda r: r.get("speedup_reference") or 0)
+            L.append(f"| {doc['scene']} | {m} | {cells(acc)} | {cells(fast)} |")
     L.append("")
     return "\n".join(L)
 
