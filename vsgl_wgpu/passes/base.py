@@ -31,7 +31,8 @@ class ComputePass(Pass):
     """One dispatch over `extent` with 8×8 workgroups, one invocation per texel; or, with
     `indirect`, a dispatch whose workgroup counts a previous pass wrote into that buffer (at
     byte 4; workgroup size then up to the shader). `work_list` resources are bound in group 1;
-    `clear` buffers are zeroed before the pass; `invocations` makes it a 1D dispatch."""
+    `clear` buffers are zeroed before the pass; `invocations` makes it a 1D dispatch and
+    `workgroups` gives the workgroup counts outright."""
 
     name: str
     shader: str
@@ -45,6 +46,7 @@ class ComputePass(Pass):
     indirect: BufferSpec | None = None
     clear: tuple[BufferSpec, ...] = ()
     invocations: int | None = None  # a 1D dispatch of this many, in workgroups of 64
+    workgroups: tuple[int, int, int] | None = None  # or exactly these workgroup counts
     kind: PassKind = PassKind.COMPUTE
 
     def __post_init__(self) -> None:
@@ -79,9 +81,13 @@ class ComputePass(Pass):
         self.clear_buffers = [graph.buffer(b) for b in self.clear]
         self.indirect_buffer = graph.buffer(self.indirect) if self.indirect else None
         w, h = graph.size(self.extent)
-        self.groups = ((w + WORKGROUP - 1) // WORKGROUP, (h + WORKGROUP - 1) // WORKGROUP)
+        self.groups = ((w + WORKGROUP - 1) // WORKGROUP, (h + WORKGROUP - 1) // WORKGROUP, 1)
         if self.invocations is not None:
-            self.groups = (-(-self.invocations // 64), 1)
+            self.groups = (-(-self.invocations // 64), 1, 1)
+        if self.workgroups is not None:
+            self.groups = self.workgroups
+        if max(self.groups) > device.limits["max-compute-workgroups-per-dimension"]:
+            raise ValueError(f"{self.name}: {self.groups} workgroups exceed the device's limit")
 
     def encode(self, encoder, timestamp_writes) -> None:
         for buf in self.clear_buffers:
@@ -95,7 +101,7 @@ class ComputePass(Pass):
         if self.indirect_buffer is not None:
             cp.dispatch_workgroups_indirect(self.indirect_buffer, 4)
         else:
-            cp.dispatch_workgroups(*self.groups, 1)
+            cp.dispatch_workgroups(*self.groups)
         cp.end()
 
 

@@ -6,12 +6,12 @@ from __future__ import annotations
 import wgpu
 
 from ..graph import BufferSpec
-from .ism_points import DispatchPass
+from .base import ComputePass
 
 
 def ism_pull_push_passes(frame, params: wgpu.GPUBuffer, depth: BufferSpec,
-                         count: int) -> list[DispatchPass]:
-    return [DispatchPass(name=f"ism_{entry}", shader="ism_pull_push.wgsl", entry_point=entry,
+                         count: int) -> list[ComputePass]:
+    return [ComputePass(name=f"ism_{entry}", shader="ism_pull_push.wgsl", entry_point=entry,
                          frame=frame, buffers=(params,), reads=(), writes=(depth,),
-                         groups_xyz=(count, 1, 1))
+                         workgroups=(count, 1, 1))
             for entry in ("pull", "push")]

@@ -6,15 +6,15 @@ from __future__ import annotations
 import wgpu
 
 from ..graph import BufferSpec
-from .ism_points import DispatchPass
+from .base import ComputePass
 
 
 def ism_splat_passes(frame, params: wgpu.GPUBuffer, points: BufferSpec, vpls: BufferSpec,
-                     depth: BufferSpec, count: int, tile: int, per_vpl: int) -> list[DispatchPass]:
+                     depth: BufferSpec, count: int, tile: int, per_vpl: int) -> list[ComputePass]:
     def make(name, entry, groups):
-        return DispatchPass(
+        return ComputePass(
             name=name, shader="ism_splat.wgsl", entry_point=entry, frame=frame,
-            buffers=(params,), reads=(points, vpls), writes=(depth,), groups_xyz=groups,
+            buffers=(params,), reads=(points, vpls), writes=(depth,), workgroups=groups,
         )
 
     return [make("ism_clear", "clear", (-(-tile * tile // 64), count, 1)),
