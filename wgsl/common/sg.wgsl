@@ -54,6 +54,7 @@ fn sg_inner_product(g1: SG, g2: SG) -> f32 {
 fn sg_clamped_cosine(g: SG, n: vec3<f32>) -> f32 {
   let t = dot(g.axis, n);
   let lambda = g.sharpness;
+  let eml = exp(-lambda);  // shared by both branches (lanes may take either)
   if (lambda < 2.0) {
     let t2 = t * t;
     let l2 = lambda * lambda;
@@ -61,23 +62,21 @@ fn sg_clamped_cosine(g: SG, n: vec3<f32>) -> f32 {
                + l2 * lambda * t / 15.0
                + l2 * l2 * (1.0 / 8.0 + t2 / 4.0 - t2 * t2 / 24.0) / 24.0
                + l2 * l2 * lambda * t / 420.0;
-    return g.amplitude * PI * exp(-lambda) * series;
+    return g.amplitude * PI * eml * series;
   }
   let c0 = 0.36;
   let c1 = 1.0 / (4.0 * c0);
-  let eml = exp(-lambda);
   let em2l = eml * eml;
   let rl = 1.0 / lambda;
   let scale = 1.0 + 2.0 * em2l - rl;
   let bias = (eml - em2l) * rl - em2l;
-  let x = sqrt(max(1.0 - scale, 0.0));
+  // x = sqrt(1 − scale) and y = s²/x from one inverse square root (1 − scale > 0 for λ ≥ 2)
+  let q = max(1.0 - scale, 1e-30);
+  let rx = inverseSqrt(q);
   let x0 = c0 * t;
-  let x1 = c1 * x;
+  let x1 = c1 * q * rx;
   let s = x0 + x1;
-  var y = clamp(t, 0.0, 1.0);
-  if (abs(x0) <= x1 && x > 0.0) {
-    y = s * s / x;
-  }
+  let y = select(clamp(t, 0.0, 1.0), s * s * rx, abs(x0) <= x1);
   // the exact integral 2π(1 − e^{−2λ})/λ, reusing e^{−2λ}
   return max(scale * y + bias, 0.0) * g.amplitude * 2.0 * PI * (1.0 - em2l) * rl;
 }
