@@ -84,8 +84,8 @@ def test_face_on_gaussian_matches_reference_and_cos_factor_does_not(gpu, cornell
 def test_glossy_scene_agrees_with_reference_within_the_sg_error(gpu):
     """Glossy floor (α = 0.15) as receiver and reflector. Measured at 96×72, 1024 spp: the RSM
     full gather agrees with the reference to 0.3 %; VSGL (1024) is +18 % in energy, relMSE
-    8e-3: the SG approximations of GGX overestimate broad lobes (tests/test_sg.py measures the
-    receiver side: +10-40 %)."""
+    3.9e-3 (one VPL per VSGL: the same +19 %): the SG approximations of GGX overestimate broad
+    lobes (tests/test_sg.py measures the receiver side: +10-40 %)."""
     scene = load_scene(SCENES / "glossy.json")
     size = (64, 48)
     ref = ReferenceRenderer(gpu, scene, *size, ReferenceSettings(spp=192, seed=1)).render()

@@ -23,26 +23,12 @@
 @group(0) @binding(6) var<storage, read> cut: array<u32>;  // cut[0]: how many VSGLs
 @group(0) @binding(7) var indirect_out: texture_storage_2d<rgba32float, write>;
 
-// Indirect radiance at surface s toward v from one VSGL.
-fn vsgl_radiance(l: Vsgl, s: Surface, v: vec3<f32>, ndf: SG, n_dot_v: f32) -> vec3<f32> {
-  let to = l.mean - s.position;
-  let d2 = dot(to, to);
-  let wc = to * inverseSqrt(d2);
-  var scale = l.diffuse * max(-dot(wc, l.normal), 0.0);
-  // every lane reads the same VSGL: a branch on it is uniform, and skips the lobe's exp for
-  // clusters without glossy flux
-  if (any(l.glossy != vec3<f32>(0.0))) {
-    let emit_d = wc + l.axis;  // G(−ω_c; ξ, λ) = exp(−½λ|ω_c + ξ|²)
-    scale += l.glossy * exp(-0.5 * l.sharpness * dot(emit_d, emit_d));
-  }
-  if (params.foreshortening != 0u) {
-    scale /= max(abs(dot(wc, select(l.axis, normalize(l.normal), dot(l.normal, l.normal) > 0.0))),
-                 0.05);
-  }
-  let spatial = SG(wc, min(d2 * l.inv_variance, SG_MAX_SHARPNESS), 1.0);
-  var f = s.material.diffuse_weight / PI * sg_clamped_cosine(spatial, s.normal);
+// ∫ L(ω) f(ω → v) cos θ dω / albedo for an incident SG L: the diffuse part by the clamped
+// cosine, the glossy part against the warped NDF SG.
+fn receive(g: SG, s: Surface, ndf: SG, n_dot_v: f32) -> f32 {
+  var f = s.material.diffuse_weight / PI * sg_clamped_cosine(g, s.normal);
   if (s.material.diffuse_weight < 1.0) {
-    let prod = sg_product(spatial, ndf);
+    let prod = sg_product(g, ndf);
     let n_dot_l = dot(s.normal, prod.axis);
     if (n_dot_l > 0.0) {
       let a2 = s.material.alpha * s.material.alpha;
@@ -50,7 +36,29 @@ fn vsgl_radiance(l: Vsgl, s: Surface, v: vec3<f32>, ndf: SG, n_dot_v: f32) -> ve
          * ggx_g1(n_dot_l, a2) * ggx_g1(n_dot_v, a2) / (4.0 * n_dot_v);
     }
   }
-  return s.material.albedo * scale * f;
+  return f;
+}
+
+// Indirect radiance at surface s toward v from one VSGL.
+fn vsgl_radiance(l: Vsgl, s: Surface, v: vec3<f32>, ndf: SG, n_dot_v: f32) -> vec3<f32> {
+  let to = l.mean - s.position;
+  let d2 = dot(to, to);
+  let wc = to * inverseSqrt(d2);
+  var fs = 1.0;
+  if (params.foreshortening != 0u) {
+    fs = 1.0 / max(abs(dot(wc, select(l.axis, normalize(l.normal), dot(l.normal, l.normal) > 0.0))),
+                   0.05);
+  }
+  let spatial = SG(wc, min(d2 * l.inv_variance, SG_MAX_SHARPNESS), 1.0);
+  var radiance = l.diffuse * (max(-dot(wc, l.normal), 0.0) * fs * receive(spatial, s, ndf, n_dot_v));
+  // every lane reads the same VSGL: a branch on it is uniform, and skips the lobe for clusters
+  // without glossy flux. The lobe multiplies the spatial SG as a function of ω (an SG product),
+  // not evaluated at ω_c only: a sharp lobe varies across a cluster seen at a wide angle.
+  if (any(l.glossy != vec3<f32>(0.0))) {
+    let lit = sg_product(spatial, SG(-l.axis, l.sharpness, 1.0));
+    radiance += l.glossy * (fs * receive(lit, s, ndf, n_dot_v));
+  }
+  return s.material.albedo * radiance;
 }
 
 // Every invocation reads the same VSGL at a time (a uniform index): one broadcast load on GPUs,
