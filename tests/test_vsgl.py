@@ -99,15 +99,16 @@ def test_glossy_scene_agrees_with_reference_within_the_sg_error(gpu):
 
 def test_cut_partitions_the_vpls_and_beats_one_level(gpu, cornell, cornell_ref):
     """The importance-driven cut covers every lit RSM texel exactly once (no flux lost or
-    doubled), holds about `count` lights, and errs less than one mip level of as many lights
-    (measured at RSM 128²: 2.6e-2 against 6.0e-2 at count 64, 6.0e-3 against 2.4e-2 at 256)."""
+    doubled), holds a few times `count` lights (clusters across edges split further), and errs
+    less than one mip level of as many lights (measured at RSM 128²: 192 lights 7.6e-3 against
+    256 of a level 2.4e-2; 561 lights 3.1e-3 against 1024 of a level 4.8e-3)."""
     from vsgl_wgpu.resources import RSM_CLUSTERS, VSGL_CUT
 
     r, img = render(gpu, cornell, "vsgl", (48, 48), rsm_size=RSM, count=64)
     cut = np.frombuffer(r.graph.read_buffer(VSGL_CUT).tobytes(), np.uint32)
     clusters = np.frombuffer(r.graph.read_buffer(RSM_CLUSTERS).tobytes(), np.float32).reshape(-1, 20)
     n_lights, slots = int(cut[0]), cut[4:]
-    assert 0.8 * 64 <= n_lights <= 1.6 * 64
+    assert 0.8 * 64 <= n_lights <= 4 * 64
     cover = np.zeros((RSM, RSM), int)
     offset, size = 0, RSM
     while size >= 1:
@@ -122,8 +123,9 @@ def test_cut_partitions_the_vpls_and_beats_one_level(gpu, cornell, cornell_ref):
     assert sorted(slots[slots != 0xFFFFFFFF].tolist()) == list(range(n_lights))
     m = mask_of(r)
     ref = cornell_ref.indirect_novis
-    _, level = render(gpu, cornell, "vsgl", (48, 48), rsm_size=RSM, count=64, placement="level")
-    assert relmse(img.indirect, ref, m) < 0.6 * relmse(level.indirect, ref, m)
+    assert n_lights < 256
+    _, level = render(gpu, cornell, "vsgl", (48, 48), rsm_size=RSM, count=256, placement="level")
+    assert relmse(img.indirect, ref, m) < relmse(level.indirect, ref, m)
 
 
 @pytest.mark.parametrize("case", ["coplanar", "single_vpl", "zero_flux", "grazing", "glossy"])

@@ -20,9 +20,9 @@ class VsglSettings:
                          "up to R² (one per RSM texel, the convergence limit), with cut about it",
                          1, 1 << 26)
     placement: str = setting(
-        "cut", "VSGL: 'level' clusters one RSM mip level (equal footprints); 'cut' cuts the "
-        "mip pyramid where each cluster carries ≤ 2/count of the flux (importance-driven, "
-        "≈ count lights)",
+        "cut", "VSGL: 'level' clusters one RSM mip level (equal footprints); 'cut' takes the "
+        "coarsest clusters carrying ≤ 2/count of the flux whose normals agree (importance-"
+        "driven; 1-3× count lights)",
         choices=("level", "cut"))
     foreshortening: str = setting(
         "none", "VSGL: 'none' takes each Gaussian face-on (the author's code); 'cos' divides the "

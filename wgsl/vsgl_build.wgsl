@@ -1,11 +1,11 @@
 // VSGL construction (Tokuyoshi 2015): one VSGL per cluster of the RSM mip pyramid.
 //
 // Placement `level` takes every cluster of one mip level (N = (R/2^level)² lights of equal
-// texel footprint). Placement `cut` is importance-driven: a cut through the pyramid whose
-// clusters each carry at most 2/N of the total flux (S_w ≤ T < S_w(parent), T = 2 S_w(root)/N:
-// splitting a parent gives ~2 children above T/2 on average, so the cut holds ≈ N lights —
-// measured 0.9–1.1 N), so bright regions get small clusters and dim ones large; the cut
-// partitions the VPLs, so no flux is lost or counted twice. It is compacted in a deterministic order: `cut_mark` flags
+// texel footprint). Placement `cut` is importance-driven: the coarsest clusters that carry at
+// most 2/N of the total flux (T = 2 S_w(root)/N: splitting a parent gives ~2 children above
+// T/2 on average, so the cut holds ≈ N lights) and whose normals agree, so bright regions get
+// small clusters and dim ones large; the cut partitions the VPLs, so no flux is lost or counted
+// twice. It is compacted in a deterministic order: `cut_mark` flags
 // the clusters, `cut_scan` turns the flags into slots (one workgroup), `cut_build` fills them.
 #include "common/frame.wgsl"
 #include "common/brdf.wgsl"
@@ -77,23 +77,34 @@ fn parent_of(index: u32) -> u32 {
   return NOT_IN_CUT;
 }
 
+// A cluster may stand for its VPLs if it carries little enough flux and its VPLs face about one
+// way (a large cluster across a box's edge has its mean in the air and lights both faces'
+// neighbours as if from there); a leaf (level 0) always may.
+const COHERENT: f32 = 0.95;  // |Σ w_d n| / Σ w_d: normals within ~18° of their mean
+
+fn acceptable(index: u32, threshold: f32) -> bool {
+  let c = clusters[index];
+  let aligned = c.sum_wd <= 0.0 || length(c.sum_wn) >= COHERENT * c.sum_wd;
+  let leaf = index < u32(frame.rsm.x) * u32(frame.rsm.x);
+  // small clusters may mix faces: their Gaussian is small, and splitting every cluster along an
+  // edge of the RSM down to its texels would multiply the lights
+  return leaf || (c.sum_w <= threshold && (aligned || c.sum_w <= 0.125 * threshold));
+}
+
+// In the cut: acceptable, with no acceptable ancestor — so exactly one cluster on every path
+// from the root to a lit leaf (coherence is not monotone along a path, hence the walk up).
 @compute @workgroup_size(64)
 fn cut_mark(@builtin(global_invocation_id) gid: vec3<u32>) {
   if (gid.x >= params.clusters) {
     return;
   }
-  let r = u32(frame.rsm.x);
   let root = clusters[params.clusters - 1u].sum_w;
   let threshold = 2.0 * root / f32(params.count);
-  let w = clusters[gid.x].sum_w;
-  let parent = parent_of(gid.x);
-  var in_cut = w > 0.0;
-  if (parent == NOT_IN_CUT) {
-    in_cut = in_cut && w <= threshold;
-  } else {
-    // a leaf (level 0) cannot split further: it joins whenever its parent is too bright
-    let leaf = gid.x < r * r;
-    in_cut = in_cut && (w <= threshold || leaf) && clusters[parent].sum_w > threshold;
+  var in_cut = clusters[gid.x].sum_w > 0.0 && acceptable(gid.x, threshold);
+  var up = parent_of(gid.x);
+  while (in_cut && up != NOT_IN_CUT) {
+    in_cut = !acceptable(up, threshold);
+    up = parent_of(up);
   }
   cut[VSGL_CUT_HEADER + gid.x] = select(0u, 1u, in_cut);
 }
