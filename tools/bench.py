@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import datetime
+import time
 import platform
 import sys
 from pathlib import Path
@@ -34,6 +35,13 @@ def bench(gpu, scene, size, method, frames, warmup):
     row["host frame"] = float(np.median([f.host_ms for f in runs]))
     row["python (uniforms + encode)"] = float(np.median([f.encode_ms for f in runs]))
     row["submit call"] = float(np.median([f.submit_ms for f in runs]))
+    # the same encoding back to back, without waiting on the GPU in between: what Python and
+    # wgpu-py cost; the difference to the row above is wgpu-native retiring the previous frame
+    # on the first call after the wait
+    t = time.perf_counter()
+    for _ in range(frames):
+        r.graph.encode_frame()
+    row["encode, back to back"] = (time.perf_counter() - t) * 1e3 / frames
     return row
 
 

@@ -79,7 +79,6 @@ def frame_values(
     rsm_size: int,
     shadow: ShadowSettings = ShadowSettings(),
     exposure: float = 1.0,
-    frame_index: int = 0,
 ) -> dict:
     light = scene.light
     return {
@@ -98,7 +97,6 @@ def frame_values(
         "rsm": np.array([rsm_size, 1 / rsm_size, 0, 0]),
         "shadow": np.array([shadow.normal_offset, shadow.depth_bias, 0, 0]),
         "exposure": exposure,
-        "frame_index": frame_index,
     }
 
 

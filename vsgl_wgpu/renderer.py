@@ -56,8 +56,6 @@ class Renderer:
             usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST,
         )
         self._frame_bytes = np.zeros(FRAME_LAYOUT.size, np.uint8)
-        self._frame_index_view = self._frame_bytes[FRAME_LAYOUT.offset("frame_index"):][:4].view(np.uint32)
-        self.frame_index = 0
         self._pack_uniforms()
         ctx = MethodContext(device, self.frame_buffer, self.gpu_scene, settings.rsm_size,
                             settings.rsm, settings.vsgl, ism=settings.ism)
@@ -73,14 +71,15 @@ class Renderer:
         values = frame_values(
             self.scene, self.width, self.height, self.settings.rsm_size,
             shadow=self.settings.shadow, exposure=self.settings.exposure,
-            frame_index=self.frame_index,
         )
         FRAME_LAYOUT.pack(values, out=self._frame_bytes)
+        self._uniforms_dirty = True
 
     def _write_uniforms(self) -> None:
-        self._frame_index_view[0] = self.frame_index
-        self.gpu.device.queue.write_buffer(self.frame_buffer, 0, self._frame_bytes)
-        self.frame_index += 1
+        """Upload the Frame uniform if the camera or light moved since the last frame."""
+        if self._uniforms_dirty:
+            self.gpu.device.queue.write_buffer(self.frame_buffer, 0, self._frame_bytes)
+            self._uniforms_dirty = False
 
     def set_light(self, light) -> None:
         """Move the spot (a new SpotLight); takes effect at the next frame."""

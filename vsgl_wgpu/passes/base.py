@@ -142,25 +142,25 @@ class SceneRasterPass(Pass):
         self.bind_group = _bind_group(
             graph, self.pipeline.get_bind_group_layout(0), self.frame, (self.scene.materials,), ()
         )
-        self.colour_views = [graph.view(t) for t in colour]
-        self.depth_view = graph.view(depth)
-
-    def encode(self, encoder, timestamp_writes) -> None:
-        kw = {"timestamp_writes": timestamp_writes} if timestamp_writes else {}
-        rp = encoder.begin_render_pass(
-            label=self.name,
-            color_attachments=[
-                {"view": v, "load_op": "clear", "store_op": "store", "clear_value": (0, 0, 0, 0)}
-                for v in self.colour_views
+        # the pass descriptor, built once: a frame only adds its timestamp writes
+        self.descriptor = {
+            "label": self.name,
+            "color_attachments": [
+                {"view": graph.view(t), "load_op": "clear", "store_op": "store",
+                 "clear_value": (0, 0, 0, 0)}
+                for t in colour
             ],
-            depth_stencil_attachment={
-                "view": self.depth_view,
+            "depth_stencil_attachment": {
+                "view": graph.view(depth),
                 "depth_load_op": "clear",
                 "depth_store_op": "store",
                 "depth_clear_value": 1.0,
             },
-            **kw,
-        )
+        }
+
+    def encode(self, encoder, timestamp_writes) -> None:
+        kw = {"timestamp_writes": timestamp_writes} if timestamp_writes else {}
+        rp = encoder.begin_render_pass(**self.descriptor, **kw)
         rp.set_pipeline(self.pipeline)
         rp.set_bind_group(0, self.bind_group)
         rp.set_vertex_buffer(0, self.scene.vertices)

@@ -15,5 +15,4 @@ struct Frame {
   rsm: vec4<f32>,                // R, 1/R, 0, 0
   shadow: vec4<f32>,             // normal offset (texels), depth bias (texels), 0, 0
   exposure: f32,
-  frame_index: u32,
 }
