@@ -45,3 +45,25 @@ def plane_scene(size: float = 8.0, albedo=(0.5, 0.5, 0.5), roughness=None, light
             *extra_meshes,
         ],
     }
+
+
+def render_method(gpu, scene, method: str, size, rsm_size: int, **method_settings):
+    """Render one frame of `method`; keyword arguments set that method's settings dataclass."""
+    from vsgl_wgpu.renderer import Renderer, RenderSettings
+
+    extra = {}
+    if method_settings:
+        cls = type(getattr(RenderSettings(), method))
+        extra[method] = cls(**method_settings)
+    r = Renderer(gpu, scene, *size, method, RenderSettings(rsm_size=rsm_size, **extra))
+    r.frame()
+    return r, r.images()
+
+
+def mask_of(r):
+    """The silhouette mask of a renderer's G-buffer (vsgl_wgpu.metrics.silhouette_mask)."""
+    from vsgl_wgpu.metrics import silhouette_mask
+    from vsgl_wgpu.resources import GBUFFER_NORMAL, GBUFFER_POSITION
+
+    return silhouette_mask(r.graph.read_texture(GBUFFER_POSITION),
+                           r.graph.read_texture(GBUFFER_NORMAL))

@@ -6,14 +6,13 @@ the convergence limit against the reference's indirect light with visibility, VP
 import numpy as np
 import pytest
 
-from conftest import ROOT, SCENES
+from conftest import ROOT, SCENES, mask_of, render_method
 from vsgl_wgpu.frame_uniforms import FRAME_LAYOUT
 from vsgl_wgpu.ism_settings import IsmSettings, basis, paraboloid_directions, scene_area
-from vsgl_wgpu.metrics import energy_ratio, noise_relmse, relmse, silhouette_mask
+from vsgl_wgpu.metrics import energy_ratio, noise_relmse, relmse
 from vsgl_wgpu.reference import ReferenceRenderer, ReferenceSettings
 from vsgl_wgpu.renderer import Renderer, RenderSettings
 from vsgl_wgpu.resources import GBUFFER_NORMAL, GBUFFER_POSITION, RSM_FLUX, RSM_POSITION
-from vsgl_wgpu.rsm_settings import RsmSettings
 from vsgl_wgpu.scene import SpotLight, load_scene
 
 OUT = ROOT / "out" / "ism"
@@ -32,18 +31,7 @@ def cornell_ref(gpu, cornell):
 
 
 def render(gpu, scene, method="ism", size=(SIZE, SIZE), rsm_size=32, **kw):
-    if method == "ism":
-        settings = RenderSettings(rsm_size=rsm_size, ism=IsmSettings(**kw))
-    else:
-        settings = RenderSettings(rsm_size=rsm_size, rsm=RsmSettings(**kw))
-    r = Renderer(gpu, scene, *size, method, settings)
-    r.frame()
-    return r, r.images()
-
-
-def mask_of(r):
-    return silhouette_mask(r.graph.read_texture(GBUFFER_POSITION),
-                           r.graph.read_texture(GBUFFER_NORMAL))
+    return render_method(gpu, scene, method, size, rsm_size, **kw)
 
 
 def ism_state(r):

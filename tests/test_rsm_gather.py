@@ -4,12 +4,10 @@ that limit, and screen-space interpolation's error against the work it skips."""
 import numpy as np
 import pytest
 
-from conftest import SCENES
-from vsgl_wgpu.metrics import energy_ratio, noise_relmse, relmse, silhouette_mask
+from conftest import SCENES, mask_of, render_method
+from vsgl_wgpu.metrics import energy_ratio, noise_relmse, relmse
 from vsgl_wgpu.reference import ReferenceRenderer, ReferenceSettings
-from vsgl_wgpu.renderer import Renderer, RenderSettings
-from vsgl_wgpu.resources import GBUFFER_NORMAL, GBUFFER_POSITION, RSM_REFINE_LIST, RSM_REFINED
-from vsgl_wgpu.rsm_settings import RsmSettings
+from vsgl_wgpu.resources import GBUFFER_POSITION, RSM_REFINE_LIST, RSM_REFINED
 from vsgl_wgpu.scene import load_scene
 
 SIZE = 48
@@ -26,15 +24,7 @@ def reference(gpu, cornell):
 
 
 def render_rsm(gpu, scene, rsm_size=128, size=SIZE, **rsm):
-    r = Renderer(gpu, scene, size, size, "rsm", RenderSettings(rsm_size=rsm_size,
-                                                              rsm=RsmSettings(**rsm)))
-    r.frame()
-    return r, r.images()
-
-
-def mask_of(r):
-    return silhouette_mask(r.graph.read_texture(GBUFFER_POSITION),
-                           r.graph.read_texture(GBUFFER_NORMAL))
+    return render_method(gpu, scene, "rsm", (size, size), rsm_size, **rsm)
 
 
 def test_full_gather_equals_reference_without_indirect_visibility(gpu, cornell, reference):

@@ -1,6 +1,5 @@
 """Scene loading: the schema of CONVENTIONS.md, and every validation error names file and key."""
 
-import json
 import warnings
 
 import numpy as np

@@ -2,34 +2,20 @@
 the reference without indirect visibility on the Cornell box and the glossy scene, the
 foreshortening question settled against the reference, and degenerate clusters."""
 
-import json
 
 import numpy as np
 import pytest
 
-from conftest import SCENES, plane_scene
-from vsgl_wgpu.metrics import energy_ratio, noise_relmse, relmse, silhouette_mask
+from conftest import SCENES, mask_of, plane_scene, render_method
+from vsgl_wgpu.metrics import energy_ratio, noise_relmse, relmse
 from vsgl_wgpu.reference import ReferenceRenderer, ReferenceSettings
-from vsgl_wgpu.renderer import Renderer, RenderSettings
-from vsgl_wgpu.resources import GBUFFER_NORMAL, GBUFFER_POSITION
-from vsgl_wgpu.rsm_settings import RsmSettings
 from vsgl_wgpu.scene import load_scene
-from vsgl_wgpu.vsgl_settings import VsglSettings
 
 RSM = 64
 
 
 def render(gpu, scene, method, size, rsm_size=RSM, **kw):
-    settings = (RenderSettings(rsm_size=rsm_size, vsgl=VsglSettings(**kw)) if method == "vsgl"
-                else RenderSettings(rsm_size=rsm_size, rsm=RsmSettings(**kw)))
-    r = Renderer(gpu, scene, *size, method, settings)
-    r.frame()
-    return r, r.images()
-
-
-def mask_of(r):
-    return silhouette_mask(r.graph.read_texture(GBUFFER_POSITION),
-                           r.graph.read_texture(GBUFFER_NORMAL))
+    return render_method(gpu, scene, method, size, rsm_size, **kw)
 
 
 @pytest.fixture(scope="module")

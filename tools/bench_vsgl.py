@@ -11,7 +11,6 @@ import argparse
 import datetime
 import sys
 import time
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np

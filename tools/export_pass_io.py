@@ -720,7 +720,7 @@ def porting_doc(manifests: dict[str, dict]) -> str:
         "  reads, RENDER_ATTACHMENT or STORAGE_BINDING for writes, COPY_SRC for readback); only",
         "  `textureLoad` is used, so no float32-filterable is needed.",
         "",
-        f"Sizes below: W×H the screen, R×R the RSM; numbers in brackets are for the exported",
+        "Sizes below: W×H the screen, R×R the RSM; numbers in brackets are for the exported",
         f"example (`{m['scene']}`, W×H = {ext['screen'][0]}×{ext['screen'][1]}, R = {ext['rsm'][0]}).",
         "",
         "## Frame resources",

@@ -245,7 +245,7 @@ def main(argv=None):
     pngs = []
     if r is not None:
         log(f"reference: {a.spp} spp in {r['seconds']:.2f} s")
-        hdr = f"| part | channel | mean ref | mean Mitsuba | ratio | mean z | relMSE | noise-only relMSE | frac abs(z)>4 |"
+        hdr = "| part | channel | mean ref | mean Mitsuba | ratio | mean z | relMSE | noise-only relMSE | frac abs(z)>4 |"
         table += [hdr, "|" + "---|" * 9]
         for part in ("direct", "indirect"):
             c = compare(r[part], r["var"][part], m[part], m["var"][part], mask)
