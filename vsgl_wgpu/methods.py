@@ -69,7 +69,8 @@ def rsm_indirect_passes(ctx: MethodContext) -> list[Pass]:
 
 def vsgl_indirect_passes(ctx: MethodContext) -> list[Pass]:
     s = ctx.vsgl
-    params = _storage(ctx.device, "vsgl.params", s.params_bytes(ctx.rsm_size))
+    glossy = any(m.diffuse_weight < 1.0 for m in ctx.scene.scene.materials)
+    params = _storage(ctx.device, "vsgl.params", s.params_bytes(ctx.rsm_size, glossy))
     clusters = sum(4**k for k in range(mip_levels(ctx.rsm_size)))
     return [RsmMipsPass(ctx.frame, sg_diffuse=s.lobes == "sg"),
             *vsgl_build_passes(ctx.frame, params, s.placement, s.count, clusters),

@@ -43,11 +43,11 @@ class VsglSettings:
                             f"texels, got {self.count}")
         return int(math.log2(rsm_size // side))
 
-    def params_bytes(self, rsm_size: int) -> np.ndarray:
+    def params_bytes(self, rsm_size: int, glossy_reflectors: bool) -> np.ndarray:
         levels = int(rsm_size).bit_length()
         return PARAMS_LAYOUT.pack({
             "count": self.count, "level": self.level(rsm_size),
             "foreshortening": int(self.foreshortening == "cos"), "lobes": int(self.lobes == "sg"),
             "clusters": sum(4**k for k in range(levels)), "levels": levels,
-            "_pad0": 0, "_pad1": 0,
+            "glossy": int(glossy_reflectors or self.lobes == "sg"), "_pad": 0,
         })

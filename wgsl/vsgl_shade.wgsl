@@ -39,26 +39,36 @@ fn receive(g: SG, s: Surface, ndf: SG, n_dot_v: f32) -> f32 {
   return f;
 }
 
-// Indirect radiance at surface s toward v from one VSGL.
-fn vsgl_radiance(l: Vsgl, s: Surface, v: vec3<f32>, ndf: SG, n_dot_v: f32) -> vec3<f32> {
+// The spatial Gaussian of VSGL l seen from s: an SG toward its centre with sharpness d²/σ².
+fn spatial_sg(l: Vsgl, s: Surface) -> SG {
   let to = l.mean - s.position;
   let d2 = dot(to, to);
-  let wc = to * inverseSqrt(d2);
-  var fs = 1.0;
-  if (params.foreshortening != 0u) {
-    fs = 1.0 / max(abs(dot(wc, select(l.axis, normalize(l.normal), dot(l.normal, l.normal) > 0.0))),
-                   0.05);
+  return SG(to * inverseSqrt(d2), min(d2 * l.inv_variance, SG_MAX_SHARPNESS), 1.0);
+}
+
+// The seed document's 1/|ω·n| (`foreshortening`), 1 otherwise (the author's face-on Gaussian).
+fn foreshortening(l: Vsgl, wc: vec3<f32>) -> f32 {
+  if (params.foreshortening == 0u) {
+    return 1.0;
   }
-  let spatial = SG(wc, min(d2 * l.inv_variance, SG_MAX_SHARPNESS), 1.0);
-  var radiance = l.diffuse * (max(-dot(wc, l.normal), 0.0) * fs * receive(spatial, s, ndf, n_dot_v));
-  // every lane reads the same VSGL: a branch on it is uniform, and skips the lobe for clusters
-  // without glossy flux. The lobe multiplies the spatial SG as a function of ω (an SG product),
-  // not evaluated at ω_c only: a sharp lobe varies across a cluster seen at a wide angle.
-  if (any(l.glossy != vec3<f32>(0.0))) {
-    let lit = sg_product(spatial, SG(-l.axis, l.sharpness, 1.0));
-    radiance += l.glossy * (fs * receive(lit, s, ndf, n_dot_v));
-  }
-  return s.material.albedo * radiance;
+  let n = select(l.axis, normalize(l.normal), dot(l.normal, l.normal) > 0.0);
+  return 1.0 / max(abs(dot(wc, n)), 0.05);
+}
+
+// The diffuse part of VSGL l's radiance at s toward v: a clamped cosine about its mean normal,
+// evaluated toward the receiver.
+fn vsgl_diffuse(l: Vsgl, s: Surface, ndf: SG, n_dot_v: f32) -> vec3<f32> {
+  let g = spatial_sg(l, s);
+  return l.diffuse * (max(-dot(g.axis, l.normal), 0.0) * foreshortening(l, g.axis)
+                      * receive(g, s, ndf, n_dot_v));
+}
+
+// The SG-lobe part: the lobe multiplies the spatial SG as a function of ω (an SG product), not
+// evaluated at ω_c only, since a sharp lobe varies across a cluster seen at a wide angle.
+fn vsgl_lobe(l: Vsgl, s: Surface, ndf: SG, n_dot_v: f32) -> vec3<f32> {
+  let g = spatial_sg(l, s);
+  let lit = sg_product(g, SG(-l.axis, l.sharpness, 1.0));
+  return l.glossy * (foreshortening(l, g.axis) * receive(lit, s, ndf, n_dot_v));
 }
 
 // Every invocation reads the same VSGL at a time (a uniform index): one broadcast load on GPUs,
@@ -79,9 +89,17 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
   var radiance = vec3<f32>(0.0);
   let count = cut[0];
   if (s.covered) {
+    // two loops, so that scenes without SG lobes never carry their code in the light loop: on
+    // lavapipe an untaken branch in the loop still cost a third of its time (measured)
     for (var j = 0u; j < count; j++) {
-      radiance += vsgl_radiance(vsgls[j], s, v, ndf, n_dot_v);
+      radiance += vsgl_diffuse(vsgls[j], s, ndf, n_dot_v);
+    }
+    if (params.glossy != 0u) {
+      for (var j = 0u; j < count; j++) {
+        radiance += vsgl_lobe(vsgls[j], s, ndf, n_dot_v);
+      }
     }
   }
+  radiance *= s.material.albedo;
   textureStore(indirect_out, px, vec4<f32>(radiance, 1.0));
 }

@@ -21,8 +21,8 @@ struct VsglParams {
   lobes: u32,           // 1: diffuse VPLs as SG lobes too (the paper); 0: as clamped cosines
   clusters: u32,        // cut placement: clusters in the whole pyramid
   levels: u32,          // levels in the pyramid (R, R/2, ..., 1)
-  _pad0: u32,
-  _pad1: u32,
+  glossy: u32,          // 1 if any VSGL can have an SG lobe (glossy reflectors, or lobes = 1)
+  _pad: u32,
 }
 
 // The VSGL list's header, written by the build: how many VSGLs the shading loops over.
