@@ -19,7 +19,6 @@ import numpy as np
 import wgpu
 
 from .device import Gpu
-from .errors import UserError
 
 
 class Extent(Enum):
@@ -332,7 +331,3 @@ _FORMAT_INFO = {
     "depth32float": (np.float32, 1),
 }
 
-
-def check_size(width: int, height: int, limit: int) -> None:
-    if not (1 <= width <= limit and 1 <= height <= limit):
-        raise UserError(f"image size {width}x{height} outside 1..{limit}")
