@@ -23,18 +23,28 @@
 @group(0) @binding(6) var<storage, read> cut: array<u32>;  // cut[0]: how many VSGLs
 @group(0) @binding(7) var indirect_out: texture_storage_2d<rgba32float, write>;
 
-// ∫ L(ω) f(ω → v) cos θ dω / albedo for an incident SG L: the diffuse part by the clamped
-// cosine, the glossy part against the warped NDF SG.
-fn receive(g: SG, s: Surface, ndf: SG, n_dot_v: f32) -> f32 {
-  var f = s.material.diffuse_weight / PI * sg_clamped_cosine(g, s.normal);
-  if (s.material.diffuse_weight < 1.0) {
-    let prod = sg_product(g, ndf);
-    let n_dot_l = dot(s.normal, prod.axis);
-    if (n_dot_l > 0.0) {
-      let a2 = s.material.alpha * s.material.alpha;
-      f += (1.0 - s.material.diffuse_weight) * sg_integral(prod)
-         * ggx_g1(n_dot_l, a2) * ggx_g1(n_dot_v, a2) / (4.0 * n_dot_v);
-    }
+// ∫ L(ω) f(ω → v) cos θ dω / albedo for an incident SG L, split by the receiver's lobes: the
+// diffuse part by the clamped cosine, the glossy part against the warped NDF SG (GGX with F = 1,
+// Smith G1 at the product's axis).
+fn receive_diffuse(g: SG, s: Surface) -> f32 {
+  return s.material.diffuse_weight / PI * sg_clamped_cosine(g, s.normal);
+}
+
+fn receive_glossy(g: SG, s: Surface, ndf: SG, n_dot_v: f32) -> f32 {
+  let prod = sg_product(g, ndf);
+  let n_dot_l = dot(s.normal, prod.axis);
+  if (n_dot_l <= 0.0) {
+    return 0.0;
+  }
+  let a2 = s.material.alpha * s.material.alpha;
+  return (1.0 - s.material.diffuse_weight) * sg_integral(prod)
+       * ggx_g1(n_dot_l, a2) * ggx_g1(n_dot_v, a2) / (4.0 * n_dot_v);
+}
+
+fn receive(g: SG, s: Surface, ndf: SG, n_dot_v: f32, glossy: bool) -> f32 {
+  var f = receive_diffuse(g, s);
+  if (glossy) {
+    f += receive_glossy(g, s, ndf, n_dot_v);
   }
   return f;
 }
@@ -55,20 +65,18 @@ fn foreshortening(l: Vsgl, wc: vec3<f32>) -> f32 {
   return 1.0 / max(abs(dot(wc, n)), 0.05);
 }
 
-// The diffuse part of VSGL l's radiance at s toward v: a clamped cosine about its mean normal,
-// evaluated toward the receiver.
-fn vsgl_diffuse(l: Vsgl, s: Surface, ndf: SG, n_dot_v: f32) -> vec3<f32> {
-  let g = spatial_sg(l, s);
-  return l.diffuse * (max(-dot(g.axis, l.normal), 0.0) * foreshortening(l, g.axis)
-                      * receive(g, s, ndf, n_dot_v));
+// The diffuse part of VSGL l's emission, a clamped cosine about its mean normal evaluated
+// toward the receiver, times the spatial SG: the incident light of the receiver integrals.
+fn diffuse_scale(l: Vsgl, g: SG) -> vec3<f32> {
+  return l.diffuse * (max(-dot(g.axis, l.normal), 0.0) * foreshortening(l, g.axis));
 }
 
 // The SG-lobe part: the lobe multiplies the spatial SG as a function of ω (an SG product), not
 // evaluated at ω_c only, since a sharp lobe varies across a cluster seen at a wide angle.
-fn vsgl_lobe(l: Vsgl, s: Surface, ndf: SG, n_dot_v: f32) -> vec3<f32> {
+fn vsgl_lobe(l: Vsgl, s: Surface, ndf: SG, n_dot_v: f32, glossy: bool) -> vec3<f32> {
   let g = spatial_sg(l, s);
   let lit = sg_product(g, SG(-l.axis, l.sharpness, 1.0));
-  return l.glossy * (foreshortening(l, g.axis) * receive(lit, s, ndf, n_dot_v));
+  return l.glossy * (foreshortening(l, g.axis) * receive(lit, s, ndf, n_dot_v, glossy));
 }
 
 // Every invocation reads the same VSGL at a time (a uniform index): one broadcast load on GPUs,
@@ -89,14 +97,26 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
   var radiance = vec3<f32>(0.0);
   let count = cut[0];
   if (s.covered) {
-    // two loops, so that scenes without SG lobes never carry their code in the light loop: on
-    // lavapipe an untaken branch in the loop still cost a third of its time (measured)
+    // One small loop per pair of lobes, so that the common case (diffuse clusters, diffuse
+    // receiver) never carries the others' code: on lavapipe an untaken branch inside the light
+    // loop still cost a third of its time (measured). The branches outside are uniform per
+    // scene (params.glossy) or coherent per surface.
+    let glossy = s.material.diffuse_weight < 1.0;
     for (var j = 0u; j < count; j++) {
-      radiance += vsgl_diffuse(vsgls[j], s, ndf, n_dot_v);
+      let l = vsgls[j];
+      let g = spatial_sg(l, s);
+      radiance += diffuse_scale(l, g) * receive_diffuse(g, s);
+    }
+    if (glossy) {
+      for (var j = 0u; j < count; j++) {
+        let l = vsgls[j];
+        let g = spatial_sg(l, s);
+        radiance += diffuse_scale(l, g) * receive_glossy(g, s, ndf, n_dot_v);
+      }
     }
     if (params.glossy != 0u) {
       for (var j = 0u; j < count; j++) {
-        radiance += vsgl_lobe(vsgls[j], s, ndf, n_dot_v);
+        radiance += vsgl_lobe(vsgls[j], s, ndf, n_dot_v, glossy);
       }
     }
   }
