@@ -33,6 +33,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from .device import add_device_arguments
     from .methods import METHODS
     from .renderer import RenderSettings
 
@@ -56,10 +57,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="image size WxH (default: the scene's render size, else 256x256)")
     r.add_argument("--timings", action="store_true",
                    help="render extra frames and print the median GPU time of every pass")
-    r.add_argument("--adapter", choices=("auto", "gpu", "cpu"), default=None,
-                   help="auto: native GPU first, lavapipe as fallback (default; env VSGL_ADAPTER)")
-    r.add_argument("--adapter-limits", action="store_true",
-                   help="request the adapter's maximum limits instead of the WebGPU defaults")
+    add_device_arguments(r)
     settings_mod.add_arguments(r, RenderSettings)
     from .budget import add_budget_arguments
     add_budget_arguments(r)
@@ -77,7 +75,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def cmd_render(args: argparse.Namespace) -> int:
-    from .device import DeviceSettings, get_gpu
+    from .device import gpu_from_arguments
     from .images import save_radiance
     from .renderer import Renderer, RenderSettings
     from .scene import load_scene
@@ -88,11 +86,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     for w in caught:
         print(f"warning: {w.message}", file=sys.stderr)
     width, height = args.size or (scene.width, scene.height)
-    env = DeviceSettings.from_env()
-    gpu = get_gpu(DeviceSettings(
-        adapter=args.adapter or env.adapter,
-        limits="adapter" if args.adapter_limits else env.limits,
-    ))
+    gpu = gpu_from_arguments(args)
     if args.method == "reference":
         return render_reference(args, gpu, scene, width, height)
     settings = settings_mod.from_arguments(args, RenderSettings)

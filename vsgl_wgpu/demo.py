@@ -34,6 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .device import add_device_arguments
 from .errors import UserError
 from .orbit import Orbit, move_light
 
@@ -106,10 +107,7 @@ def add_demo_parser(subparsers) -> argparse.ArgumentParser:
                    help="error view: the progressive reference stops at this many samples/pixel")
     d.add_argument("--reference-spp-per-pass", type=int, default=1,
                    help="error view: reference samples per pixel added each frame")
-    d.add_argument("--adapter", choices=("auto", "gpu", "cpu"), default=None,
-                   help="auto: native GPU first, lavapipe as fallback (default; env VSGL_ADAPTER)")
-    d.add_argument("--adapter-limits", action="store_true",
-                   help="request the adapter's maximum limits instead of the WebGPU defaults")
+    add_device_arguments(d)
     settings_mod.add_arguments(d, RenderSettings)
     return d
 
@@ -152,7 +150,7 @@ def display_problem() -> str | None:
 
 def cmd_demo(args: argparse.Namespace) -> int:
     from . import settings as settings_mod
-    from .device import DeviceSettings, get_gpu
+    from .device import gpu_from_arguments
     from .renderer import RenderSettings
     from .scene import load_scene
 
@@ -170,9 +168,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     for w in caught:
         print(f"warning: {w.message}", file=sys.stderr)
     settings = settings_mod.from_arguments(args, RenderSettings)
-    env = DeviceSettings.from_env()
-    gpu = get_gpu(DeviceSettings(adapter=args.adapter or env.adapter,
-                                 limits="adapter" if args.adapter_limits else env.limits))
+    gpu = gpu_from_arguments(args)
     try:
         from rendercanvas.auto import RenderCanvas, loop
     except ImportError as exc:

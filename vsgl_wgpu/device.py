@@ -172,6 +172,20 @@ def create_gpu(settings: DeviceSettings | None = None) -> Gpu:
     )
 
 
+def add_device_arguments(parser) -> None:
+    """The command line's adapter and limits flags (render and demo)."""
+    parser.add_argument("--adapter", choices=("auto", "gpu", "cpu"), default=None,
+                        help=f"auto: native GPU first, lavapipe as fallback (default; env {ADAPTER_ENV})")
+    parser.add_argument("--adapter-limits", action="store_true",
+                        help="request the adapter's maximum limits instead of the WebGPU defaults")
+
+
+def gpu_from_arguments(args) -> "Gpu":
+    env = DeviceSettings.from_env()
+    return get_gpu(DeviceSettings(adapter=args.adapter or env.adapter,
+                                  limits="adapter" if args.adapter_limits else env.limits))
+
+
 _cached: dict[DeviceSettings, Gpu] = {}
 
 
