@@ -8,7 +8,6 @@ interpolation choices, and the energy the VPL clamp removes. Writes docs/rsm_ben
 from __future__ import annotations
 
 import argparse
-import datetime
 import sys
 from dataclasses import replace
 from pathlib import Path
@@ -17,14 +16,11 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from vsgl_wgpu.device import get_gpu  # noqa: E402
-from vsgl_wgpu.evaluate import indirect_errors, measure, reference_images  # noqa: E402
+from vsgl_wgpu.evaluate import (bench_header, indirect_errors, markdown_row,  # noqa: E402
+                                measure, reference_images)
 from vsgl_wgpu.renderer import RenderSettings  # noqa: E402
 from vsgl_wgpu.rsm_settings import RsmSettings  # noqa: E402
 from vsgl_wgpu.scene import load_scene  # noqa: E402
-
-
-def row(cells) -> str:
-    return "| " + " | ".join(str(c) for c in cells) + " |"
 
 
 def main() -> None:
@@ -35,13 +31,9 @@ def main() -> None:
     gpu = get_gpu()
     size, spp, frames = ((64, 48), 64, 3) if args.quick else ((160, 120), 512, 7)
     rsm_size = 256
-    lines = [
-        "# RSM gather benchmark",
-        "",
-        f"- adapter: {gpu.description}; {'GPU timestamps' if gpu.has_timestamps else 'host clock'}"
-        f"; median of {frames} frames after warm-up",
-        f"- date: {datetime.date.today().isoformat()}; command: `.venv/bin/python "
-        f"tools/bench_rsm.py{' --quick' if args.quick else ''}`",
+    lines = bench_header("RSM gather benchmark", gpu, frames,
+                         f".venv/bin/python tools/bench_rsm.py{' --quick' if args.quick else ''}")
+    lines += [
         f"- errors on {size[0]}×{size[1]} against the reference at {spp} spp, silhouettes "
         f"masked; RSM {rsm_size}²; 'indirect ms' = the gather passes only",
         "",
@@ -60,7 +52,7 @@ def main() -> None:
         scene = load_scene(ROOT / "scenes" / f"{scene_name}.json")
         ref = reference_images(gpu, scene, *size, spp)
         lines += [f"## {scene_name}: samples, pattern and interpolation", "",
-                  row(["N", "pattern", "k", "indirect ms", "relMSE (no vis.)", "energy (no vis.)",
+                  markdown_row(["N", "pattern", "k", "indirect ms", "relMSE (no vis.)", "energy (no vis.)",
                        "relMSE (vis.)", "energy (vis.)"]), "|---" * 8 + "|"]
         base = RsmSettings()
         for n in (16, 64, 256, 1024):
@@ -69,34 +61,34 @@ def main() -> None:
                     print(f"{scene_name}: N={n} {pattern} k={k}", file=sys.stderr)
                     m = run(scene, replace(base, samples=n, pattern=pattern, low_factor=k))
                     e = indirect_errors(m, ref)
-                    lines.append(row([n, pattern, k, f"{m.indirect_ms:.2f}",
+                    lines.append(markdown_row([n, pattern, k, f"{m.indirect_ms:.2f}",
                                       f"{e['relmse_novis']:.2e}", f"{e['energy_novis']:.3f}",
                                       f"{e['relmse_vis']:.2e}", f"{e['energy_vis']:.3f}"]))
         m = run(scene, replace(base, gather="full", vpl_clamp=0.0))
         e = indirect_errors(m, ref)
-        lines += [row(["all texels", "full", 1, f"{m.indirect_ms:.2f}", f"{e['relmse_novis']:.2e}",
+        lines += [markdown_row(["all texels", "full", 1, f"{m.indirect_ms:.2f}", f"{e['relmse_novis']:.2e}",
                        f"{e['energy_novis']:.3f}", f"{e['relmse_vis']:.2e}",
                        f"{e['energy_vis']:.3f}"]), ""]
         # the VPL singularity: energy the clamp removes from the converged (full) gather
         lines += [f"### {scene_name}: VPL clamp (full gather, every texel a VPL)", "",
                   "d² ≥ clamp × the VPL's area: the energy it removes near corners.", "",
-                  row(["clamp (× VPL area)", "energy vs clamp 0", "relMSE (no vis.)"]),
+                  markdown_row(["clamp (× VPL area)", "energy vs clamp 0", "relMSE (no vis.)"]),
                   "|---|---|---|"]
         free = m.images.indirect
         for clamp in (0.3, 3.0, 30.0):
             mc = run(scene, replace(base, gather="full", vpl_clamp=clamp))
             ratio = float(mc.images.indirect[mc.mask].mean() / free[mc.mask].mean())
-            lines.append(row([clamp, f"{ratio:.4f}",
+            lines.append(markdown_row([clamp, f"{ratio:.4f}",
                               f"{indirect_errors(mc, ref)['relmse_novis']:.2e}"]))
         lines.append("")
 
     scene = load_scene(ROOT / "scenes" / "cornell_box.json")
     lines += ["## Time against resolution (Cornell box, defaults)", "",
-              row(["size", "indirect ms", "frame ms", "per pixel (µs)"]), "|---|---|---|---|"]
+              markdown_row(["size", "indirect ms", "frame ms", "per pixel (µs)"]), "|---|---|---|---|"]
     for s in ((64, 64), (128, 128), (256, 256)) if args.quick else ((128, 128), (256, 256),
                                                                      (512, 512)):
         m = run(scene, RsmSettings(), s)
-        lines.append(row([f"{s[0]}×{s[1]}", f"{m.indirect_ms:.2f}", f"{m.total_ms:.2f}",
+        lines.append(markdown_row([f"{s[0]}×{s[1]}", f"{m.indirect_ms:.2f}", f"{m.total_ms:.2f}",
                           f"{1e3 * m.indirect_ms / (s[0] * s[1]):.3f}"]))
     text = "\n".join(lines) + "\n"
     print(text)

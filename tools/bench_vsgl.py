@@ -8,7 +8,6 @@ kernel against the bound set by its transcendental operations. Writes docs/vsgl_
 from __future__ import annotations
 
 import argparse
-import datetime
 import sys
 import time
 from pathlib import Path
@@ -20,7 +19,8 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from vsgl_wgpu.device import get_gpu  # noqa: E402
-from vsgl_wgpu.evaluate import indirect_errors, measure, reference_images  # noqa: E402
+from vsgl_wgpu.evaluate import (bench_header, indirect_errors, markdown_row,  # noqa: E402
+                                measure, reference_images)
 from vsgl_wgpu.renderer import RenderSettings  # noqa: E402
 from vsgl_wgpu.resources import VSGL_CUT  # noqa: E402
 from vsgl_wgpu.rsm_settings import RsmSettings  # noqa: E402
@@ -69,10 +69,6 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {{
     return 4 * n * iters / float(np.median(times[1:]))
 
 
-def row(cells) -> str:
-    return "| " + " | ".join(str(c) for c in cells) + " |"
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="small sizes, few frames (a smoke run)")
@@ -82,13 +78,9 @@ def main() -> None:
     size, spp, frames = ((64, 48), 64, 3) if args.quick else ((160, 120), 512, 7)
     rsm_size = 256
     counts = (16, 64, 256, 1024, 4096)
-    lines = [
-        "# VSGL benchmark",
-        "",
-        f"- adapter: {gpu.description}; {'GPU timestamps' if gpu.has_timestamps else 'host clock'}"
-        f"; median of {frames} frames after warm-up",
-        f"- date: {datetime.date.today().isoformat()}; command: `.venv/bin/python "
-        f"tools/bench_vsgl.py{' --quick' if args.quick else ''}`",
+    lines = bench_header("VSGL benchmark", gpu, frames,
+                         f".venv/bin/python tools/bench_vsgl.py{' --quick' if args.quick else ''}")
+    lines += [
         f"- errors on {size[0]}×{size[1]} against the reference at {spp} spp without indirect "
         f"visibility (what VSGL models), silhouettes masked; RSM {rsm_size}²",
         "",
@@ -115,7 +107,7 @@ def main() -> None:
                 m = rsm(scene, samples=n, low_factor=k)
                 rsm_runs.append((m.indirect_ms, n, k, indirect_errors(m, ref)["relmse_novis"]))
         lines += [f"## {name}: VSGL count, emission lobes, foreshortening; RSM at equal time", "",
-                  row(["count", "placement", "lights", "lobes", "1/|ω·n|", "indirect ms",
+                  markdown_row(["count", "placement", "lights", "lobes", "1/|ω·n|", "indirect ms",
                        "relMSE", "energy", "RSM at ≤ equal time: N, k, ms, relMSE"]),
                   "|---" * 9 + "|"]
         variants = (("cut", "cosine", "none"), ("level", "cosine", "none"),
@@ -130,13 +122,13 @@ def main() -> None:
                 fit = [r for r in rsm_runs if r[0] <= m.indirect_ms]
                 best = min(fit, key=lambda r: r[3]) if fit else None
                 eq = f"{best[1]}, {best[2]}, {best[0]:.2f}, {best[3]:.2e}" if best else "none as fast"
-                lines.append(row([count, placement, m.lights, lobes, fs, f"{m.indirect_ms:.2f}",
+                lines.append(markdown_row([count, placement, m.lights, lobes, fs, f"{m.indirect_ms:.2f}",
                                   f"{e['relmse_novis']:.2e}", f"{e['energy_novis']:.3f}", eq]))
         lines.append("")
 
     scene = load_scene(ROOT / "scenes" / "cornell_box.json")
     lines += ["## Shading time against resolution and count (Cornell box)", "",
-              row(["size", "VSGLs", "vsgl_shade ms", "ns per pixel-VSGL pair"]), "|---|---|---|---|"]
+              markdown_row(["size", "VSGLs", "vsgl_shade ms", "ns per pixel-VSGL pair"]), "|---|---|---|---|"]
     pair_ns = []
     sizes = ((64, 64), (128, 128)) if args.quick else ((128, 128), (256, 256))
     for sz in sizes:
@@ -144,15 +136,15 @@ def main() -> None:
             m = vsgl(scene, sz, count=count, placement="level")
             ns = 1e6 * m.passes["vsgl_shade"] / (sz[0] * sz[1] * m.lights)
             pair_ns.append(ns)
-            lines.append(row([f"{sz[0]}×{sz[1]}", count, f"{m.passes['vsgl_shade']:.2f}",
+            lines.append(markdown_row([f"{sz[0]}×{sz[1]}", count, f"{m.passes['vsgl_shade']:.2f}",
                               f"{ns:.2f}"]))
     rates = {op: op_throughput(gpu.device, op) for op in OPS_PER_PAIR}
     bound = sum(1e9 * k / rates[op] for op, k in OPS_PER_PAIR.items())
     lines += ["", "## The transcendental bound", "",
               "Throughput of each builtin measured by a compute kernel of four independent "
               "chains per invocation (1M invocations × 256):", "",
-              row(["op", "G ops/s", "per pair"]), "|---|---|---|"]
-    lines += [row([op, f"{rates[op] / 1e9:.2f}", OPS_PER_PAIR[op]]) for op in OPS_PER_PAIR]
+              markdown_row(["op", "G ops/s", "per pair"]), "|---|---|---|"]
+    lines += [markdown_row([op, f"{rates[op] / 1e9:.2f}", OPS_PER_PAIR[op]]) for op in OPS_PER_PAIR]
     lines += ["", f"Bound: {bound:.2f} ns per pair; measured {min(pair_ns):.2f}–{max(pair_ns):.2f} "
               f"ns, i.e. {min(pair_ns) / bound:.1f}–{max(pair_ns) / bound:.1f}× the bound."]
     text = "\n".join(lines) + "\n"

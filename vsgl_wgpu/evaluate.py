@@ -3,6 +3,7 @@ Shared by the benchmark tools (tools/bench_*.py)."""
 
 from __future__ import annotations
 
+import datetime
 import hashlib
 from dataclasses import dataclass
 from pathlib import Path
@@ -76,3 +77,15 @@ def indirect_errors(m: Measurement, ref: dict[str, np.ndarray], mask=None) -> di
         "relmse_vis": relmse(ind, ref["indirect"], mask),
         "energy_vis": float(energy_ratio(ind, ref["indirect"], mask).mean()),
     }
+
+
+def markdown_row(cells) -> str:
+    return "| " + " | ".join(str(c) for c in cells) + " |"
+
+
+def bench_header(title: str, gpu: Gpu, frames: int, command: str) -> list[str]:
+    """The opening lines of a benchmark's Markdown: adapter, timing source, date, command."""
+    source = "GPU timestamps" if gpu.has_timestamps else "host clock"
+    return [f"# {title}", "",
+            f"- adapter: {gpu.description}; {source}; median of {frames} frames after warm-up",
+            f"- date: {datetime.date.today().isoformat()}; command: `{command}`"]
