@@ -63,7 +63,6 @@ def render_method(gpu, scene, method: str, size, rsm_size: int, **method_setting
 def mask_of(r):
     """The silhouette mask of a renderer's G-buffer (vsgl_wgpu.metrics.silhouette_mask)."""
     from vsgl_wgpu.metrics import silhouette_mask
-    from vsgl_wgpu.resources import GBUFFER_NORMAL, GBUFFER_POSITION
 
-    return silhouette_mask(r.graph.read_texture(GBUFFER_POSITION),
-                           r.graph.read_texture(GBUFFER_NORMAL))
+    return silhouette_mask(r.graph.read_texture("gbuffer.position"),
+                           r.graph.read_texture("gbuffer.normal"))

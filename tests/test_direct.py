@@ -7,7 +7,6 @@ import pytest
 from analytic import direct_radiance
 from conftest import plane_scene
 from vsgl_wgpu.renderer import Renderer, RenderSettings
-from vsgl_wgpu.resources import GBUFFER_NORMAL, GBUFFER_POSITION
 from vsgl_wgpu.scene import load_scene
 
 # float32 shading against float64: what remains is acos() rounding near the beam's kink and the
@@ -19,8 +18,8 @@ def render(gpu, path, size=(96, 80), **settings):
     scene = load_scene(path)
     r = Renderer(gpu, scene, *size, "direct", RenderSettings(**settings))
     r.frame()
-    pos = r.graph.read_texture(GBUFFER_POSITION)
-    n = r.graph.read_texture(GBUFFER_NORMAL)[..., :3].astype(np.float64)
+    pos = r.graph.read_texture("gbuffer.position")
+    n = r.graph.read_texture("gbuffer.normal")[..., :3].astype(np.float64)
     return scene, r.images(), pos, n
 
 

@@ -19,7 +19,6 @@ from vsgl_wgpu.methods import METHODS
 from vsgl_wgpu.metrics import relmse, silhouette_mask
 from vsgl_wgpu.reference import ReferenceRenderer, ReferenceSettings
 from vsgl_wgpu.renderer import Renderer
-from vsgl_wgpu.resources import GBUFFER_NORMAL, GBUFFER_POSITION
 from vsgl_wgpu.scene import load_scene
 
 SPP = 256
@@ -31,8 +30,8 @@ class Case:
         self.scene = load_scene(SCENES / f"{name}.json")
         self.ref = ReferenceRenderer(gpu, self.scene, w, h, ReferenceSettings(spp=SPP, seed=2)).render()
         r = self._renderer("direct", {})
-        self.pos = r.graph.read_texture(GBUFFER_POSITION)
-        self.mask = silhouette_mask(self.pos, r.graph.read_texture(GBUFFER_NORMAL))
+        self.pos = r.graph.read_texture("gbuffer.position")
+        self.mask = silhouette_mask(self.pos, r.graph.read_texture("gbuffer.normal"))
 
     def _renderer(self, method, config):
         r = Renderer(self.gpu, self.scene, self.w, self.h, method, budget.render_settings(method, config))

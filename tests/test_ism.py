@@ -12,7 +12,6 @@ from vsgl_wgpu.ism_settings import IsmSettings, basis, paraboloid_directions, sc
 from vsgl_wgpu.metrics import energy_ratio, noise_relmse, relmse
 from vsgl_wgpu.reference import ReferenceRenderer, ReferenceSettings
 from vsgl_wgpu.renderer import Renderer, RenderSettings
-from vsgl_wgpu.resources import GBUFFER_NORMAL, GBUFFER_POSITION, RSM_FLUX, RSM_POSITION
 from vsgl_wgpu.scene import SpotLight, load_scene
 
 OUT = ROOT / "out" / "ism"
@@ -37,9 +36,9 @@ def render(gpu, scene, method="ism", size=(SIZE, SIZE), rsm_size=32, **kw):
 def ism_state(r):
     """(VPLs (N, 12) float32, level-0 depth tiles (N, T, T) uint32) of an ISM renderer."""
     s, rsm = r.settings.ism, r.settings.rsm_size
-    b, n, t = s.buffers(rsm), s.vpl_count(rsm), s.tile
-    vpls = np.frombuffer(r.graph.read_buffer(b["vpls"]).tobytes(), np.float32).reshape(n, 12)
-    depth = np.frombuffer(r.graph.read_buffer(b["depth"]).tobytes(), np.uint32).reshape(n, -1)
+    n, t = s.vpl_count(rsm), s.tile
+    vpls = np.frombuffer(r.graph.read_buffer("ism.vpls").tobytes(), np.float32).reshape(n, 12)
+    depth = np.frombuffer(r.graph.read_buffer("ism.depth").tobytes(), np.uint32).reshape(n, -1)
     return vpls, depth[:, : t * t].reshape(n, t, t)
 
 
@@ -136,8 +135,8 @@ def test_visibility_agrees_with_exact_segments(gpu, cornell):
     r.frame()
     vpls, tiles = ism_state(r)
     t = s.tile
-    pos = r.graph.read_texture(GBUFFER_POSITION).reshape(-1, 4).astype(np.float64)
-    nrm = r.graph.read_texture(GBUFFER_NORMAL).reshape(-1, 4)[:, :3].astype(np.float64)
+    pos = r.graph.read_texture("gbuffer.position").reshape(-1, 4).astype(np.float64)
+    nrm = r.graph.read_texture("gbuffer.normal").reshape(-1, 4)[:, :3].astype(np.float64)
     rng = np.random.default_rng(0)
     vi = rng.choice(np.nonzero(vpls[:, 3] > 0)[0], 20000)
     pi = rng.choice(np.nonzero(pos[:, 3] > 0)[0], 20000)
@@ -209,8 +208,8 @@ def test_vpl_selection_energy_and_stability(gpu, cornell):
     numbers inverted through a continuously changing CDF, no resampling)."""
     r, _ = render(gpu, cornell, rsm_size=64, vpls=256)
     vpls, _ = ism_state(r)
-    flux = r.graph.read_texture(RSM_FLUX).astype(np.float64)
-    covered = r.graph.read_texture(RSM_POSITION)[..., 3] > 0
+    flux = r.graph.read_texture("rsm.flux").astype(np.float64)
+    covered = r.graph.read_texture("rsm.position")[..., 3] > 0
     # the texel area (Frame.light_cone.w): the RSM stores flux / area
     a = np.frombuffer(r._frame_bytes[FRAME_LAYOUT.offset("light_cone"):][:16].tobytes(),
                       np.float32)[3]
@@ -244,7 +243,7 @@ def test_light_leak_cut_against_rsm_and_vsgl(gpu):
     size = (64, 48)
     ref = ReferenceRenderer(gpu, scene, *size, ReferenceSettings(spp=128, seed=4)).render()
     r, rsm = render(gpu, scene, "rsm", size, rsm_size=64, gather="full")
-    pos = r.graph.read_texture(GBUFFER_POSITION)
+    pos = r.graph.read_texture("gbuffer.position")
     b = mask_of(r) & (pos[..., 0] > 0.05) & (pos[..., 3] > 0)
     vs = Renderer(gpu, scene, *size, "vsgl", RenderSettings(rsm_size=64))
     vs.frame()

@@ -8,7 +8,6 @@ from analytic import spot_falloff
 from conftest import plane_scene
 from vsgl_wgpu.frame_uniforms import rsm_texel_area
 from vsgl_wgpu.renderer import Renderer, RenderSettings
-from vsgl_wgpu.resources import RSM_FLUX, RSM_NORMAL, RSM_POSITION
 from vsgl_wgpu.scene import load_scene
 
 
@@ -16,7 +15,7 @@ def rsm_flux(gpu, path, rsm_size):
     scene = load_scene(path)
     r = Renderer(gpu, scene, 16, 16, "direct", RenderSettings(rsm_size=rsm_size))
     r.frame()
-    flux = r.graph.read_texture(RSM_FLUX)[..., :3].astype(np.float64)
+    flux = r.graph.read_texture("rsm.flux")[..., :3].astype(np.float64)
     return scene, r, flux * rsm_texel_area(scene, rsm_size)
 
 
@@ -59,8 +58,8 @@ def test_rsm_flux_of_partially_lit_quad(gpu, write_scene):
     # texels straddling the quad's edges are all-or-nothing (error ∝ edge / R): measured −3.4e-4
     assert abs(total / expected - 1) < 3e-3, total / expected
     # position and normal: covered texels lie on the plane and face the light
-    pos = r.graph.read_texture(RSM_POSITION)
-    nrm = r.graph.read_texture(RSM_NORMAL)
+    pos = r.graph.read_texture("rsm.position")
+    nrm = r.graph.read_texture("rsm.normal")
     covered = pos[..., 3] > 0
     assert np.abs(pos[covered][:, 1]).max() < 1e-5
     assert np.allclose(nrm[covered][:, :3], [0, 1, 0], atol=1e-3)

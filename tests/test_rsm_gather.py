@@ -7,7 +7,6 @@ import pytest
 from conftest import SCENES, mask_of, render_method
 from vsgl_wgpu.metrics import energy_ratio, noise_relmse, relmse
 from vsgl_wgpu.reference import ReferenceRenderer, ReferenceSettings
-from vsgl_wgpu.resources import GBUFFER_POSITION, RSM_REFINE_LIST, RSM_REFINED
 from vsgl_wgpu.scene import load_scene
 
 SIZE = 48
@@ -77,10 +76,10 @@ def test_interpolation_error_and_skipped_work(gpu, cornell):
     _, full = render_rsm(gpu, cornell, size=size, gather="full")
     _, exact = render_rsm(gpu, cornell, size=size, low_factor=1, **opts)
     r, img = render_rsm(gpu, cornell, size=size, low_factor=4, **opts)
-    refined = r.graph.read_texture(RSM_REFINED)[..., 0] > 0
-    count = int(np.frombuffer(r.graph.read_buffer(RSM_REFINE_LIST)[:4].tobytes(), np.uint32)[0])
+    refined = r.graph.read_texture("rsm_gather.refined")[..., 0] > 0
+    count = int(np.frombuffer(r.graph.read_buffer("rsm_gather.refine_list")[:4].tobytes(), np.uint32)[0])
     assert count == refined.sum()
-    covered = r.graph.read_texture(GBUFFER_POSITION)[..., 3] > 0
+    covered = r.graph.read_texture("gbuffer.position")[..., 3] > 0
     fraction = refined.sum() / covered.sum()
     # gathers done / gathers without interpolation: the low-res grid plus refined pixels
     work = ((size // 4) ** 2 + count) / covered.sum()

@@ -91,11 +91,10 @@ def test_cut_partitions_the_vpls_and_beats_one_level(gpu, cornell, cornell_ref):
     doubled), holds a few times `count` lights (clusters across edges split further), and errs
     less than one mip level of as many lights (measured at RSM 128²: 192 lights 7.6e-3 against
     256 of a level 2.4e-2; 561 lights 3.1e-3 against 1024 of a level 4.8e-3)."""
-    from vsgl_wgpu.resources import RSM_CLUSTERS, VSGL_CUT
 
     r, img = render(gpu, cornell, "vsgl", (48, 48), rsm_size=RSM, count=64)
-    cut = np.frombuffer(r.graph.read_buffer(VSGL_CUT).tobytes(), np.uint32)
-    clusters = np.frombuffer(r.graph.read_buffer(RSM_CLUSTERS).tobytes(), np.float32).reshape(-1, 20)
+    cut = np.frombuffer(r.graph.read_buffer("vsgl.cut").tobytes(), np.uint32)
+    clusters = np.frombuffer(r.graph.read_buffer("rsm.clusters").tobytes(), np.float32).reshape(-1, 20)
     n_lights, slots = int(cut[0]), cut[4:]
     assert 0.8 * 64 <= n_lights <= 4 * 64
     cover = np.zeros((RSM, RSM), int)
@@ -119,9 +118,8 @@ def test_cut_partitions_the_vpls_and_beats_one_level(gpu, cornell, cornell_ref):
 
 def vsgl_flux(r, count):
     """Each VSGL's diffuse flux S_Φd (RGB, W) back from its radiance scale S_Φd/π/(2πσ²)."""
-    from vsgl_wgpu.resources import VSGLS
 
-    v = np.frombuffer(r.graph.read_buffer(VSGLS).tobytes(), np.float32).reshape(-1, 20)[:count]
+    v = np.frombuffer(r.graph.read_buffer("vsgl.lights").tobytes(), np.float32).reshape(-1, 20)[:count]
     assert np.all(v[:, 8:11] == 0)  # no glossy reflectors in the scene: no SG-lobe flux
     return v[:, 16:19] * (np.pi * 2 * np.pi) * v[:, 3:4]
 
@@ -129,9 +127,8 @@ def vsgl_flux(r, count):
 def rsm_root(r):
     """The root cluster of the RSM pyramid: (Σ w, Σ Φ_d RGB) of every VPL."""
     from vsgl_wgpu.passes.rsm_mips import mip_levels
-    from vsgl_wgpu.resources import RSM_CLUSTERS
 
-    clusters = np.frombuffer(r.graph.read_buffer(RSM_CLUSTERS).tobytes(), np.float32).reshape(-1, 20)
+    clusters = np.frombuffer(r.graph.read_buffer("rsm.clusters").tobytes(), np.float32).reshape(-1, 20)
     root = clusters[sum(4**k for k in range(mip_levels(RSM))) - 1]
     return root[3], root[8:11]
 

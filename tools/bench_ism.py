@@ -24,7 +24,6 @@ from vsgl_wgpu.ism_settings import IsmSettings  # noqa: E402
 from vsgl_wgpu.metrics import energy_ratio, relmse, silhouette_mask  # noqa: E402
 from vsgl_wgpu.reference import ReferenceRenderer, ReferenceSettings  # noqa: E402
 from vsgl_wgpu.renderer import Renderer, RenderSettings  # noqa: E402
-from vsgl_wgpu.resources import GBUFFER_NORMAL, GBUFFER_POSITION  # noqa: E402
 from vsgl_wgpu.scene import load_scene  # noqa: E402
 
 PASSES = ("ism_points", "ism_vpls", "ism_clear", "ism_splat", "ism_pull", "ism_push",
@@ -65,11 +64,11 @@ def main() -> None:
         for v in values:
             kw = {**BASE, key: v}
             r, img, ms = run(gpu, cornell, size, a.frames, a.rsm, **kw)
-            m = silhouette_mask(r.graph.read_texture(GBUFFER_POSITION),
-                                r.graph.read_texture(GBUFFER_NORMAL))
+            m = silhouette_mask(r.graph.read_texture("gbuffer.position"),
+                                r.graph.read_texture("gbuffer.normal"))
             lr, limg, _ = run(gpu, leak, leak_size, 1, a.rsm, **kw)
-            pos = lr.graph.read_texture(GBUFFER_POSITION)
-            lm = silhouette_mask(pos, lr.graph.read_texture(GBUFFER_NORMAL))
+            pos = lr.graph.read_texture("gbuffer.position")
+            lm = silhouette_mask(pos, lr.graph.read_texture("gbuffer.normal"))
             b = lm & (pos[..., 0] > 0.05)
             rows.append((key, v, ms, relmse(img, ref.indirect, m),
                          float(energy_ratio(img, ref.indirect, m).mean()),

@@ -24,7 +24,6 @@ from vsgl_wgpu.evaluate import (bench_header, indirect_errors, markdown_row,  # 
                                 measure, reference_images)
 from vsgl_wgpu.metrics import mean_flip  # noqa: E402
 from vsgl_wgpu.renderer import RenderSettings  # noqa: E402
-from vsgl_wgpu.resources import VSGL_CUT  # noqa: E402
 from vsgl_wgpu.rsm_settings import RsmSettings  # noqa: E402
 from vsgl_wgpu.scene import load_scene  # noqa: E402
 from vsgl_wgpu.vsgl_settings import VsglSettings  # noqa: E402
@@ -190,7 +189,7 @@ def main() -> None:
     def vsgl(scene, sz=size, **kw):
         settings = RenderSettings(rsm_size=rsm_size, vsgl=VsglSettings(**kw))
         m = measure(gpu, scene, "vsgl", settings, *sz, frames=frames)
-        m.lights = int(np.frombuffer(m.renderer.graph.read_buffer(VSGL_CUT)[:4].tobytes(),
+        m.lights = int(np.frombuffer(m.renderer.graph.read_buffer("vsgl.cut")[:4].tobytes(),
                                      np.uint32)[0])
         return m
 

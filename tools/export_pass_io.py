@@ -472,7 +472,7 @@ def export(out_dir: Path, scene_path: Path = DEFAULT_SCENE, size=DEFAULT_SIZE,
     passes = []
     for p in graph.passes:
         cmds = rec.commands[p.name]
-        info = {"name": p.name, "kind": p.kind.value, "commands": cmds, "pipelines": [],
+        info = {"name": p.name, "kind": p.kind, "commands": cmds, "pipelines": [],
                 "bindings": [], "dispatch": [], "draws": [], "attachments": [], "buffer_types": {},
                 "unexported_inputs": [], "block": list(getattr(p, "block", (1, 1)))}
         pipeline = None
@@ -568,7 +568,16 @@ def export(out_dir: Path, scene_path: Path = DEFAULT_SCENE, size=DEFAULT_SIZE,
         info["inputs"], info["outputs"] = inputs, outputs
         passes.append(info)
 
-    extents = {e.value: list(s) for e, s in graph.sizes.items()}
+    extents = {"screen": list(size), "rsm": [rsm_size, rsm_size]}
+
+    def extent_of(label: str) -> str | None:
+        handle = graph.handles.get(label)
+        if handle is None or not hasattr(handle, "format"):
+            return None
+        if label.startswith("rsm.") and list(handle.size) == extents["rsm"]:
+            return "rsm"  # the light's maps (the example's screen may have the same size)
+        return "screen" if list(handle.size) == extents["screen"] else "grid"
+
     manifest = {
         "scene": str(Path(scene_path).resolve().relative_to(ROOT)) if Path(scene_path).resolve().is_relative_to(ROOT) else str(scene_path),
         "method": method,
@@ -583,8 +592,7 @@ def export(out_dir: Path, scene_path: Path = DEFAULT_SCENE, size=DEFAULT_SIZE,
                            "texel_bytes": TEXEL_BYTES.get(objects[tid]["desc"]["format"]),
                            "subresources": subresources(objects[tid]["desc"]["size"],
                                                         objects[tid]["desc"]["mip_level_count"]),
-                           "extent": graph.specs[objects[tid]["desc"]["label"]].extent.value
-                           if objects[tid]["desc"].get("label") in graph.specs else None,
+                           "extent": extent_of(objects[tid]["desc"].get("label")),
                            **files.get(tid, {})}
                      for tid in objects if objects[tid]["type"] == "texture"},
         "buffers": {bid: {"label": objects[bid]["desc"].get("label"),
@@ -635,7 +643,7 @@ def _pass_section(m: dict, p: dict, ext: dict) -> list[str]:
     for pi in p["pipelines"]:
         stages = ", ".join(f"{k} `{v}`" for k, v in pi["stages"].items())
         layout = ("`auto`" if pi.get("layout") == "auto"
-                  else "explicit, every binding the shader file declares")
+                  else "explicit, the bindings the entry point uses")
         lines.append(f"- Shader: `wgsl/{pi['wgsl']}` ({stages}); layout {layout}.")
         if "workgroup_size" in pi and pi["workgroup_size"]:
             wg = pi["workgroup_size"]
@@ -719,12 +727,10 @@ def porting_doc(manifests: dict[str, dict]) -> str:
         "- Optional features: none are needed. `timestamp-query` is used by the Python side only to",
         "  time passes; without it the graph times the whole frame on the host, and the page times",
         "  each pass with `queue.onSubmittedWorkDone()`.",
-        "- Bind groups: listed per pass below (group.binding). Raster pipelines use `auto` layouts;",
-        "  compute pipelines use explicit layouts built from the shader file's declarations",
-        "  (`vsgl_wgpu/shaders.py` `bind_group_layout_entries`), so one bind group serves every entry",
-        "  point of a file. Group 0 starts with the `Frame` uniform, then the pass's buffers, the",
-        "  resources it reads, the ones it writes (`vsgl_wgpu/passes/base.py`); group 1 holds a",
-        "  work list where a pass has one.",
+        "- Bind groups: listed per pass below (group.binding). Every pipeline has an explicit",
+        "  layout that holds exactly the bindings its entry points reach (`vsgl_wgpu/shaders.py`",
+        "  `used_bindings`); passes bind resources by the WGSL variable names",
+        "  (`vsgl_wgpu/passes/base.py`), and the binding numbers are the shader's.",
         "- Textures are created with the usages their readers and writers need (TEXTURE_BINDING for",
         "  reads, RENDER_ATTACHMENT or STORAGE_BINDING for writes, COPY_SRC for readback); only",
         "  `textureLoad` is used, so no float32-filterable is needed.",

@@ -53,7 +53,6 @@ from vsgl_wgpu.metrics import (REL_EPS, energy_ratio, flip_map, noise_relmse, re
                                rmse, silhouette_mask)
 from vsgl_wgpu.methods import METHODS  # noqa: E402
 from vsgl_wgpu.renderer import Renderer, RenderSettings  # noqa: E402
-from vsgl_wgpu.resources import GBUFFER_NORMAL, GBUFFER_POSITION  # noqa: E402
 from vsgl_wgpu.scene import load_scene  # noqa: E402
 
 OUT = ROOT / "docs" / "sweep"
@@ -226,7 +225,7 @@ def measure(gpu, scene, w, h, method, config, frames, warmup):
               else float(np.median([f.host_ms for f in runs])))
     host_ms = float(np.median([f.host_ms for f in runs]))
     img = r.images()
-    pos, nor = r.graph.read_texture(GBUFFER_POSITION), r.graph.read_texture(GBUFFER_NORMAL)
+    pos, nor = r.graph.read_texture("gbuffer.position"), r.graph.read_texture("gbuffer.normal")
     del r
     gc.collect()
     return passes, gpu_ms, host_ms, img.indirect.copy(), img.total.copy(), (pos, nor)

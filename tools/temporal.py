@@ -42,7 +42,6 @@ from vsgl_wgpu import budget  # noqa: E402
 from vsgl_wgpu.methods import METHODS  # noqa: E402
 from vsgl_wgpu.metrics import silhouette_mask  # noqa: E402
 from vsgl_wgpu.renderer import Renderer  # noqa: E402
-from vsgl_wgpu.resources import GBUFFER_NORMAL, GBUFFER_POSITION  # noqa: E402
 from vsgl_wgpu.scene import load_scene  # noqa: E402
 
 # per method its defaults (at RSM 256) and, where known, a cheap variant that tends to shimmer
@@ -144,8 +143,8 @@ def main(argv=None):
                 r.frame()
                 frames.append(r.images().indirect.copy())
             if mask is None:
-                mask = silhouette_mask(r.graph.read_texture(GBUFFER_POSITION),
-                                       r.graph.read_texture(GBUFFER_NORMAL))
+                mask = silhouette_mask(r.graph.read_texture("gbuffer.position"),
+                                       r.graph.read_texture("gbuffer.normal"))
             del r
         except Exception as exc:  # noqa: BLE001 — a failing method is reported, not fatal
             prog.note(f"{label(m, c)} failed: {type(exc).__name__}: {exc}")

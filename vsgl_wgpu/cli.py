@@ -123,12 +123,11 @@ def report_refined(renderer, out: Path) -> None:
     """RSM with screen-space interpolation: the pixels evaluated fully (the paper's figure 5)
     as DIR/rsm_refined.png, and their fraction."""
     from .images import write_png
-    from .resources import GBUFFER_POSITION, RSM_REFINED
 
-    if RSM_REFINED.name not in renderer.graph.specs:
+    if "rsm_gather.refined" not in renderer.graph.handles:
         return
-    refined = renderer.graph.read_texture(RSM_REFINED)[..., 0] > 0
-    covered = renderer.graph.read_texture(GBUFFER_POSITION)[..., 3] > 0
+    refined = renderer.graph.read_texture("rsm_gather.refined")[..., 0] > 0
+    covered = renderer.graph.read_texture(renderer.gbuffer.position)[..., 3] > 0
     picture = np.where(refined[..., None], [255, 64, 0], np.where(covered[..., None], 48, 0))
     write_png(out / "rsm_refined.png", picture.astype(np.uint8))
     print(f"rsm interpolation: {refined.sum() / max(covered.sum(), 1):.1%} of the covered pixels "

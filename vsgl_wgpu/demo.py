@@ -318,7 +318,6 @@ class Demo:
         """The renderer of the current method at `size` (cached per method until a resize), and
         the present bind groups for its images."""
         from .renderer import Renderer
-        from .resources import DIRECT, INDIRECT, TOTAL
 
         if size != self.render_size:
             self._renderers.clear()
@@ -333,8 +332,9 @@ class Demo:
         r.set_light(self.scene.light)
         self.renderer = r
         g = r.graph
-        self.presenter.bind({"total": g.textures[TOTAL.name], "direct": g.textures[DIRECT.name],
-                             "indirect": g.textures[INDIRECT.name]},
+        self.presenter.bind({"total": g.textures[r.total.name],
+                             "direct": g.textures[r.direct.name],
+                             "indirect": g.textures[r.indirect.name]},
                             self.presenter.reference if self.presenter.has_reference else None)
         self._pass_names = []
 

@@ -14,7 +14,6 @@ from .device import Gpu
 from .metrics import energy_ratio, relmse, silhouette_mask
 from .reference import ReferenceRenderer, ReferenceSettings
 from .renderer import Images, Renderer, RenderSettings
-from .resources import GBUFFER_NORMAL, GBUFFER_POSITION
 from .scene import Scene
 
 CACHE = Path(__file__).resolve().parent.parent / "out" / "cache"
@@ -61,8 +60,8 @@ def measure(gpu: Gpu, scene: Scene, method: str, settings: RenderSettings, width
     passes = {n: float(np.median([f.passes[i].ms for f in runs])) for i, n in enumerate(names)}
     total = float(np.median([f.gpu_ms if f.gpu_ms is not None else f.host_ms for f in runs]))
     indirect = sum(ms for n, ms in passes.items() if n not in FOUNDATION)
-    mask = silhouette_mask(r.graph.read_texture(GBUFFER_POSITION),
-                           r.graph.read_texture(GBUFFER_NORMAL))
+    mask = silhouette_mask(r.graph.read_texture("gbuffer.position"),
+                           r.graph.read_texture("gbuffer.normal"))
     return Measurement(passes, total, indirect, r.images(), mask, r)
 
 

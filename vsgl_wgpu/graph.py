@@ -1,6 +1,7 @@
-"""The frame graph: passes declare the textures they read and write; the graph orders them,
-allocates the textures with the usages their readers and writers need, encodes a frame into one
-command encoder and times every pass.
+"""The frame graph: pass factories take handles and return handles (`rsm = rsm_pass(g, ...)`),
+passes bind them to their shaders' variables by name (passes/base.py), and the graph allocates
+one texture or buffer per handle with the usages its passes need, encodes a frame into one
+command encoder in the order the passes were added, and times every pass.
 
 Timing: with `timestamp-query`, each pass gets begin/end timestamps written by its pass
 descriptor, and a pass's time is measured from the previous pass's end to its own end. Lavapipe
@@ -12,8 +13,7 @@ timestamps the frame's host time (submit to readback) is reported as a whole.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
-from enum import Enum
+from dataclasses import dataclass
 
 import numpy as np
 import wgpu
@@ -21,66 +21,44 @@ import wgpu
 from .device import Gpu
 
 
-class Extent(Enum):
-    SCREEN = "screen"  # the camera image, W × H
-    RSM = "rsm"  # the spot light's map, R × R
-    LOW = "low"  # the low-resolution image of screen-space interpolation
-
-
-@dataclass(frozen=True)
-class TextureSpec:
-    """A texture the graph owns. A texture no pass writes is read as zeros."""
+@dataclass(eq=False)
+class Texture:
+    """A texture handle. A pass factory creates it with `FrameGraph.texture` and returns it; the
+    graph allocates one GPU texture per handle when it compiles, so a subgraph (a light's RSM, a
+    method's passes) built twice gets two of everything. A texture no pass writes reads as
+    zeros."""
 
     name: str
     format: str
-    extent: Extent
-    readback: bool = False  # can be copied to the host (COPY_SRC)
+    size: tuple[int, int]
 
 
-@dataclass(frozen=True)
-class BufferSpec:
-    """A storage buffer the graph owns: `stride` bytes per texel of `extent` (× 4/3 with
-    `mips`, for a pyramid down to 1×1), plus `extra` bytes; or exactly `extra` bytes."""
+@dataclass(eq=False)
+class Buffer:
+    """A storage-buffer handle of `size` bytes (also indirect-dispatch arguments with
+    `indirect`)."""
 
     name: str
-    stride: int = 0
-    extent: Extent | None = None
-    mips: bool = False
-    extra: int = 0
-    indirect: bool = False  # also usable as indirect-dispatch arguments
-    readback: bool = True
-
-    def size(self, sizes: dict) -> int:
-        n = 0
-        if self.extent is not None:
-            w, h = sizes[self.extent]
-            while True:
-                n += w * h
-                if not self.mips or (w == 1 and h == 1):
-                    break
-                w, h = max(w // 2, 1), max(h // 2, 1)
-        return max(self.stride * n + self.extra, 4)
+    size: int
+    indirect: bool = False
 
 
-Resource = TextureSpec | BufferSpec
-
-
-class PassKind(Enum):
-    RENDER = "render"  # writes are colour/depth attachments
-    COMPUTE = "compute"  # writes are storage textures
+Handle = Texture | Buffer
 
 
 class Pass:
-    """One step of the paper's pipeline. Subclasses set the class attributes and implement
-    `build` (pipelines and bind groups, once per configuration) and `encode` (per frame).
+    """One step of the paper's pipeline. Subclasses implement `build` (pipelines and bind groups,
+    once per configuration) and `encode` (per frame), and set `reads` and `writes`: the handles
+    they bind, sorted by what their shader declares (passes/base.py).
 
-    Several passes may write one resource (e.g. interpolation, then refinement of the pixels it
-    could not interpolate): they run in the order given, and readers run after the last."""
+    Passes run in the order they were added to the graph, which is the order the frame reads
+    top to bottom; several passes may write one handle (interpolation, then refinement of the
+    pixels it could not interpolate), and a pass must not read a handle that only a later pass
+    writes."""
 
     name: str
-    kind: PassKind
-    reads: tuple[Resource, ...]
-    writes: tuple[Resource, ...]
+    reads: tuple[Handle, ...]
+    writes: tuple[Handle, ...]
 
     def build(self, graph: "FrameGraph") -> None:
         raise NotImplementedError
@@ -107,113 +85,105 @@ class FrameTiming:
         return {p.name: p.ms for p in self.passes}
 
 
-@dataclass
 class FrameGraph:
-    gpu: Gpu
-    passes: list[Pass]
-    sizes: dict[Extent, tuple[int, int]]
-    textures: dict[str, wgpu.GPUTexture] = field(default_factory=dict)
-    views: dict[str, wgpu.GPUTextureView] = field(default_factory=dict)
-    buffers: dict[str, wgpu.GPUBuffer] = field(default_factory=dict)
-    specs: dict[str, Resource] = field(default_factory=dict)
+    """Built in two steps: pass factories create handles and `add` passes (in frame order), then
+    `compile` allocates every handle with the usages its passes need, builds the passes'
+    pipelines and bind groups once, and prepares the timestamp queries."""
 
-    def __post_init__(self) -> None:
-        self.passes = self._ordered(self.passes)
-        self._allocate()
-        for p in self.passes:
-            p.build(self)
-        self._init_timing()
+    def __init__(self, gpu: Gpu):
+        self.gpu = gpu
+        self.passes: list[Pass] = []
+        self.handles: dict[str, Handle] = {}  # by unique name (labels, debugging, readback)
+        self.textures: dict[str, wgpu.GPUTexture] = {}
+        self.views: dict[str, wgpu.GPUTextureView] = {}
+        self.buffers: dict[str, wgpu.GPUBuffer] = {}
+        self._usage: dict[str, int] = {}
+        self.compiled = False
 
     @property
     def device(self) -> wgpu.GPUDevice:
         return self.gpu.device
 
-    def view(self, spec: TextureSpec) -> wgpu.GPUTextureView:
-        return self.views[spec.name]
+    # --- building ------------------------------------------------------------------------------
 
-    def buffer(self, spec: BufferSpec) -> wgpu.GPUBuffer:
-        return self.buffers[spec.name]
+    def _unique(self, name: str) -> str:
+        if name not in self.handles:
+            return name
+        k = 2
+        while f"{name}#{k}" in self.handles:
+            k += 1
+        return f"{name}#{k}"
 
-    def binding(self, spec: Resource):
-        """What a bind-group entry takes for `spec`."""
-        if isinstance(spec, BufferSpec):
-            return {"buffer": self.buffers[spec.name]}
-        return self.views[spec.name]
+    def texture(self, name: str, format: str, size: tuple[int, int]) -> Texture:
+        w, h = (int(v) for v in size)
+        limit = self.device.limits["max-texture-dimension-2d"]
+        if not (1 <= w <= limit and 1 <= h <= limit):
+            raise ValueError(f"texture {name}: size {w}x{h} outside 1..{limit}")
+        t = Texture(self._unique(name), format, (w, h))
+        self.handles[t.name] = t
+        return t
 
-    def size(self, extent: Extent) -> tuple[int, int]:
-        return self.sizes[extent]
+    def buffer(self, name: str, size: int, indirect: bool = False) -> Buffer:
+        b = Buffer(self._unique(name), max(int(size), 4), indirect)
+        self.handles[b.name] = b
+        return b
 
-    # --- ordering and allocation ---------------------------------------------------------------
+    def add(self, p: Pass) -> Pass:
+        if self.compiled:
+            raise RuntimeError(f"{p.name}: the graph is compiled; build a new one to change it")
+        for h in (*p.reads, *p.writes):
+            if self.handles.get(h.name) is not h:
+                raise ValueError(f"{p.name}: {h.name} is not a handle of this graph")
+        self.passes.append(p)
+        return p
 
-    @staticmethod
-    def _ordered(passes: list[Pass]) -> list[Pass]:
-        """Topological order (writers in the given order, then readers), stable otherwise."""
-        writers: dict[str, list[Pass]] = {}
-        for p in passes:
-            for t in p.writes:
-                writers.setdefault(t.name, []).append(p)
-        done: list[Pass] = []
-        visiting: set[int] = set()
+    def use(self, handle: Handle, usage: int) -> None:
+        """Called by passes at construction: the usages the handle's GPU object needs."""
+        self._usage[handle.name] = self._usage.get(handle.name, 0) | usage
 
-        def visit(p: Pass) -> None:
-            if p in done:
-                return
-            if id(p) in visiting:
-                raise ValueError(f"cycle in the frame graph at {p.name}")
-            visiting.add(id(p))
-            deps = []
-            for t in p.writes:  # an earlier writer of the same resource runs first
-                chain = writers[t.name]
-                deps += chain[: chain.index(p)]
-            for t in p.reads:
-                if t.name in writers and p not in writers[t.name]:
-                    deps += writers[t.name]
-            for d in deps:
-                visit(d)
-            visiting.discard(id(p))
-            done.append(p)
+    def __getitem__(self, name: str) -> Handle:
+        return self.handles[name]
 
-        for p in passes:
-            visit(p)
-        return done
+    def compile(self) -> "FrameGraph":
+        self._check_order()
+        self._allocate()
+        for p in self.passes:
+            p.build(self)
+        self._init_timing()
+        self.compiled = True
+        return self
+
+    def _check_order(self) -> None:
+        written_by: dict[str, list[int]] = {}
+        for i, p in enumerate(self.passes):
+            for h in p.writes:
+                written_by.setdefault(h.name, []).append(i)
+        for i, p in enumerate(self.passes):
+            for h in p.reads:
+                writers = written_by.get(h.name, [])
+                if writers and min(writers) > i:
+                    later = self.passes[min(writers)].name
+                    raise ValueError(f"{p.name} reads {h.name} before {later} writes it")
 
     def _allocate(self) -> None:
-        usage: dict[str, int] = {}
-        for spec in (t for p in self.passes for t in p.reads + p.writes):
-            if isinstance(spec, BufferSpec) and spec.name not in self.buffers:
-                self.specs[spec.name] = spec
-                u = wgpu.BufferUsage.STORAGE | wgpu.BufferUsage.COPY_DST
-                u |= wgpu.BufferUsage.COPY_SRC if spec.readback else 0
-                u |= wgpu.BufferUsage.INDIRECT if spec.indirect else 0
-                self.buffers[spec.name] = self.device.create_buffer(
-                    label=spec.name, size=spec.size(self.sizes), usage=u
-                )
-        for p in self.passes:
-            for t in p.reads:
-                if isinstance(t, BufferSpec):
-                    continue
-                self.specs[t.name] = t
-                usage[t.name] = usage.get(t.name, 0) | wgpu.TextureUsage.TEXTURE_BINDING
-            for t in p.writes:
-                if isinstance(t, BufferSpec):
-                    continue
-                self.specs[t.name] = t
-                u = (
-                    wgpu.TextureUsage.RENDER_ATTACHMENT
-                    if p.kind is PassKind.RENDER
-                    else wgpu.TextureUsage.STORAGE_BINDING
-                )
-                usage[t.name] = usage.get(t.name, 0) | u
-        for name, spec in self.specs.items():
-            if isinstance(spec, BufferSpec):
-                continue
-            u = usage[name] | (wgpu.TextureUsage.COPY_SRC if spec.readback else 0)
-            w, h = self.sizes[spec.extent]
-            tex = self.device.create_texture(
-                label=name, size=(w, h, 1), format=spec.format, usage=u
-            )
-            self.textures[name] = tex
-            self.views[name] = tex.create_view()
+        for name, h in self.handles.items():
+            if isinstance(h, Buffer):
+                u = (wgpu.BufferUsage.STORAGE | wgpu.BufferUsage.COPY_DST
+                     | wgpu.BufferUsage.COPY_SRC)
+                u |= wgpu.BufferUsage.INDIRECT if h.indirect else 0
+                self.buffers[name] = self.device.create_buffer(label=name, size=h.size, usage=u)
+            elif name in self._usage:  # a texture no pass binds is never allocated
+                tex = self.device.create_texture(
+                    label=name, size=(*h.size, 1), format=h.format,
+                    usage=self._usage[name] | wgpu.TextureUsage.COPY_SRC)
+                self.textures[name] = tex
+                self.views[name] = tex.create_view()
+
+    def view(self, t: Texture) -> wgpu.GPUTextureView:
+        return self.views[t.name]
+
+    def gpu_buffer(self, b: Buffer) -> wgpu.GPUBuffer:
+        return self.buffers[b.name]
 
     # --- timing ------------------------------------------------------------------------------
 
@@ -290,17 +260,17 @@ class FrameGraph:
 
     # --- readback ------------------------------------------------------------------------------
 
-    def read_buffer(self, spec: BufferSpec) -> np.ndarray:
+    def read_buffer(self, buffer: Buffer | str) -> np.ndarray:
         """The buffer's bytes (a debug and test path: allocates a staging buffer)."""
-        return np.frombuffer(self.device.queue.read_buffer(self.buffers[spec.name]), np.uint8)
+        name = buffer if isinstance(buffer, str) else buffer.name
+        return np.frombuffer(self.device.queue.read_buffer(self.buffers[name]), np.uint8)
 
-    def read_texture(self, spec: TextureSpec) -> np.ndarray:
+    def read_texture(self, texture: Texture | str) -> np.ndarray:
         """The texture's texels as (H, W, C) numpy, row 0 at the top (portable path: a copy into
         a buffer with rows padded to 256 bytes, then map)."""
-        if not spec.readback:
-            raise ValueError(f"{spec.name} was not declared readback=True")
+        spec = self.handles[texture] if isinstance(texture, str) else texture
         dtype, channels = _FORMAT_INFO[spec.format]
-        w, h = self.sizes[spec.extent]
+        w, h = spec.size
         bpp = np.dtype(dtype).itemsize * channels
         row = (w * bpp + 255) // 256 * 256
         buf = self._readback_buffers.get(spec.name)

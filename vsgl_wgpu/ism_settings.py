@@ -20,12 +20,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import UserError
-from .graph import BufferSpec
 from .settings import setting
 from .shaders import struct_layout
 
 PARAMS_LAYOUT = struct_layout("common/ism_params.wgsl", "IsmParams")
-VPL_BYTES = 48  # struct IsmVpl
 
 
 @dataclass(frozen=True)
@@ -90,16 +88,6 @@ class IsmSettings:
 
     def tile_words(self) -> int:
         return sum((self.tile >> k) ** 2 for k in range(self.levels + 1))
-
-    # --- resources of one configuration ------------------------------------------------------
-
-    def buffers(self, rsm_size: int) -> dict[str, BufferSpec]:
-        n = self.vpl_count(rsm_size)
-        return {
-            "points": BufferSpec("ism.points", extra=32 * self.points),  # 2 vec4: position, normal
-            "vpls": BufferSpec("ism.vpls", extra=VPL_BYTES * n),  # struct IsmVpl
-            "depth": BufferSpec("ism.depth", extra=4 * n * self.tile_words()),  # u32 pyramids
-        }
 
     def params_bytes(self, rsm_size: int, scene_area: float) -> np.ndarray:
         self.validate(rsm_size)

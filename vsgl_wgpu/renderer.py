@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, make_dataclass
 
 import numpy as np
 import wgpu
@@ -11,24 +11,33 @@ from .device import Gpu
 from .errors import UserError
 from .frame_uniforms import FRAME_LAYOUT, ShadowSettings, frame_values
 from .gpu_scene import GpuScene
-from .graph import Extent, FrameGraph, FrameTiming
-from .methods import METHODS, MethodContext, build_passes
-from .resources import DIRECT, DISPLAY, INDIRECT, TOTAL
-from .rsm_settings import RsmSettings
+from .graph import FrameGraph, FrameTiming
+from .methods import METHODS, REGISTRY, FrameInputs
+from .passes.composite import composite_pass
+from .passes.direct import direct_pass
+from .passes.gbuffer import gbuffer_pass
+from .passes.rsm import rsm_pass
 from .scene import Scene
 from .settings import setting
-from .vsgl_settings import VsglSettings
-from .ism_settings import IsmSettings
 
 
-@dataclass(frozen=True)
-class RenderSettings:
-    rsm_size: int = setting(512, "RSM (and shadow map) resolution R, R×R texels", 16, 4096)
-    exposure: float = setting(1.0, "display: PNG = sRGB(clamp(exposure × radiance))", 1e-6, 1e6)
-    shadow: ShadowSettings = field(default_factory=ShadowSettings)
-    rsm: RsmSettings = field(default_factory=RsmSettings)
-    vsgl: VsglSettings = field(default_factory=VsglSettings)
-    ism: IsmSettings = field(default_factory=IsmSettings)
+def _render_settings_cls() -> type:
+    """The settings of a render: the shared ones, then one field per registered method that has
+    settings (named after it, so its flags are --<method>-<field>)."""
+    shared = [
+        ("rsm_size", int, setting(512, "RSM (and shadow map) resolution R, R×R texels", 16, 4096)),
+        ("exposure", float, setting(1.0, "display: PNG = sRGB(clamp(exposure × radiance))",
+                                    1e-6, 1e6)),
+        ("shadow", ShadowSettings, field(default_factory=ShadowSettings)),
+    ]
+    own = [(m.name, m.settings, field(default_factory=m.settings))
+           for m in REGISTRY.values() if m.settings is not None]
+    cls = make_dataclass("RenderSettings", shared + own, frozen=True)
+    cls.__module__ = __name__
+    return cls
+
+
+RenderSettings = _render_settings_cls()
 
 
 @dataclass
@@ -57,14 +66,20 @@ class Renderer:
         )
         self._frame_bytes = np.zeros(FRAME_LAYOUT.size, np.uint8)
         self._pack_uniforms()
-        ctx = MethodContext(device, self.frame_buffer, self.gpu_scene, settings.rsm_size,
-                            settings.rsm, settings.vsgl, ism=settings.ism, loop_cap=gpu.loop_cap)
-        k = settings.rsm.k
-        self.graph = FrameGraph(
-            gpu, build_passes(method, ctx),
-            sizes={Extent.SCREEN: (width, height), Extent.RSM: (settings.rsm_size,) * 2,
-                   Extent.LOW: (-(-width // k), -(-height // k))},
-        )
+        # the frame, top to bottom: G-buffer and RSM (shared), direct light, the method's
+        # indirect light, composite
+        g = self.graph = FrameGraph(gpu)
+        frame = self.frame_buffer
+        self.gbuffer = gbuffer_pass(g, frame, self.gpu_scene, (width, height))
+        self.rsm = rsm_pass(g, frame, self.gpu_scene, settings.rsm_size)
+        self.direct = direct_pass(g, frame, self.gbuffer, self.rsm)
+        m = REGISTRY[method]
+        inputs = FrameInputs(device, frame, self.gpu_scene, self.gbuffer, self.rsm, gpu.loop_cap)
+        indirect = m.build(g, inputs, getattr(settings, m.name) if m.settings else None)
+        # no indirect light: a texture no pass writes, which reads as zeros
+        self.indirect = indirect or g.texture("radiance.indirect", "rgba32float", (width, height))
+        self.total, self.display = composite_pass(g, frame, self.direct, self.indirect)
+        g.compile()
 
     def _pack_uniforms(self) -> None:
         """Matrices and light constants, recomputed only when the camera or light changes."""
@@ -97,8 +112,8 @@ class Renderer:
     def images(self) -> Images:
         g = self.graph
         return Images(
-            direct=g.read_texture(DIRECT)[..., :3],
-            indirect=g.read_texture(INDIRECT)[..., :3],
-            total=g.read_texture(TOTAL)[..., :3],
-            display=g.read_texture(DISPLAY)[..., :3],
+            direct=g.read_texture(self.direct)[..., :3],
+            indirect=g.read_texture(self.indirect)[..., :3],
+            total=g.read_texture(self.total)[..., :3],
+            display=g.read_texture(self.display)[..., :3],
         )

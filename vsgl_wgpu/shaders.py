@@ -115,45 +115,122 @@ def struct_layout(rel: str, struct: str) -> StructLayout:
     return StructLayout.from_wgsl(load_shader(rel), struct)
 
 
-# --- bind group layouts from the WGSL declarations ----------------------------------------------
+# --- bindings: what a shader declares and what an entry point uses -----------------------------
 
 _BINDING = re.compile(
-    r"@group\((\d+)\)\s*@binding\((\d+)\)\s*var(?:<([^>]*)>)?\s+\w+\s*:\s*([^;]+);")
+    r"@group\((\d+)\)\s*@binding\((\d+)\)\s*var(?:<([^>]*)>)?\s+(\w+)\s*:\s*([^;]+);")
 _ACCESS = {"read": "read-only", "write": "write-only", "read_write": "read-write"}
 _SAMPLE = {"f32": "unfilterable-float", "u32": "uint", "i32": "sint"}
 
 
-def _layout_entry(binding: int, space: str, wgsl_type: str, visibility: int) -> dict:
-    entry = {"binding": binding, "visibility": visibility}
-    t = wgsl_type.strip()
-    if space:
-        parts = [p.strip() for p in space.split(",")]
-        if parts[0] == "uniform":
+@dataclass(frozen=True)
+class BindingDecl:
+    """One `@group(g) @binding(b) var<space> name: type;` of a shader."""
+
+    name: str
+    group: int
+    binding: int
+    space: str  # "uniform", "storage, read", "storage, read_write" or "" (textures, samplers)
+    type: str
+
+    @property
+    def kind(self) -> str:
+        """uniform, storage, texture, depth_texture, storage_texture or sampler."""
+        if self.space:
+            return "uniform" if self.space.startswith("uniform") else "storage"
+        if self.type.startswith("texture_storage_2d<"):
+            return "storage_texture"
+        if self.type == "texture_depth_2d":
+            return "depth_texture"
+        if self.type.startswith("texture_2d<"):
+            return "texture"
+        if self.type in ("sampler", "sampler_comparison"):
+            return "sampler"
+        raise ValueError(f"binding {self.name}: unsupported type {self.type!r}")
+
+    @property
+    def writes(self) -> bool:
+        """Whether the shader may write through this binding."""
+        if self.kind == "storage":
+            return self.space.replace(" ", "").endswith(",read_write")
+        return self.kind == "storage_texture"
+
+    @property
+    def format(self) -> str | None:
+        """A storage texture's texel format."""
+        if self.kind != "storage_texture":
+            return None
+        return self.type[len("texture_storage_2d<"):-1].split(",")[0].strip()
+
+    @property
+    def sample_type(self) -> str | None:
+        if self.kind == "texture":
+            return _SAMPLE[self.type[len("texture_2d<"):-1].strip()]
+        return "depth" if self.kind == "depth_texture" else None
+
+    def layout_entry(self, visibility: int) -> dict:
+        entry = {"binding": self.binding, "visibility": visibility}
+        kind = self.kind
+        if kind == "uniform":
             entry["buffer"] = {"type": "uniform"}
+        elif kind == "storage":
+            entry["buffer"] = {"type": "storage" if self.writes else "read-only-storage"}
+        elif kind == "storage_texture":
+            access = self.type[:-1].split(",")[1].strip()
+            entry["storage_texture"] = {"access": _ACCESS[access], "format": self.format,
+                                        "view_dimension": "2d"}
+        elif kind in ("texture", "depth_texture"):
+            entry["texture"] = {"sample_type": self.sample_type, "view_dimension": "2d"}
         else:
-            writable = len(parts) > 1 and parts[1] == "read_write"
-            entry["buffer"] = {"type": "storage" if writable else "read-only-storage"}
-    elif t.startswith("texture_storage_2d<"):
-        fmt, access = (p.strip() for p in t[len("texture_storage_2d<"):-1].split(","))
-        entry["storage_texture"] = {"access": _ACCESS[access], "format": fmt,
-                                    "view_dimension": "2d"}
-    elif t.startswith("texture_2d<"):
-        entry["texture"] = {"sample_type": _SAMPLE[t[len("texture_2d<"):-1].strip()],
-                            "view_dimension": "2d"}
-    elif t == "texture_depth_2d":
-        entry["texture"] = {"sample_type": "depth", "view_dimension": "2d"}
-    elif t in ("sampler", "sampler_comparison"):
-        entry["sampler"] = {"type": "comparison" if t == "sampler_comparison" else "non-filtering"}
-    else:
-        raise ValueError(f"no bind group layout for a binding of type {t!r}")
-    return entry
+            entry["sampler"] = {"type": "comparison" if self.type == "sampler_comparison"
+                                else "non-filtering"}
+        return entry
 
 
-def bind_group_layout_entries(source: str, visibility: int) -> dict[int, list[dict]]:
-    """Per group, the layout entries the WGSL declares: explicit layouts let one bind group
-    serve every entry point of a shader, whichever bindings each of them uses (an `auto` layout
-    holds only the bindings its entry point touches)."""
-    groups: dict[int, list[dict]] = {}
-    for g, b, space, t in _BINDING.findall(source):
-        groups.setdefault(int(g), []).append(_layout_entry(int(b), space, t, visibility))
-    return groups
+def declarations(source: str) -> dict[str, BindingDecl]:
+    """Every binding the WGSL declares, by variable name."""
+    return {name: BindingDecl(name, int(g), int(b), space.strip(), t.strip())
+            for g, b, space, name, t in _BINDING.findall(_strip_comments(source))}
+
+
+_FN = re.compile(r"\bfn\s+(\w+)\s*\(")
+_IDENT = re.compile(r"\b[A-Za-z_]\w*\b")
+
+
+def _strip_comments(source: str) -> str:
+    return re.sub(r"//[^\n]*", "", source)
+
+
+def _function_bodies(source: str) -> dict[str, str]:
+    """Each function's text from its name to its closing brace (signature included, so that
+    parameter types count as uses)."""
+    bodies = {}
+    for m in _FN.finditer(source):
+        depth, i = 0, source.index("{", m.end())
+        for j in range(i, len(source)):
+            depth += {"{": 1, "}": -1}.get(source[j], 0)
+            if depth == 0:
+                bodies[m.group(1)] = source[m.start():j + 1]
+                break
+    return bodies
+
+
+def used_bindings(source: str, entry_points: tuple[str, ...]) -> set[str]:
+    """The bindings that the entry points reach: through their own bodies and every function
+    they call, transitively. A pass binds exactly these, so a pass never declares a resource
+    that its entry point does not touch."""
+    code = _strip_comments(source)
+    bodies = _function_bodies(code)
+    missing = [e for e in entry_points if e not in bodies]
+    if missing:
+        raise ValueError(f"entry point(s) {missing} not found")
+    seen, todo, names = set(), list(entry_points), set()
+    while todo:
+        fn = todo.pop()
+        if fn in seen:
+            continue
+        seen.add(fn)
+        idents = set(_IDENT.findall(bodies[fn]))
+        names |= idents
+        todo += [i for i in idents if i in bodies and i not in seen]
+    return names & set(declarations(code))

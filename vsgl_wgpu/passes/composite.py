@@ -1,15 +1,18 @@
-"""Composite (direct + indirect) and tone map (exposure, sRGB) into the displayed image.
-A method without indirect light leaves INDIRECT unwritten, which the graph reads as zeros."""
+"""Composite (direct + indirect) and tone map (exposure, sRGB) into the displayed image."""
 
-from ..resources import DIRECT, DISPLAY, INDIRECT, TOTAL
-from .base import ComputePass
+from __future__ import annotations
+
+from ..graph import FrameGraph, Texture
+from .base import add_compute
 
 
-def composite_pass(frame) -> ComputePass:
-    return ComputePass(
-        name="composite",
-        shader="composite.wgsl",
-        frame=frame,
-        reads=(DIRECT, INDIRECT),
-        writes=(TOTAL, DISPLAY),
-    )
+def composite_pass(g: FrameGraph, frame, direct: Texture, indirect: Texture
+                   ) -> tuple[Texture, Texture]:
+    """(total radiance, display sRGB)."""
+    total = g.texture("radiance.total", "rgba32float", direct.size)
+    display = g.texture("display.srgb", "rgba8unorm", direct.size)
+    add_compute(g, "composite", "composite.wgsl", {
+        "frame": frame, "direct_in": direct, "indirect_in": indirect, "total_out": total,
+        "display_out": display,
+    }, size=direct.size)
+    return total, display

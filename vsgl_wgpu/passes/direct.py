@@ -1,14 +1,17 @@
 """Direct light from the spot with shadow-map visibility (compute, one invocation per pixel)."""
 
-from ..resources import DIRECT, GBUFFER_MATERIAL, GBUFFER_NORMAL, GBUFFER_POSITION, RSM_POSITION
-from .base import ComputePass
+from __future__ import annotations
+
+from ..graph import FrameGraph, Texture
+from .base import add_compute
+from .gbuffer import GBuffer
+from .rsm import Rsm
 
 
-def direct_pass(frame) -> ComputePass:
-    return ComputePass(
-        name="direct",
-        shader="direct.wgsl",
-        frame=frame,
-        reads=(GBUFFER_POSITION, GBUFFER_NORMAL, GBUFFER_MATERIAL, RSM_POSITION),
-        writes=(DIRECT,),
-    )
+def direct_pass(g: FrameGraph, frame, gbuffer: GBuffer, rsm: Rsm) -> Texture:
+    out = g.texture("radiance.direct", "rgba32float", gbuffer.size)
+    add_compute(g, "direct", "direct.wgsl", {
+        "frame": frame, "gbuffer_position": gbuffer.position, "gbuffer_normal": gbuffer.normal,
+        "gbuffer_material": gbuffer.material, "rsm_position": rsm.position, "direct_out": out,
+    }, size=out.size)
+    return out

@@ -3,20 +3,15 @@ invocation per point, from the scene's vertex buffer (so that the points follow 
 
 from __future__ import annotations
 
-import wgpu
+from ..graph import Buffer, FrameGraph
+from .base import add_compute
 
-from ..graph import BufferSpec
-from .base import ComputePass
+POINT_BYTES = 32  # 2 vec4: position, normal
 
 
-def ism_points_pass(frame, params: wgpu.GPUBuffer, samples: wgpu.GPUBuffer,
-                    vertices: wgpu.GPUBuffer, points: BufferSpec, count: int) -> ComputePass:
-    return ComputePass(
-        name="ism_points",
-        shader="ism_points.wgsl",
-        frame=frame,
-        buffers=(params, samples, vertices),
-        reads=(),
-        writes=(points,),
-        invocations=count,
-    )
+def ism_points_pass(g: FrameGraph, params, samples, vertices, count: int) -> Buffer:
+    points = g.buffer("ism.points", POINT_BYTES * count)
+    add_compute(g, "ism_points", "ism_points.wgsl", {
+        "params": params, "samples": samples, "vertices": vertices, "points": points,
+    }, invocations=count)
+    return points

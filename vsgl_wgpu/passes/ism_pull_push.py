@@ -3,15 +3,12 @@ texel is ever read across tiles; `pull` builds levels 1..L, `push` fills levels 
 
 from __future__ import annotations
 
-import wgpu
-
-from ..graph import BufferSpec
-from .base import ComputePass
+from ..graph import Buffer, FrameGraph
+from .base import add_compute
 
 
-def ism_pull_push_passes(frame, params: wgpu.GPUBuffer, depth: BufferSpec,
-                         count: int) -> list[ComputePass]:
-    return [ComputePass(name=f"ism_{entry}", shader="ism_pull_push.wgsl", entry_point=entry,
-                         frame=frame, buffers=(params,), reads=(), writes=(depth,),
-                         workgroups=(count, 1, 1))
-            for entry in ("pull", "push")]
+def ism_pull_push_passes(g: FrameGraph, params, depth: Buffer, count: int) -> None:
+    """Fills the holes of `depth` in place."""
+    for entry in ("pull", "push"):
+        add_compute(g, f"ism_{entry}", "ism_pull_push.wgsl", {"params": params, "depth": depth},
+                    entry_point=entry, workgroups=(count, 1, 1))

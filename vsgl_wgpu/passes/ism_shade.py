@@ -3,27 +3,21 @@ follows it is rsm_blur.wgsl (its GatherParams packed from IsmSettings)."""
 
 from __future__ import annotations
 
-import dataclasses
-
-import wgpu
-
-from ..graph import BufferSpec, TextureSpec
-from ..resources import GBUFFER_MATERIAL, GBUFFER_NORMAL, GBUFFER_POSITION
+from ..graph import Buffer, FrameGraph, Texture
 from ..rsm_settings import PARAMS_LAYOUT as GATHER_PARAMS
-from .base import ComputePass
-from .rsm_blur import rsm_blur_pass
+from .base import add_compute
+from .gbuffer import GBuffer
 
 
-def ism_shade_pass(frame, params: wgpu.GPUBuffer, vpls: BufferSpec, depth: BufferSpec,
-                   out: TextureSpec) -> ComputePass:
-    return ComputePass(
-        name="ism_shade",
-        shader="ism_shade.wgsl",
-        frame=frame,
-        buffers=(params,),
-        reads=(vpls, depth, GBUFFER_POSITION, GBUFFER_NORMAL, GBUFFER_MATERIAL),
-        writes=(out,),
-    )
+def ism_shade_pass(g: FrameGraph, frame, params, gbuffer: GBuffer, vpls: Buffer, depth: Buffer
+                   ) -> Texture:
+    out = g.texture("ism.raw", "rgba32float", gbuffer.size)
+    add_compute(g, "ism_shade", "ism_shade.wgsl", {
+        "frame": frame, "params": params, "vpls": vpls, "depth": depth,
+        "gbuffer_position": gbuffer.position, "gbuffer_normal": gbuffer.normal,
+        "gbuffer_material": gbuffer.material, "indirect_out": out,
+    }, size=out.size)
+    return out
 
 
 def blur_params(normal_cos: float, distance_rel: float):
@@ -31,8 +25,3 @@ def blur_params(normal_cos: float, distance_rel: float):
         "samples": 0, "low_factor": 1, "rotate": 1, "_pad": 0, "vpl_offset": 0.0,
         "vpl_clamp": 0.0, "normal_cos": normal_cos, "distance_rel": distance_rel,
     })
-
-
-def ism_blur_pass(frame, gather_params: wgpu.GPUBuffer, src: TextureSpec,
-                  dst: TextureSpec) -> ComputePass:
-    return dataclasses.replace(rsm_blur_pass(frame, gather_params, src, dst), name="ism_blur")

@@ -3,19 +3,17 @@ into its paraboloid tile with atomicMin on u32 depths (2D dispatch: points × VP
 
 from __future__ import annotations
 
-import wgpu
-
-from ..graph import BufferSpec
-from .base import ComputePass
+from ..graph import Buffer, FrameGraph
+from .base import add_compute
 
 
-def ism_splat_passes(frame, params: wgpu.GPUBuffer, points: BufferSpec, vpls: BufferSpec,
-                     depth: BufferSpec, count: int, tile: int, per_vpl: int) -> list[ComputePass]:
-    def make(name, entry, groups):
-        return ComputePass(
-            name=name, shader="ism_splat.wgsl", entry_point=entry, frame=frame,
-            buffers=(params,), reads=(points, vpls), writes=(depth,), workgroups=groups,
-        )
-
-    return [make("ism_clear", "clear", (-(-tile * tile // 64), count, 1)),
-            make("ism_splat", "splat", (-(-per_vpl // 64), count, 1))]
+def ism_splat_passes(g: FrameGraph, params, points: Buffer, vpls: Buffer, count: int, tile: int,
+                     tile_words: int, per_vpl: int) -> Buffer:
+    """The depth atlas: one u32 pyramid of `tile_words` words per VPL."""
+    depth = g.buffer("ism.depth", 4 * count * tile_words)
+    add_compute(g, "ism_clear", "ism_splat.wgsl", {"params": params, "depth": depth},
+                entry_point="clear", workgroups=(-(-tile * tile // 64), count, 1))
+    add_compute(g, "ism_splat", "ism_splat.wgsl",
+                {"params": params, "points": points, "vpls": vpls, "depth": depth},
+                entry_point="splat", workgroups=(-(-per_vpl // 64), count, 1))
+    return depth

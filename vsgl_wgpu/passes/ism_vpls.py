@@ -3,26 +3,28 @@ prefix over rows) and the inversion of a fixed low-discrepancy set through it.""
 
 from __future__ import annotations
 
-import wgpu
+from ..graph import Buffer, FrameGraph
+from .base import add_compute
+from .rsm import Rsm
 
-from ..graph import BufferSpec
-from ..resources import ISM_CDF, RSM_FLUX, RSM_NORMAL, RSM_POSITION
-from .base import ComputePass
+VPL_BYTES = 48  # struct IsmVpl
+ROW_TOTALS = 4096  # the CDF's second part: prefix sums of up to this many row totals
 
 
-def ism_vpl_passes(frame, params: wgpu.GPUBuffer, pattern: wgpu.GPUBuffer, vpls: BufferSpec,
-                   rsm_size: int, count: int, importance: bool) -> list[ComputePass]:
-    def make(name, entry, invocations):
-        return ComputePass(
-            name=name, shader="ism_vpls.wgsl", entry_point=entry, frame=frame,
-            buffers=(params, pattern), reads=(RSM_POSITION, RSM_NORMAL, RSM_FLUX),
-            writes=(ISM_CDF, vpls), invocations=invocations,
-        )
-
-    # every pass binds (and declares written) the CDF and the VPLs: one binding order
-    passes = []
+def ism_vpl_passes(g: FrameGraph, frame, params, pattern, rsm: Rsm, count: int,
+                   importance: bool) -> Buffer:
+    """The `count` VPLs (struct IsmVpl), importance-sampled from the flux or one per texel."""
+    r = rsm.size
+    cdf = g.buffer("ism.cdf", 4 * (r * r + ROW_TOTALS))  # [R² row prefix sums | row totals]
+    vpls = g.buffer("ism.vpls", VPL_BYTES * count)
     if importance:
-        passes += [make("ism_cdf_rows", "cdf_rows", rsm_size),
-                   make("ism_cdf_total", "cdf_total", 1)]
-    passes.append(make("ism_vpls", "select_vpls", count))
-    return passes
+        add_compute(g, "ism_cdf_rows", "ism_vpls.wgsl", {
+            "params": params, "rsm_position": rsm.position, "rsm_flux": rsm.flux, "cdf": cdf,
+        }, entry_point="cdf_rows", invocations=r)
+        add_compute(g, "ism_cdf_total", "ism_vpls.wgsl", {"params": params, "cdf": cdf},
+                    entry_point="cdf_total", invocations=1)
+    add_compute(g, "ism_vpls", "ism_vpls.wgsl", {
+        "frame": frame, "params": params, "pattern": pattern, "rsm_position": rsm.position,
+        "rsm_normal": rsm.normal, "rsm_flux": rsm.flux, "cdf": cdf, "vpls": vpls,
+    }, entry_point="select_vpls", invocations=count)
+    return vpls

@@ -1,17 +1,17 @@
 """Geometry-aware 4×4 blur that averages out the interleaved (rotated) gather pattern."""
 
-from ..graph import TextureSpec
-from ..resources import GBUFFER_NORMAL, GBUFFER_POSITION
-from .base import ComputePass
+from __future__ import annotations
+
+from ..graph import FrameGraph, Texture
+from .base import add_compute
+from .gbuffer import GBuffer
 
 
-def rsm_blur_pass(frame, params, src: TextureSpec, dst: TextureSpec) -> ComputePass:
-    return ComputePass(
-        name="rsm_blur",
-        shader="rsm_blur.wgsl",
-        frame=frame,
-        buffers=(params,),
-        reads=(GBUFFER_POSITION, GBUFFER_NORMAL, src),
-        writes=(dst,),
-        extent=dst.extent,
-    )
+def rsm_blur_pass(g: FrameGraph, frame, params, gbuffer: GBuffer, src: Texture,
+                  name: str = "rsm_blur") -> Texture:
+    dst = g.texture(f"{name}.out", src.format, src.size)
+    add_compute(g, name, "rsm_blur.wgsl", {
+        "frame": frame, "params": params, "gbuffer_position": gbuffer.position,
+        "gbuffer_normal": gbuffer.normal, "indirect_in": src, "indirect_out": dst,
+    }, size=dst.size)
+    return dst

@@ -3,40 +3,34 @@ its `refine` entry point for the pixels that interpolation could not fill (indir
 
 from __future__ import annotations
 
-import wgpu
-
-from ..graph import Extent, TextureSpec
-from ..resources import (GBUFFER_MATERIAL, GBUFFER_NORMAL, GBUFFER_POSITION, INDIRECT, RSM_FLUX,
-                         RSM_NORMAL, RSM_POSITION, RSM_REFINE_LIST)
-from .base import ComputePass
-
-_INPUTS = (GBUFFER_POSITION, GBUFFER_NORMAL, GBUFFER_MATERIAL, RSM_POSITION, RSM_NORMAL, RSM_FLUX)
+from ..graph import Buffer, FrameGraph, Texture
+from .base import add_compute
+from .gbuffer import GBuffer
+from .rsm import Rsm
 
 
-def rsm_gather_pass(frame, params: wgpu.GPUBuffer, pattern: wgpu.GPUBuffer, out: TextureSpec,
-                    full: bool) -> ComputePass:
-    return ComputePass(
-        name="rsm_gather_full" if full else "rsm_gather",
-        shader="rsm_gather.wgsl",
-        entry_point="gather_full" if full else "gather_sampled",
-        frame=frame,
-        buffers=(params, pattern),
-        reads=_INPUTS,
-        writes=(out,),
-        extent=out.extent,
-    )
+def _inputs(frame, params, pattern, gbuffer: GBuffer, rsm: Rsm) -> dict:
+    return {"frame": frame, "params": params, "pattern": pattern,
+            "gbuffer_position": gbuffer.position, "gbuffer_normal": gbuffer.normal,
+            "gbuffer_material": gbuffer.material, "rsm_position": rsm.position,
+            "rsm_normal": rsm.normal, "rsm_flux": rsm.flux}
 
 
-def rsm_refine_pass(frame, params: wgpu.GPUBuffer, pattern: wgpu.GPUBuffer) -> ComputePass:
-    return ComputePass(
-        name="rsm_refine",
-        shader="rsm_gather.wgsl",
-        entry_point="refine",
-        frame=frame,
-        buffers=(params, pattern),
-        reads=_INPUTS,
-        writes=(INDIRECT,),
-        work_list=(RSM_REFINE_LIST,),
-        indirect=RSM_REFINE_LIST,
-        extent=Extent.SCREEN,
-    )
+def rsm_gather_pass(g: FrameGraph, frame, params, pattern, gbuffer: GBuffer, rsm: Rsm,
+                    size: tuple[int, int], full: bool) -> Texture:
+    """The gather over a `size` grid (the screen, or the low-resolution grid)."""
+    name = "rsm_gather_full" if full else "rsm_gather"
+    out = g.texture(f"{name}.out", "rgba32float", size)
+    add_compute(g, name, "rsm_gather.wgsl",
+                {**_inputs(frame, params, pattern, gbuffer, rsm), "indirect_out": out},
+                entry_point="gather_full" if full else "gather_sampled", size=size)
+    return out
+
+
+def rsm_refine_pass(g: FrameGraph, frame, params, pattern, gbuffer: GBuffer, rsm: Rsm,
+                    indirect: Texture, refine_list: Buffer) -> None:
+    """Gathers the listed pixels into `indirect`, after the interpolation wrote the rest."""
+    add_compute(g, "rsm_refine", "rsm_gather.wgsl",
+                {**_inputs(frame, params, pattern, gbuffer, rsm), "indirect_out": indirect,
+                 "refine_list": refine_list},
+                entry_point="refine", indirect=refine_list)

@@ -4,70 +4,92 @@ all in one compute pass (each dispatch sees the previous one's writes)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 import wgpu
 
-from ..graph import FrameGraph, Pass, PassKind
-from ..resources import RSM_CLUSTERS, RSM_FLUX, RSM_NORMAL, RSM_POSITION
+from ..graph import Buffer, FrameGraph, Pass
 from ..shaders import load_shader
-from .base import WORKGROUP
+from .base import WORKGROUP, BufferRange, ShaderBindings
+from .rsm import Rsm
 
+SHADER = "rsm_mips.wgsl"
 LEVEL_STRIDE = 256  # min-storage-buffer-offset-alignment
+CLUSTER_BYTES = 80  # struct Cluster
 
 
 def mip_levels(rsm_size: int) -> int:
     return int(rsm_size).bit_length()  # R, R/2, ..., 1
 
 
+def cluster_count(rsm_size: int) -> int:
+    """Clusters in the whole pyramid: R² + (R/2)² + ... + 1."""
+    return sum(4**k for k in range(mip_levels(rsm_size)))
+
+
+def rsm_mips_pass(g: FrameGraph, frame, rsm: Rsm, sg_diffuse: bool) -> Buffer:
+    """The pyramid's clusters (struct Cluster), level after level from the finest."""
+    r = rsm.size
+    if r & (r - 1):
+        raise ValueError(f"the RSM mip pyramid needs a power-of-two RSM size, got {r}")
+    clusters = g.buffer("rsm.clusters", CLUSTER_BYTES * cluster_count(r))
+    levels = mip_levels(r)
+    # one 16-byte Level record per dispatch, each at its own aligned offset
+    table = np.zeros((levels, LEVEL_STRIDE // 4), np.uint32)
+    for lvl in range(levels):
+        table[lvl, :3] = lvl, max(r >> lvl, 1), int(sg_diffuse)
+    level_buffer = g.device.create_buffer_with_data(
+        label="rsm_mips.levels", data=table.tobytes(), usage=wgpu.BufferUsage.STORAGE)
+    level0 = BufferRange(level_buffer, 0, 16)
+    leaf = ShaderBindings("rsm_mips", SHADER, ("leaf",), {
+        "frame": frame, "lvl": level0, "rsm_position": rsm.position, "rsm_normal": rsm.normal,
+        "rsm_flux": rsm.flux, "clusters": clusters})
+    reduce = ShaderBindings("rsm_mips", SHADER, ("reduce",),
+                            {"frame": frame, "lvl": level0, "clusters": clusters})
+    leaf.register(g)
+    g.add(RsmMipsPass(leaf, reduce, level_buffer, levels, r))
+    return clusters
+
+
 @dataclass(eq=False)
 class RsmMipsPass(Pass):
-    frame: wgpu.GPUBuffer
-    sg_diffuse: bool = False  # diffuse VPLs as SG lobes (Tokuyoshi 2015) instead of cosines
+    leaf: ShaderBindings
+    reduce: ShaderBindings
+    level_buffer: wgpu.GPUBuffer
+    levels: int
+    rsm_size: int
     name: str = "rsm_mips"
-    kind: PassKind = PassKind.COMPUTE
-    reads: tuple = (RSM_POSITION, RSM_NORMAL, RSM_FLUX)
-    writes: tuple = (RSM_CLUSTERS,)
+    kind: ClassVar[str] = "compute"
+
+    def __post_init__(self) -> None:
+        self.shader = SHADER
+        self.reads = self.leaf.reads
+        self.writes = self.leaf.writes
 
     def build(self, graph: FrameGraph) -> None:
         device = graph.device
-        module = device.create_shader_module(label="rsm_mips", code=load_shader("rsm_mips.wgsl"))
-        r = graph.sizes[RSM_POSITION.extent][0]
-        if r & (r - 1):
-            raise ValueError(f"the RSM mip pyramid needs a power-of-two RSM size, got {r}")
-        levels = mip_levels(r)
-        # one 16-byte Level record per dispatch, each at its own aligned offset
-        table = np.zeros((levels, LEVEL_STRIDE // 4), np.uint32)
-        for lvl in range(levels):
-            table[lvl, :3] = lvl, max(r >> lvl, 1), int(self.sg_diffuse)
-        self.level_buffer = device.create_buffer_with_data(
-            label="rsm_mips.levels", data=table.tobytes(), usage=wgpu.BufferUsage.STORAGE)
-        clusters = graph.buffer(RSM_CLUSTERS)
+        module = device.create_shader_module(label=SHADER, code=load_shader(SHADER))
         self.dispatches = []
-        for entry, lvl_range in (("leaf", [0]), ("reduce", range(1, levels))):
+        for entry, bindings, lvl_range in (("leaf", self.leaf, [0]),
+                                           ("reduce", self.reduce, range(1, self.levels))):
+            layouts = bindings.layouts(device, wgpu.ShaderStage.COMPUTE)
             pipeline = device.create_compute_pipeline(
-                label=f"rsm_mips.{entry}", layout="auto",
+                label=f"rsm_mips.{entry}",
+                layout=device.create_pipeline_layout(bind_group_layouts=layouts),
                 compute={"module": module, "entry_point": entry})
-            layout = pipeline.get_bind_group_layout(0)
             for lvl in lvl_range:
-                entries = [(0, {"buffer": self.frame}),
-                           (1, {"buffer": self.level_buffer, "offset": lvl * LEVEL_STRIDE,
-                                "size": 16}),
-                           (5, {"buffer": clusters})]
-                if entry == "leaf":
-                    entries += [(2, graph.view(RSM_POSITION)), (3, graph.view(RSM_NORMAL)),
-                                (4, graph.view(RSM_FLUX))]
-                group = device.create_bind_group(
-                    layout=layout, entries=[{"binding": b, "resource": res} for b, res in entries])
-                n = max(r >> lvl, 1)
-                groups = (n + WORKGROUP - 1) // WORKGROUP
-                self.dispatches.append((pipeline, group, groups))
+                groups = bindings.bind_groups(graph, layouts, {
+                    "lvl": BufferRange(self.level_buffer, lvl * LEVEL_STRIDE, 16)})
+                n = -(-max(self.rsm_size >> lvl, 1) // WORKGROUP)
+                self.dispatches.append((pipeline, groups, n))
 
     def encode(self, encoder, timestamp_writes) -> None:
         kw = {"timestamp_writes": timestamp_writes} if timestamp_writes else {}
         cp = encoder.begin_compute_pass(label=self.name, **kw)
-        for pipeline, group, groups in self.dispatches:
+        for pipeline, groups, n in self.dispatches:
             cp.set_pipeline(pipeline)
-            cp.set_bind_group(0, group)
-            cp.dispatch_workgroups(groups, groups, 1)
+            for i, group in enumerate(groups):
+                cp.set_bind_group(i, group)
+            cp.dispatch_workgroups(n, n, 1)
         cp.end()

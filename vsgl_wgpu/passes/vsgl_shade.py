@@ -1,11 +1,14 @@
 """VSGL shading: every pixel's indirect light from every VSGL, analytically (diffuse, glossy)."""
 
+from __future__ import annotations
+
 import re
 
-from ..resources import (GBUFFER_MATERIAL, GBUFFER_NORMAL, GBUFFER_POSITION, INDIRECT, VSGL_CUT,
-                         VSGLS)
+from ..graph import FrameGraph, Texture
 from ..shaders import load_shader
-from .base import ComputePass
+from .base import add_compute
+from .gbuffer import GBuffer
+from .vsgl_build import Vsgls
 
 SHADER = "vsgl_shade.wgsl"
 
@@ -17,13 +20,11 @@ def shader_block() -> tuple[int, int]:
     return tuple(int(re.search(rf"const BLOCK_{a}: u32 = (\d+)u;", code).group(1)) for a in "XY")
 
 
-def vsgl_shade_pass(frame, params) -> ComputePass:
-    return ComputePass(
-        name="vsgl_shade",
-        shader=SHADER,
-        frame=frame,
-        buffers=(params,),
-        reads=(GBUFFER_POSITION, GBUFFER_NORMAL, GBUFFER_MATERIAL, VSGLS, VSGL_CUT),
-        writes=(INDIRECT,),
-        block=shader_block(),
-    )
+def vsgl_shade_pass(g: FrameGraph, frame, params, gbuffer: GBuffer, vsgls: Vsgls) -> Texture:
+    out = g.texture("vsgl_shade.out", "rgba32float", gbuffer.size)
+    add_compute(g, "vsgl_shade", SHADER, {
+        "frame": frame, "params": params, "gbuffer_position": gbuffer.position,
+        "gbuffer_normal": gbuffer.normal, "gbuffer_material": gbuffer.material,
+        "vsgls": vsgls.lights, "cut": vsgls.cut, "indirect_out": out,
+    }, size=out.size, block=shader_block())
+    return out

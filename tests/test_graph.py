@@ -1,0 +1,151 @@
+"""The frame graph's contracts: bindings by WGSL name (swapped, missing, misspelled, unused or
+mistyped bindings fail with the pass, shader and binding named), handles allocated per handle
+(a subgraph built twice renders twice), passes in the order added, and the method registry."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+import wgpu
+
+from conftest import SCENES
+
+
+@pytest.fixture(scope="module")
+def graph(gpu):
+    from vsgl_wgpu.graph import FrameGraph
+
+    return FrameGraph(gpu)
+
+
+def _direct_bindings(g, frame):
+    gb = dict(position=g.texture("p", "rgba32float", (8, 8)),
+              normal=g.texture("n", "rgba16float", (8, 8)),
+              material=g.texture("m", "rgba16float", (8, 8)))
+    rsm = g.texture("rsm.p", "rgba32float", (16, 16))
+    out = g.texture("out", "rgba32float", (8, 8))
+    return {"frame": frame, "gbuffer_position": gb["position"], "gbuffer_normal": gb["normal"],
+            "gbuffer_material": gb["material"], "rsm_position": rsm, "direct_out": out}
+
+
+@pytest.fixture
+def frame(gpu):
+    from vsgl_wgpu.frame_uniforms import FRAME_LAYOUT
+
+    return gpu.device.create_buffer(size=FRAME_LAYOUT.size,
+                                    usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST)
+
+
+def _add(g, bindings):
+    from vsgl_wgpu.passes.base import add_compute
+
+    return add_compute(g, "direct", "direct.wgsl", bindings, size=(8, 8))
+
+
+def test_bindings_by_name_are_accepted_and_sorted_into_reads_and_writes(gpu, frame):
+    from vsgl_wgpu.graph import FrameGraph
+
+    g = FrameGraph(gpu)
+    b = _direct_bindings(g, frame)
+    p = _add(g, b)
+    assert [h.name for h in p.writes] == ["out"]
+    assert {h.name for h in p.reads} == {"p", "n", "m", "rsm.p"}
+
+
+@pytest.mark.parametrize("change, message", [
+    # a texture where the shader writes a storage texture of another format
+    (lambda b: {**b, "direct_out": b["gbuffer_normal"], "gbuffer_normal": b["direct_out"]},
+     "binding 'direct_out'.*writes rgba32float, n is rgba16float"),
+    # a buffer and a texture swapped
+    (lambda b: {**b, "frame": b["rsm_position"], "rsm_position": b["frame"]},
+     "binding 'frame'.*needs a buffer"),
+    (lambda b: {k: v for k, v in b.items() if k != "gbuffer_material"},
+     r"binding\(s\) \['gbuffer_material'\] not given"),
+    (lambda b: {**{k: v for k, v in b.items() if k != "rsm_position"},
+                "rsm_positon": b["rsm_position"]},
+     r"unknown binding\(s\) \['rsm_positon'\]"),
+])
+def test_a_wrong_binding_fails_naming_pass_shader_and_binding(gpu, frame, change, message):
+    from vsgl_wgpu.graph import FrameGraph
+    from vsgl_wgpu.passes.base import BindingError
+
+    g = FrameGraph(gpu)
+    with pytest.raises(BindingError, match="pass direct \\(direct.wgsl, main\\).*" + message):
+        _add(g, change(_direct_bindings(g, frame)))
+
+
+def test_a_binding_the_entry_point_does_not_use_fails(gpu, frame):
+    """ism_splat.wgsl's `clear` touches only params and depth: binding the points too fails."""
+    from vsgl_wgpu.graph import FrameGraph
+    from vsgl_wgpu.passes.base import BindingError, add_compute
+
+    g = FrameGraph(gpu)
+    params = gpu.device.create_buffer(size=256, usage=wgpu.BufferUsage.STORAGE)
+    depth, points = g.buffer("depth", 64), g.buffer("points", 64)
+    with pytest.raises(BindingError, match=r"\['points'\] given but not used"):
+        add_compute(g, "ism_clear", "ism_splat.wgsl",
+                    {"params": params, "depth": depth, "points": points},
+                    entry_point="clear", workgroups=(1, 1, 1))
+
+
+def test_a_constant_buffer_cannot_be_bound_where_the_shader_writes(gpu):
+    from vsgl_wgpu.graph import FrameGraph
+    from vsgl_wgpu.passes.base import BindingError, add_compute
+
+    g = FrameGraph(gpu)
+    params = gpu.device.create_buffer(label="ism.params", size=256,
+                                      usage=wgpu.BufferUsage.STORAGE)
+    with pytest.raises(BindingError, match="binding 'depth'.*ism.params is a constant input"):
+        add_compute(g, "ism_clear", "ism_splat.wgsl", {"params": params, "depth": params},
+                    entry_point="clear", workgroups=(1, 1, 1))
+
+
+def test_a_pass_cannot_read_what_only_a_later_pass_writes(gpu, frame):
+    from vsgl_wgpu.graph import FrameGraph
+    from vsgl_wgpu.passes.base import add_compute
+
+    g = FrameGraph(gpu)
+    b = _direct_bindings(g, frame)
+    _add(g, b)
+    # a later pass writes the RSM positions that `direct` read
+    add_compute(g, "composite", "composite.wgsl", {
+        "frame": frame, "direct_in": b["direct_out"], "indirect_in": b["gbuffer_position"],
+        "total_out": b["rsm_position"], "display_out": g.texture("d", "rgba8unorm", (16, 16))},
+        size=(16, 16))
+    with pytest.raises(ValueError, match="direct reads rsm.p before composite writes it"):
+        g.compile()
+
+
+def test_a_subgraph_built_twice_gets_its_own_resources(gpu):
+    """The RSM factory called twice: two sets of textures, under unique names, each rendered."""
+    from vsgl_wgpu.frame_uniforms import FRAME_LAYOUT, pack_frame
+    from vsgl_wgpu.gpu_scene import GpuScene
+    from vsgl_wgpu.graph import FrameGraph
+    from vsgl_wgpu.passes.rsm import rsm_pass
+    from vsgl_wgpu.scene import load_scene
+
+    scene = load_scene(SCENES / "cornell_box.json")
+    device = gpu.device
+    frame = device.create_buffer(size=FRAME_LAYOUT.size,
+                                 usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST)
+    device.queue.write_buffer(frame, 0, pack_frame(scene, 32, 32, 32))
+    g = FrameGraph(gpu)
+    gs = GpuScene.upload(device, scene)
+    a, b = rsm_pass(g, frame, gs, 32), rsm_pass(g, frame, gs, 32)
+    assert a.flux.name == "rsm.flux" and b.flux.name == "rsm.flux#2"
+    g.compile()
+    g.run_frame()
+    fa, fb = g.read_texture(a.flux), g.read_texture(b.flux)
+    assert g.textures[a.flux.name] is not g.textures[b.flux.name]
+    assert fa.astype(np.float32).sum() > 0 and np.array_equal(fa, fb)
+
+
+def test_every_registered_method_has_flags_and_builds(gpu):
+    """The registry drives the settings (and so the flags): a field per method with settings."""
+    from vsgl_wgpu.methods import REGISTRY
+    from vsgl_wgpu.renderer import RenderSettings
+
+    fields = {f.name for f in dataclasses.fields(RenderSettings)}
+    for m in REGISTRY.values():
+        assert (m.name in fields) == (m.settings is not None)
+        assert m.sweep and m.summary
