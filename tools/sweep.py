@@ -51,53 +51,23 @@ os.makedirs(os.environ["XDG_RUNTIME_DIR"], exist_ok=True)
 from vsgl_wgpu import budget  # noqa: E402
 from vsgl_wgpu.metrics import (REL_EPS, energy_ratio, flip_map, noise_relmse, relmse,  # noqa: E402
                                rmse, silhouette_mask)
-from vsgl_wgpu.methods import METHODS  # noqa: E402
+from vsgl_wgpu.methods import METHODS, REGISTRY  # noqa: E402
 from vsgl_wgpu.renderer import Renderer, RenderSettings  # noqa: E402
 from vsgl_wgpu.scene import load_scene  # noqa: E402
 
 OUT = ROOT / "docs" / "sweep"
 CACHE = ROOT / "out" / "sweep_cache"
 DEFAULT_SCENES = ("cornell_box", "glossy", "light_leak", "vpl_corner", "glossy_receiver", "thin_geometry")
-COLORS = {"direct": "#7f7f7f", "rsm": "#1f77b4", "vsgl": "#d62728", "ism": "#2ca02c"}
-
-# Settings per method: dicts of RenderSettings fields (rsm_size) and the method's own settings
-# dataclass fields. Keys a method's dataclass lacks are dropped, so a method that lands later
-# (ism) or changes its fields still sweeps; a method not listed sweeps its defaults.
-R = 256
-
-
-def _space(quick: bool) -> dict[str, list[dict]]:
-    if quick:
-        return {
-            "direct": [{"rsm_size": R}],
-            "rsm": [{"rsm_size": R, "samples": s, "low_factor": k}
-                    for s, k in ((32, 4), (64, 2), (256, 2), (256, 1))],
-            "vsgl": [{"rsm_size": R, "count": c} for c in (16, 64, 256, 1024)],
-            "ism": [{"rsm_size": R}],
-        }
-    rsm = [{"rsm_size": R, "samples": s, "low_factor": k}
-           for s in (32, 64, 128, 256, 512) for k in (4, 2, 1)]
-    rsm += [{"rsm_size": R, "samples": s, "low_factor": 2, "pattern": "fixed"} for s in (64, 256)]
-    rsm += [{"rsm_size": r, "samples": 256, "low_factor": 2} for r in (128, 512)]
-    rsm += [{"rsm_size": 64, "gather": "full"}]  # the convergence limit at a coarse map
-    vsgl = [{"rsm_size": R, "count": c} for c in (4, 16, 64, 256, 1024, 4096)]
-    vsgl += [{"rsm_size": R, "count": 256, "lobes": "sg"}, {"rsm_size": 128, "count": 1024}]
-    vsgl += [{"rsm_size": R, "count": c, "placement": "fis"} for c in (64, 256, 1024)]
-    ism = [{"rsm_size": R}]
-    ism += [{"rsm_size": R, **kw} for kw in (
-        {"tile": 16}, {"tile": 64}, {"points": 4096}, {"points": 16384}, {"points": 262144},
-        {"points_per_vpl": 512}, {"points_per_vpl": 8192}, {"vpls": 64}, {"vpls": 1024},
-        {"vpls": 64, "tile": 16, "points_per_vpl": 512})]
-    return {"direct": [{"rsm_size": R}], "rsm": rsm, "vsgl": vsgl, "ism": ism}
-
 
 def configs_for(method: str, quick: bool) -> list[dict]:
-    """The sweep's configurations of `method`, filtered to the fields that exist now."""
+    """The sweep's configurations of `method` (its registry entry), filtered to the fields that
+    exist now."""
     top = {f.name for f in dataclasses.fields(RenderSettings)}
     field = budget.method_settings_field(method)
     own = {f.name for f in dataclasses.fields(type(getattr(RenderSettings(), field)))} if field else set()
     out, seen = [], set()
-    for c in _space(quick).get(method, [{"rsm_size": R}]):
+    m = REGISTRY[method]
+    for c in (m.sweep_quick if quick else m.sweep):
         c = {k: v for k, v in c.items() if k in top or k in own}
         key = json.dumps(c, sort_keys=True)
         if key not in seen:
@@ -283,7 +253,7 @@ def chart(doc, path, machine):
             ii = [i for i, r in enumerate(rows) if r["method"] == m]
             xs = [pts[i] for i in ii]
             own = [ii[j] for j in pareto(xs)]
-            c = COLORS.get(m, None)
+            c = REGISTRY[m].colour if m in REGISTRY else None
             ax.scatter([pts[i][0] for i in ii], [pts[i][1] for i in ii], s=22, color=c, alpha=0.55,
                        label=f"{m} ({len(ii)})")
             ax.plot([pts[i][0] for i in own], [pts[i][1] for i in own], "-", color=c, lw=1.5)

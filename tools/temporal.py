@@ -36,22 +36,13 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from sweep import COLORS, OUT, ROOT, Progress, label, machine_line, tonemap  # noqa: E402
+from sweep import OUT, ROOT, Progress, label, machine_line, tonemap  # noqa: E402
 
 from vsgl_wgpu import budget  # noqa: E402
-from vsgl_wgpu.methods import METHODS  # noqa: E402
+from vsgl_wgpu.methods import REGISTRY  # noqa: E402
 from vsgl_wgpu.metrics import silhouette_mask  # noqa: E402
 from vsgl_wgpu.renderer import Renderer  # noqa: E402
 from vsgl_wgpu.scene import load_scene  # noqa: E402
-
-# per method its defaults (at RSM 256) and, where known, a cheap variant that tends to shimmer
-VARIANTS = {
-    "rsm": [{"rsm_size": 256}, {"rsm_size": 256, "samples": 64, "pattern": "fixed"}],
-    "vsgl": [{"rsm_size": 256}, {"rsm_size": 256, "count": 64},
-             {"rsm_size": 256, "placement": "fis"},
-             {"rsm_size": 256, "placement": "fis", "fis_filter": "box"}],
-    "ism": [{"rsm_size": 256}],
-}
 
 
 def light_path(light, n, radius):
@@ -118,8 +109,7 @@ def main(argv=None):
     w, h = max(16, round(scene.width * a.scale)), max(16, round(scene.height * a.scale))
     lo, hi = scene.bounds
     lights = light_path(scene.light, n, a.radius * float(np.linalg.norm(hi - lo)))
-    confs = [(m, c) for m in METHODS if m != "direct"
-             for c in VARIANTS.get(m, [{"rsm_size": 256}])]
+    confs = [(m.name, dict(c)) for m in REGISTRY.values() for c in m.temporal]
     prog = Progress(n + 1 + len(confs))
 
     ref, ref2 = [], None
@@ -178,7 +168,7 @@ def main(argv=None):
 
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(13, 4.6), gridspec_kw={"width_ratios": [2, 1]})
     for i, res in enumerate(results):
-        col = COLORS.get(res["method"])
+        col = REGISTRY[res["method"]].colour
         ls = "-" if res["config"] == {"rsm_size": 256} else "--"
         ax.plot(np.arange(1, n), res["per_frame"], ls, color=col, label=f"{res['label']}: {res['flicker']:.4f}")
     ax.axhline(floor, color="0.4", ls=":", label=f"reference floor (2 seeds): {floor:.4f}")
@@ -188,7 +178,7 @@ def main(argv=None):
     ax.grid(True, which="both", alpha=0.25)
     ax.legend(fontsize=8)
     names = [r["label"] for r in results]
-    bx.barh(names, [r["flicker"] for r in results], color=[COLORS.get(r["method"]) for r in results])
+    bx.barh(names, [r["flicker"] for r in results], color=[REGISTRY[r["method"]].colour for r in results])
     bx.axvline(floor, color="0.4", ls=":")
 
     bx.set_xlabel("flicker F (mean over the path)")

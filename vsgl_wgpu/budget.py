@@ -40,16 +40,12 @@ def scene_hash(scene, path: Path | str | None = None) -> str:
     return h.hexdigest()[:16]
 
 
-def method_settings_field(method: str, render_settings_cls=None) -> str | None:
-    """The RenderSettings field holding `method`'s settings dataclass (e.g. 'rsm', 'vsgl',
-    'ism'), or None for a method without one (direct)."""
-    if render_settings_cls is None:
-        from .renderer import RenderSettings as render_settings_cls
-    for f in dataclasses.fields(render_settings_cls):
-        if f.name == method and f.default_factory is not dataclasses.MISSING \
-                and dataclasses.is_dataclass(f.default_factory):
-            return f.name
-    return None
+def method_settings_field(method: str) -> str | None:
+    """The RenderSettings field holding `method`'s settings dataclass (named after the method
+    in the registry), or None for a method without one (direct)."""
+    from .methods import REGISTRY
+
+    return method if REGISTRY[method].settings is not None else None
 
 
 def render_settings(method: str, config: dict, base=None):
