@@ -13,7 +13,7 @@ SCENES = ROOT / "scenes"
 
 @pytest.fixture(scope="session")
 def gpu():
-    from vsgl_wgpu.device import get_gpu
+    from vsgl_wgpu.core.device import get_gpu
 
     return get_gpu()
 
@@ -49,7 +49,7 @@ def plane_scene(size: float = 8.0, albedo=(0.5, 0.5, 0.5), roughness=None, light
 
 def render_method(gpu, scene, method: str, size, rsm_size: int, **method_settings):
     """Render one frame of `method`; keyword arguments set that method's settings dataclass."""
-    from vsgl_wgpu.renderer import Renderer, RenderSettings
+    from vsgl_wgpu.frame.renderer import Renderer, RenderSettings
 
     extra = {}
     if method_settings:
@@ -62,7 +62,7 @@ def render_method(gpu, scene, method: str, size, rsm_size: int, **method_setting
 
 def mask_of(r):
     """The silhouette mask of a renderer's G-buffer (vsgl_wgpu.metrics.silhouette_mask)."""
-    from vsgl_wgpu.metrics import silhouette_mask
+    from vsgl_wgpu.truth.metrics import silhouette_mask
 
     return silhouette_mask(r.graph.read_texture("gbuffer.position"),
                            r.graph.read_texture("gbuffer.normal"))

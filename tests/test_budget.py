@@ -1,14 +1,14 @@
-"""`render --budget-ms / --budget-error`: the choice from measured fronts (vsgl_wgpu/budget.py),
+"""`render --budget-ms / --budget-error`: the choice from measured fronts (vsgl_wgpu/apps/budget.py),
 its fallback when nothing was measured for the scene/adapter, and the CLI wiring."""
 
 import json
 
 import pytest
-
 from conftest import plane_scene
-from vsgl_wgpu import budget
-from vsgl_wgpu.renderer import RenderSettings
-from vsgl_wgpu.scene import load_scene
+
+from vsgl_wgpu.apps import budget
+from vsgl_wgpu.frame.renderer import RenderSettings
+from vsgl_wgpu.scene.loader import load_scene
 
 ADAPTER = "test adapter"
 
@@ -97,7 +97,7 @@ def test_fallback_without_a_measurement(measured, write_scene):
 
 
 def test_cli_budget(gpu, measured, tmp_path, monkeypatch, capsys):
-    from vsgl_wgpu.cli import main
+    from vsgl_wgpu.apps.cli import main
 
     path, scene, d = measured
     doc = json.loads((d / "scene.json").read_text())

@@ -4,7 +4,6 @@ import subprocess
 import sys
 
 import numpy as np
-
 from conftest import ROOT, SCENES
 
 
@@ -21,7 +20,7 @@ def test_render_writes_float_images_and_png(tmp_path):
     assert "gbuffer" in p.stdout and "python" in p.stdout  # the timing table
     import imageio.v3 as iio
 
-    from vsgl_wgpu.images import read_exr
+    from vsgl_wgpu.apps.images import read_exr
 
     images = {}
     for name in ("direct", "indirect", "total"):

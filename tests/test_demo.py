@@ -28,7 +28,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from conftest import ROOT, SCENES
 
 W, H = 160, 120
@@ -46,7 +45,7 @@ def _env(**extra):
 
 
 def _offscreen(gpu, scene, method, camera=None, light=None, w=W, h=H):
-    from vsgl_wgpu.renderer import Renderer
+    from vsgl_wgpu.frame.renderer import Renderer
 
     s = replace(scene)
     if camera is not None:
@@ -86,10 +85,10 @@ def test_offscreen_demo_matches_the_renderer(gpu, monkeypatch, tmp_path):
     monkeypatch.setenv("RENDERCANVAS_FORCE_OFFSCREEN", "1")
     from rendercanvas.offscreen import OffscreenRenderCanvas
 
-    from vsgl_wgpu.demo import Demo
-    from vsgl_wgpu.orbit import Orbit
-    from vsgl_wgpu.renderer import METHODS, RenderSettings
-    from vsgl_wgpu.scene import load_scene
+    from vsgl_wgpu.apps.demo import Demo
+    from vsgl_wgpu.apps.orbit import Orbit
+    from vsgl_wgpu.frame.renderer import METHODS, RenderSettings
+    from vsgl_wgpu.scene.loader import load_scene
 
     scene = load_scene(SCENES / "cornell_box.json")
     canvas = OffscreenRenderCanvas(size=(W, H))
@@ -132,7 +131,7 @@ def test_offscreen_demo_matches_the_renderer(gpu, monkeypatch, tmp_path):
         assert (shot / f"{name}.npy").is_file()
     import imageio.v3 as iio
 
-    from vsgl_wgpu.images import tonemap
+    from vsgl_wgpu.apps.images import tonemap
 
     png = iio.imread(shot / "screenshot.png")
     assert _diff(png, tonemap(moved.direct))[0] <= SRGB_TOL_MAX
@@ -283,10 +282,10 @@ class Session:
 def test_scripted_window_session(xvfb, gpu, tmp_path):
     import imageio.v3 as iio
 
-    from vsgl_wgpu.images import tonemap
-    from vsgl_wgpu.orbit import Orbit
-    from vsgl_wgpu.renderer import METHODS
-    from vsgl_wgpu.scene import Camera, SpotLight, load_scene
+    from vsgl_wgpu.apps.images import tonemap
+    from vsgl_wgpu.apps.orbit import Orbit
+    from vsgl_wgpu.frame.renderer import METHODS
+    from vsgl_wgpu.scene.loader import Camera, SpotLight, load_scene
 
     scene = load_scene(SCENES / "cornell_box.json")
     s = Session(xvfb, tmp_path)

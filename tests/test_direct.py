@@ -3,11 +3,11 @@ plane, and the shadow edge of a square occluder."""
 
 import numpy as np
 import pytest
-
 from analytic import direct_radiance
 from conftest import plane_scene
-from vsgl_wgpu.renderer import Renderer, RenderSettings
-from vsgl_wgpu.scene import load_scene
+
+from vsgl_wgpu.frame.renderer import Renderer, RenderSettings
+from vsgl_wgpu.scene.loader import load_scene
 
 # float32 shading against float64: what remains is acos() rounding near the beam's kink and the
 # G-buffer's float16 normals (relative 5e-4).

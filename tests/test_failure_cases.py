@@ -12,14 +12,14 @@ bound (measured values in the docstrings: lavapipe, the sizes below, reference 2
 
 import numpy as np
 import pytest
-
 from conftest import SCENES
-from vsgl_wgpu import budget
-from vsgl_wgpu.methods import METHODS
-from vsgl_wgpu.metrics import relmse, silhouette_mask
-from vsgl_wgpu.reference import ReferenceRenderer, ReferenceSettings
-from vsgl_wgpu.renderer import Renderer
-from vsgl_wgpu.scene import load_scene
+
+from vsgl_wgpu.apps import budget
+from vsgl_wgpu.frame.renderer import Renderer
+from vsgl_wgpu.methods.registry import METHODS
+from vsgl_wgpu.scene.loader import load_scene
+from vsgl_wgpu.truth.metrics import relmse, silhouette_mask
+from vsgl_wgpu.truth.reference import ReferenceRenderer, ReferenceSettings
 
 SPP = 256
 

@@ -7,13 +7,12 @@ import dataclasses
 import numpy as np
 import pytest
 import wgpu
-
 from conftest import SCENES
 
 
 @pytest.fixture(scope="module")
 def graph(gpu):
-    from vsgl_wgpu.graph import FrameGraph
+    from vsgl_wgpu.core.graph import FrameGraph
 
     return FrameGraph(gpu)
 
@@ -30,20 +29,20 @@ def _direct_bindings(g, frame):
 
 @pytest.fixture
 def frame(gpu):
-    from vsgl_wgpu.frame_uniforms import FRAME_LAYOUT
+    from vsgl_wgpu.frame.uniforms import FRAME_LAYOUT
 
     return gpu.device.create_buffer(size=FRAME_LAYOUT.size,
                                     usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST)
 
 
 def _add(g, bindings):
-    from vsgl_wgpu.passes.base import add_compute
+    from vsgl_wgpu.core.passes import add_compute
 
-    return add_compute(g, "direct", "direct.wgsl", bindings, size=(8, 8))
+    return add_compute(g, "direct", "frame/direct.wgsl", bindings, size=(8, 8))
 
 
 def test_bindings_by_name_are_accepted_and_sorted_into_reads_and_writes(gpu, frame):
-    from vsgl_wgpu.graph import FrameGraph
+    from vsgl_wgpu.core.graph import FrameGraph
 
     g = FrameGraph(gpu)
     b = _direct_bindings(g, frame)
@@ -66,49 +65,49 @@ def test_bindings_by_name_are_accepted_and_sorted_into_reads_and_writes(gpu, fra
      r"unknown binding\(s\) \['rsm_positon'\]"),
 ])
 def test_a_wrong_binding_fails_naming_pass_shader_and_binding(gpu, frame, change, message):
-    from vsgl_wgpu.graph import FrameGraph
-    from vsgl_wgpu.passes.base import BindingError
+    from vsgl_wgpu.core.graph import FrameGraph
+    from vsgl_wgpu.core.passes import BindingError
 
     g = FrameGraph(gpu)
-    with pytest.raises(BindingError, match="pass direct \\(direct.wgsl, main\\).*" + message):
+    with pytest.raises(BindingError, match="pass direct \\(frame/direct.wgsl, main\\).*" + message):
         _add(g, change(_direct_bindings(g, frame)))
 
 
 def test_a_binding_the_entry_point_does_not_use_fails(gpu, frame):
     """ism_splat.wgsl's `clear` touches only params and depth: binding the points too fails."""
-    from vsgl_wgpu.graph import FrameGraph
-    from vsgl_wgpu.passes.base import BindingError, add_compute
+    from vsgl_wgpu.core.graph import FrameGraph
+    from vsgl_wgpu.core.passes import BindingError, add_compute
 
     g = FrameGraph(gpu)
     params = gpu.device.create_buffer(size=256, usage=wgpu.BufferUsage.STORAGE)
     depth, points = g.buffer("depth", 64), g.buffer("points", 64)
     with pytest.raises(BindingError, match=r"\['points'\] given but not used"):
-        add_compute(g, "ism_clear", "ism_splat.wgsl",
+        add_compute(g, "ism_clear", "ism/ism_splat.wgsl",
                     {"params": params, "depth": depth, "points": points},
                     entry_point="clear", workgroups=(1, 1, 1))
 
 
 def test_a_constant_buffer_cannot_be_bound_where_the_shader_writes(gpu):
-    from vsgl_wgpu.graph import FrameGraph
-    from vsgl_wgpu.passes.base import BindingError, add_compute
+    from vsgl_wgpu.core.graph import FrameGraph
+    from vsgl_wgpu.core.passes import BindingError, add_compute
 
     g = FrameGraph(gpu)
     params = gpu.device.create_buffer(label="ism.params", size=256,
                                       usage=wgpu.BufferUsage.STORAGE)
     with pytest.raises(BindingError, match="binding 'depth'.*ism.params is a constant input"):
-        add_compute(g, "ism_clear", "ism_splat.wgsl", {"params": params, "depth": params},
+        add_compute(g, "ism_clear", "ism/ism_splat.wgsl", {"params": params, "depth": params},
                     entry_point="clear", workgroups=(1, 1, 1))
 
 
 def test_a_pass_cannot_read_what_only_a_later_pass_writes(gpu, frame):
-    from vsgl_wgpu.graph import FrameGraph
-    from vsgl_wgpu.passes.base import add_compute
+    from vsgl_wgpu.core.graph import FrameGraph
+    from vsgl_wgpu.core.passes import add_compute
 
     g = FrameGraph(gpu)
     b = _direct_bindings(g, frame)
     _add(g, b)
     # a later pass writes the RSM positions that `direct` read
-    add_compute(g, "composite", "composite.wgsl", {
+    add_compute(g, "composite", "frame/composite.wgsl", {
         "frame": frame, "direct_in": b["direct_out"], "indirect_in": b["gbuffer_position"],
         "total_out": b["rsm_position"], "display_out": g.texture("d", "rgba8unorm", (16, 16))},
         size=(16, 16))
@@ -118,11 +117,11 @@ def test_a_pass_cannot_read_what_only_a_later_pass_writes(gpu, frame):
 
 def test_a_subgraph_built_twice_gets_its_own_resources(gpu):
     """The RSM factory called twice: two sets of textures, under unique names, each rendered."""
-    from vsgl_wgpu.frame_uniforms import FRAME_LAYOUT, pack_frame
-    from vsgl_wgpu.gpu_scene import GpuScene
-    from vsgl_wgpu.graph import FrameGraph
-    from vsgl_wgpu.passes.rsm import rsm_pass
-    from vsgl_wgpu.scene import load_scene
+    from vsgl_wgpu.core.graph import FrameGraph
+    from vsgl_wgpu.frame.rsm import rsm_pass
+    from vsgl_wgpu.frame.uniforms import FRAME_LAYOUT, pack_frame
+    from vsgl_wgpu.scene.gpu_scene import GpuScene
+    from vsgl_wgpu.scene.loader import load_scene
 
     scene = load_scene(SCENES / "cornell_box.json")
     device = gpu.device
@@ -142,8 +141,8 @@ def test_a_subgraph_built_twice_gets_its_own_resources(gpu):
 
 def test_every_registered_method_has_flags_and_builds(gpu):
     """The registry drives the settings (and so the flags): a field per method with settings."""
-    from vsgl_wgpu.methods import REGISTRY
-    from vsgl_wgpu.renderer import RenderSettings
+    from vsgl_wgpu.frame.renderer import RenderSettings
+    from vsgl_wgpu.methods.registry import REGISTRY
 
     fields = {f.name for f in dataclasses.fields(RenderSettings)}
     for m in REGISTRY.values():

@@ -5,14 +5,19 @@ the convergence limit against the reference's indirect light with visibility, VP
 
 import numpy as np
 import pytest
-
 from conftest import ROOT, SCENES, mask_of, render_method
-from vsgl_wgpu.frame_uniforms import FRAME_LAYOUT
-from vsgl_wgpu.ism_settings import IsmSettings, basis, paraboloid_directions, scene_area
-from vsgl_wgpu.metrics import energy_ratio, noise_relmse, relmse
-from vsgl_wgpu.reference import ReferenceRenderer, ReferenceSettings
-from vsgl_wgpu.renderer import Renderer, RenderSettings
-from vsgl_wgpu.scene import SpotLight, load_scene
+
+from vsgl_wgpu.frame.renderer import Renderer, RenderSettings
+from vsgl_wgpu.frame.uniforms import FRAME_LAYOUT
+from vsgl_wgpu.methods.ism.settings import (
+    IsmSettings,
+    basis,
+    paraboloid_directions,
+    scene_area,
+)
+from vsgl_wgpu.scene.loader import SpotLight, load_scene
+from vsgl_wgpu.truth.metrics import energy_ratio, noise_relmse, relmse
+from vsgl_wgpu.truth.reference import ReferenceRenderer, ReferenceSettings
 
 OUT = ROOT / "out" / "ism"
 SIZE = 48
@@ -265,7 +270,7 @@ def test_light_leak_cut_against_rsm_and_vsgl(gpu):
 def test_cli_flags_exist():
     import argparse
 
-    from vsgl_wgpu import settings as settings_mod
+    from vsgl_wgpu.core import settings as settings_mod
     p = argparse.ArgumentParser()
     settings_mod.add_arguments(p, RenderSettings)
     args = p.parse_args(["--ism-vpls", "128", "--ism-tile", "16", "--ism-interleave", "1"])

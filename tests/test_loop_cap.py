@@ -4,14 +4,14 @@ LP_MAX_TGSI_LOOP_ITERATIONS), silently: the renderer refuses configurations that
 
 import numpy as np
 import pytest
-
 from conftest import SCENES
-from vsgl_wgpu.errors import UserError
-from vsgl_wgpu.kernel import run_wgsl
-from vsgl_wgpu.renderer import Renderer, RenderSettings
-from vsgl_wgpu.rsm_settings import RsmSettings
-from vsgl_wgpu.scene import load_scene
-from vsgl_wgpu.vsgl_settings import VsglSettings
+
+from vsgl_wgpu.core.errors import UserError
+from vsgl_wgpu.core.kernel import run_wgsl
+from vsgl_wgpu.frame.renderer import Renderer, RenderSettings
+from vsgl_wgpu.methods.rsm.settings import RsmSettings
+from vsgl_wgpu.methods.vsgl.settings import VsglSettings
+from vsgl_wgpu.scene.loader import load_scene
 
 # two loops in a row, of a0.x and a0.y iterations: how many each ran
 LOOPS = """

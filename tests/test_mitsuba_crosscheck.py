@@ -17,8 +17,8 @@ import pytest
 
 mi = pytest.importorskip("mitsuba")
 
-from vsgl_wgpu import mitsuba_export as mx  # noqa: E402
-from vsgl_wgpu.scene import load_scene  # noqa: E402
+from vsgl_wgpu.scene.loader import load_scene  # noqa: E402
+from vsgl_wgpu.truth import mitsuba_export as mx  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 Z_PIXEL = 4.0  # a pixel "disagrees" beyond this many combined sigma
@@ -177,7 +177,7 @@ def test_fresnel_is_one():
 
 
 def _ggx_material():
-    from vsgl_wgpu.scene import Material
+    from vsgl_wgpu.scene.loader import Material
 
     return Material("white_ggx", np.ones(3, np.float32), 0.3, 0.0)
 
@@ -207,7 +207,7 @@ def reference():
     ref_mod = pytest.importorskip("vsgl_wgpu.reference")
     os.environ.setdefault("XDG_RUNTIME_DIR", "/tmp/xdg")
     os.makedirs(os.environ["XDG_RUNTIME_DIR"], exist_ok=True)
-    from vsgl_wgpu.device import get_gpu
+    from vsgl_wgpu.core.device import get_gpu
 
     try:
         gpu = get_gpu()

@@ -4,10 +4,10 @@ import math
 
 import numpy as np
 import pytest
-
 from conftest import SCENES
-from vsgl_wgpu.orbit import PITCH_LIMIT, Orbit, move_light, project
-from vsgl_wgpu.scene import Camera, load_scene
+
+from vsgl_wgpu.apps.orbit import PITCH_LIMIT, Orbit, move_light, project
+from vsgl_wgpu.scene.loader import Camera, load_scene
 
 W, H = 320, 240
 

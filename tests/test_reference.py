@@ -12,8 +12,8 @@ import math
 import numpy as np
 import pytest
 
-from vsgl_wgpu.bvh import MAX_DEPTH, build_bvh
-from vsgl_wgpu.scene import load_scene
+from vsgl_wgpu.scene.loader import load_scene
+from vsgl_wgpu.truth.bvh import MAX_DEPTH, build_bvh
 
 Z = 4.0  # z-score bound of the aggregate checks (two-sided tail 6e-5 per check)
 Z_PIXEL = 5.0  # per-pixel checks: ~2000 values each, two-sided tail 6e-7 per value
@@ -72,8 +72,8 @@ def write_scene(tmp_path, name, doc):
 
 
 def render(scene, w, h, spp, seed=0, spp_per_pass=8):
-    from vsgl_wgpu.device import get_gpu
-    from vsgl_wgpu.reference import ReferenceRenderer, ReferenceSettings
+    from vsgl_wgpu.core.device import get_gpu
+    from vsgl_wgpu.truth.reference import ReferenceRenderer, ReferenceSettings
 
     settings = ReferenceSettings(spp=spp, seed=seed, spp_per_pass=spp_per_pass)
     return ReferenceRenderer(get_gpu(), scene, w, h, settings).render()
@@ -262,8 +262,8 @@ def test_same_seed_bit_identical():
 
 
 def test_stops_at_target_error_or_time_and_reports_progress():
-    from vsgl_wgpu.device import get_gpu
-    from vsgl_wgpu.reference import ReferenceRenderer, ReferenceSettings
+    from vsgl_wgpu.core.device import get_gpu
+    from vsgl_wgpu.truth.reference import ReferenceRenderer, ReferenceSettings
 
     scene = load_scene("scenes/cornell_box.json")
     calls = []

@@ -3,12 +3,12 @@ computed independently (closed form for the whole cone, quadrature for a partial
 
 import numpy as np
 import pytest
-
 from analytic import spot_falloff
 from conftest import plane_scene
-from vsgl_wgpu.frame_uniforms import rsm_texel_area
-from vsgl_wgpu.renderer import Renderer, RenderSettings
-from vsgl_wgpu.scene import load_scene
+
+from vsgl_wgpu.frame.renderer import Renderer, RenderSettings
+from vsgl_wgpu.frame.uniforms import rsm_texel_area
+from vsgl_wgpu.scene.loader import load_scene
 
 
 def rsm_flux(gpu, path, rsm_size):

@@ -3,11 +3,11 @@ that limit, and screen-space interpolation's error against the work it skips."""
 
 import numpy as np
 import pytest
-
 from conftest import SCENES, mask_of, render_method
-from vsgl_wgpu.metrics import energy_ratio, noise_relmse, relmse
-from vsgl_wgpu.reference import ReferenceRenderer, ReferenceSettings
-from vsgl_wgpu.scene import load_scene
+
+from vsgl_wgpu.scene.loader import load_scene
+from vsgl_wgpu.truth.metrics import energy_ratio, noise_relmse, relmse
+from vsgl_wgpu.truth.reference import ReferenceRenderer, ReferenceSettings
 
 SIZE = 48
 

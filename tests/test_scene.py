@@ -4,10 +4,10 @@ import warnings
 
 import numpy as np
 import pytest
-
 from conftest import SCENES, plane_scene
-from vsgl_wgpu.errors import SceneError
-from vsgl_wgpu.scene import load_scene
+
+from vsgl_wgpu.core.errors import SceneError
+from vsgl_wgpu.scene.loader import load_scene
 
 
 def test_cornell_box_loads_in_metres():

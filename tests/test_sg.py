@@ -4,7 +4,7 @@ kernel, against numerical quadrature in numpy."""
 import numpy as np
 import pytest
 
-from vsgl_wgpu.kernel import run_wgsl
+from vsgl_wgpu.core.kernel import run_wgsl
 
 INCLUDES = ["common/brdf.wgsl", "common/sg.wgsl"]
 rng = np.random.default_rng(7)

@@ -5,11 +5,11 @@ foreshortening question settled against the reference, and degenerate clusters."
 
 import numpy as np
 import pytest
-
 from conftest import SCENES, mask_of, plane_scene, render_method
-from vsgl_wgpu.metrics import energy_ratio, noise_relmse, relmse
-from vsgl_wgpu.reference import ReferenceRenderer, ReferenceSettings
-from vsgl_wgpu.scene import load_scene
+
+from vsgl_wgpu.scene.loader import load_scene
+from vsgl_wgpu.truth.metrics import energy_ratio, noise_relmse, relmse
+from vsgl_wgpu.truth.reference import ReferenceRenderer, ReferenceSettings
 
 RSM = 64
 
@@ -126,7 +126,7 @@ def vsgl_flux(r, count):
 
 def rsm_root(r):
     """The root cluster of the RSM pyramid: (Σ w, Σ Φ_d RGB) of every VPL."""
-    from vsgl_wgpu.passes.rsm_mips import mip_levels
+    from vsgl_wgpu.methods.vsgl.rsm_mips import mip_levels
 
     clusters = np.frombuffer(r.graph.read_buffer("rsm.clusters").tobytes(), np.float32).reshape(-1, 20)
     root = clusters[sum(4**k for k in range(mip_levels(RSM))) - 1]

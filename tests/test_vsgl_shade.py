@@ -1,12 +1,12 @@
 """The VSGL shading kernel's light loops run to the end with many VSGLs: lavapipe caps the
 iterations of all loops of a shader together at 65535, so a loop over a block's pixels inside a
-light loop silently drops lights (wgsl/vsgl_shade.wgsl, add_block)."""
+light loop silently drops lights (wgsl/vsgl/vsgl_shade.wgsl, add_block)."""
 
 import numpy as np
-
 from conftest import SCENES, mask_of, render_method
-from vsgl_wgpu.metrics import energy_ratio
-from vsgl_wgpu.scene import load_scene
+
+from vsgl_wgpu.scene.loader import load_scene
+from vsgl_wgpu.truth.metrics import energy_ratio
 
 
 def test_glossy_scene_keeps_every_vsgl_at_the_convergence_limit(gpu):

@@ -82,7 +82,7 @@ def is_integer(fmt: str) -> bool:
 
 
 BROKEN_CONSTANT = ("/wgsl/common/brdf.wgsl", r"const PI: f32 = [0-9.]+;", "const PI: f32 = 3.0;")
-BROKEN_SYNTAX = ("/wgsl/composite.wgsl", r"$", "\nthis is not WGSL;\n")
+BROKEN_SYNTAX = ("/wgsl/frame/composite.wgsl", r"$", "\nthis is not WGSL;\n")
 
 
 # --- comparison --------------------------------------------------------------------------------
@@ -315,7 +315,7 @@ def test_browser_device_is_core_webgpu(page, exported):
 def test_wgsl_resolves_and_compiles_identically(page):
     report, _ = page["direct"]
     for rel, s in report["shaders"].items():
-        assert s["match"], f"{rel}: the page's include resolution differs from vsgl_wgpu/shaders.py"
+        assert s["match"], f"{rel}: the page's include resolution differs from vsgl_wgpu/core/shaders.py"
     for rel, errs in report["compile"].items():
         assert errs == [], f"{rel} does not compile in the browser:\n" + "\n".join(errs)
 
@@ -409,8 +409,8 @@ def test_broken_shader_fails_the_comparison(broken_page, exported):
     assert any("compile" in e.lower() or "error" in e.lower() for e in ran["composite"]["errors"]), \
         ran["composite"]["errors"]
     assert verdict["composite"], "a WGSL syntax error went unnoticed"
-    assert report["compile"]["composite.wgsl"], "the page did not report composite.wgsl's error"
-    assert not report["shaders"]["composite.wgsl"]["match"]
+    assert report["compile"]["frame/composite.wgsl"], "the page did not report composite.wgsl's error"
+    assert not report["shaders"]["frame/composite.wgsl"]["match"]
     for name in ("gbuffer", "rsm"):
         assert verdict[name] == [], f"{name} does not use the broken code: {verdict[name]}"
 

@@ -8,9 +8,9 @@ from __future__ import annotations
 
 import argparse
 import datetime
-import time
 import platform
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -18,9 +18,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from vsgl_wgpu.device import get_gpu  # noqa: E402
-from vsgl_wgpu.renderer import Renderer, RenderSettings  # noqa: E402
-from vsgl_wgpu.scene import load_scene  # noqa: E402
+from vsgl_wgpu.core.device import get_gpu  # noqa: E402
+from vsgl_wgpu.frame.renderer import Renderer, RenderSettings  # noqa: E402
+from vsgl_wgpu.scene.loader import load_scene  # noqa: E402
 
 
 def bench(gpu, scene, size, method, frames, warmup):
@@ -66,7 +66,7 @@ def main() -> None:
         f"- host: {platform.node() or 'unknown'}, {platform.processor() or platform.machine()}, "
         f"Python {platform.python_version()}",
         f"- scene: Cornell box, RSM 512²; median of {args.frames} frames after {args.warmup} "
-        f"warm-up; pass times from {source} (end-to-end differences, see vsgl_wgpu/graph.py)",
+        f"warm-up; pass times from {source} (end-to-end differences, see vsgl_wgpu/core/graph.py)",
         f"- date: {datetime.date.today().isoformat()}; command: `.venv/bin/python tools/bench.py`",
         "",
         "| ms | " + " | ".join(f"{s}²" for s in sizes) + " |",

@@ -19,12 +19,12 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from vsgl_wgpu.device import get_gpu  # noqa: E402
-from vsgl_wgpu.ism_settings import IsmSettings  # noqa: E402
-from vsgl_wgpu.metrics import energy_ratio, relmse, silhouette_mask  # noqa: E402
-from vsgl_wgpu.reference import ReferenceRenderer, ReferenceSettings  # noqa: E402
-from vsgl_wgpu.renderer import Renderer, RenderSettings  # noqa: E402
-from vsgl_wgpu.scene import load_scene  # noqa: E402
+from vsgl_wgpu.core.device import get_gpu  # noqa: E402
+from vsgl_wgpu.frame.renderer import Renderer, RenderSettings  # noqa: E402
+from vsgl_wgpu.methods.ism.settings import IsmSettings  # noqa: E402
+from vsgl_wgpu.scene.loader import load_scene  # noqa: E402
+from vsgl_wgpu.truth.metrics import energy_ratio, relmse, silhouette_mask  # noqa: E402
+from vsgl_wgpu.truth.reference import ReferenceRenderer, ReferenceSettings  # noqa: E402
 
 PASSES = ("ism_points", "ism_vpls", "ism_clear", "ism_splat", "ism_pull", "ism_push",
           "ism_shade", "ism_blur")

@@ -5,7 +5,7 @@
 Each size is rendered once to compile the pipeline, then timed. Besides wall time the table gives
 process CPU time (lavapipe's worker threads belong to this process), which stays meaningful when
 other jobs share the cores. "to relMSE 1e-3" renders until the estimated relMSE of the indirect
-image (ReferenceResult.rel_error², see vsgl_wgpu/reference.py) reaches 1e-3.
+image (ReferenceResult.rel_error², see vsgl_wgpu/truth/reference.py) reaches 1e-3.
 """
 
 from __future__ import annotations
@@ -21,9 +21,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from vsgl_wgpu.device import get_gpu  # noqa: E402
-from vsgl_wgpu.reference import ReferenceRenderer, ReferenceSettings  # noqa: E402
-from vsgl_wgpu.scene import load_scene  # noqa: E402
+from vsgl_wgpu.core.device import get_gpu  # noqa: E402
+from vsgl_wgpu.scene.loader import load_scene  # noqa: E402
+from vsgl_wgpu.truth.reference import ReferenceRenderer, ReferenceSettings  # noqa: E402
 
 TARGET_REL_MSE = 1e-3
 

@@ -15,12 +15,17 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from vsgl_wgpu.device import get_gpu  # noqa: E402
-from vsgl_wgpu.evaluate import (bench_header, indirect_errors, markdown_row,  # noqa: E402
-                                measure, reference_images)
-from vsgl_wgpu.renderer import RenderSettings  # noqa: E402
-from vsgl_wgpu.rsm_settings import RsmSettings  # noqa: E402
-from vsgl_wgpu.scene import load_scene  # noqa: E402
+from vsgl_wgpu.core.device import get_gpu  # noqa: E402
+from vsgl_wgpu.frame.renderer import RenderSettings  # noqa: E402
+from vsgl_wgpu.methods.rsm.settings import RsmSettings  # noqa: E402
+from vsgl_wgpu.scene.loader import load_scene  # noqa: E402
+from vsgl_wgpu.truth.evaluate import (  # noqa: E402
+    bench_header,
+    indirect_errors,
+    markdown_row,
+    measure,
+    reference_images,
+)
 
 
 def main() -> None:

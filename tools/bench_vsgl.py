@@ -19,16 +19,21 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tools"))
 
-from vsgl_wgpu.device import get_gpu  # noqa: E402
-from vsgl_wgpu.evaluate import (bench_header, indirect_errors, markdown_row,  # noqa: E402
-                                measure, reference_images)
-from vsgl_wgpu.metrics import mean_flip  # noqa: E402
-from vsgl_wgpu.renderer import RenderSettings  # noqa: E402
-from vsgl_wgpu.rsm_settings import RsmSettings  # noqa: E402
-from vsgl_wgpu.scene import load_scene  # noqa: E402
-from vsgl_wgpu.vsgl_settings import VsglSettings  # noqa: E402
-
 from sweep import exposure_for, machine_line, tonemap  # noqa: E402
+
+from vsgl_wgpu.core.device import get_gpu  # noqa: E402
+from vsgl_wgpu.frame.renderer import RenderSettings  # noqa: E402
+from vsgl_wgpu.methods.rsm.settings import RsmSettings  # noqa: E402
+from vsgl_wgpu.methods.vsgl.settings import VsglSettings  # noqa: E402
+from vsgl_wgpu.scene.loader import load_scene  # noqa: E402
+from vsgl_wgpu.truth.evaluate import (  # noqa: E402
+    bench_header,
+    indirect_errors,
+    markdown_row,
+    measure,
+    reference_images,
+)
+from vsgl_wgpu.truth.metrics import mean_flip  # noqa: E402
 
 # Per pixel-VSGL pair, diffuse receiver and cluster (vsgl_shade.wgsl add_diffuse →
 # sg_unit_clamped_cosine4: Hill's fit and the series are both evaluated, the series without

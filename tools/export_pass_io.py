@@ -46,8 +46,8 @@ sys.path.insert(0, str(ROOT))
 import wgpu  # noqa: E402
 from wgpu.backends.wgpu_native import _api as native  # noqa: E402
 
-from vsgl_wgpu.shaders import WGSL_DIR, resolve_includes  # noqa: E402
-from vsgl_wgpu.vsgl_settings import VsglSettings  # noqa: E402
+from vsgl_wgpu.core.shaders import resolve_includes  # noqa: E402
+from vsgl_wgpu.methods.vsgl.settings import VsglSettings  # noqa: E402
 
 DEFAULT_SCENE = ROOT / "scenes" / "cornell_box.json"
 DEFAULT_SIZE = (64, 64)
@@ -99,8 +99,8 @@ _OPTIONAL_ARGS = ("timestamp_writes", "occlusion_query_set")
 def _wgsl_files() -> dict[str, str]:
     """Every WGSL file under wgsl/, include-resolved, by its path relative to wgsl/."""
     out = {}
-    for path in sorted(WGSL_DIR.rglob("*.wgsl")):
-        rel = path.relative_to(WGSL_DIR).as_posix()
+    for path in sorted((ROOT / "wgsl").rglob("*.wgsl")):
+        rel = path.relative_to(ROOT / "wgsl").as_posix()
         try:
             out[rel] = resolve_includes(rel)
         except (FileNotFoundError, UnicodeDecodeError):
@@ -386,9 +386,9 @@ def export(out_dir: Path, scene_path: Path = DEFAULT_SCENE, size=DEFAULT_SIZE,
            rsm_size: int = DEFAULT_RSM, method: str = "direct", settings: dict | None = None) -> dict:
     """Render one frame with the recorder on; write the manifest and resource files.
     `settings`: RenderSettings fields beside rsm_size (a variant's)."""
-    from vsgl_wgpu.device import WEBGPU_DEFAULT_LIMITS, get_gpu
-    from vsgl_wgpu.renderer import Renderer, RenderSettings
-    from vsgl_wgpu.scene import load_scene
+    from vsgl_wgpu.core.device import WEBGPU_DEFAULT_LIMITS, get_gpu
+    from vsgl_wgpu.frame.renderer import Renderer, RenderSettings
+    from vsgl_wgpu.scene.loader import load_scene
 
     out_dir.mkdir(parents=True, exist_ok=True)
     for old in out_dir.glob("*.bin"):
@@ -688,7 +688,7 @@ def _pass_section(m: dict, p: dict, ext: dict) -> list[str]:
                      f"[{' × '.join(str(x) for x in d)}]{each}.")
     for d in p["draws"]:
         lines.append(f"- `{d['op']}`({', '.join(map(str, d['args']))}): the scene's de-indexed "
-                     "triangles (3 vertices each, from `vsgl_wgpu/gpu_scene.py`).")
+                     "triangles (3 vertices each, from `vsgl_wgpu/scene/gpu_scene.py`).")
     lines.append("")
     return lines
 
@@ -715,22 +715,22 @@ def porting_doc(manifests: dict[str, dict]) -> str:
         "WGSL has no preprocessor. A line `#include \"common/x.wgsl\"` (path relative to `wgsl/`,",
         "the whole line, regex `^\\s*#include\\s+\"([^\"]+)\"\\s*$` in multi-line mode) is replaced",
         "by that file's text, itself resolved the same way, each file at most once per shader",
-        "(a second include of a file becomes the empty string). `vsgl_wgpu/shaders.py` and",
+        "(a second include of a file becomes the empty string). `vsgl_wgpu/core/shaders.py` and",
         "`web/harness.js` do exactly this; the harness checks that the two give byte-identical text",
         "(SHA-256). Uniform structs (`struct Frame` in `wgsl/common/frame.wgsl`) are laid out by",
         "the WGSL alignment rules; Python reads the layout from the WGSL text.",
         "",
         "## Device",
         "",
-        "- Limits: the WebGPU defaults (`vsgl_wgpu/device.py` `WEBGPU_DEFAULT_LIMITS`, the same",
+        "- Limits: the WebGPU defaults (`vsgl_wgpu/core/device.py` `WEBGPU_DEFAULT_LIMITS`, the same",
         "  table the browser grants to `requestDevice()` without `requiredLimits`).",
         "- Optional features: none are needed. `timestamp-query` is used by the Python side only to",
         "  time passes; without it the graph times the whole frame on the host, and the page times",
         "  each pass with `queue.onSubmittedWorkDone()`.",
         "- Bind groups: listed per pass below (group.binding). Every pipeline has an explicit",
-        "  layout that holds exactly the bindings its entry points reach (`vsgl_wgpu/shaders.py`",
+        "  layout that holds exactly the bindings its entry points reach (`vsgl_wgpu/core/shaders.py`",
         "  `used_bindings`); passes bind resources by the WGSL variable names",
-        "  (`vsgl_wgpu/passes/base.py`), and the binding numbers are the shader's.",
+        "  (`vsgl_wgpu/core/passes.py`), and the binding numbers are the shader's.",
         "- Textures are created with the usages their readers and writers need (TEXTURE_BINDING for",
         "  reads, RENDER_ATTACHMENT or STORAGE_BINDING for writes, COPY_SRC for readback); only",
         "  `textureLoad` is used, so no float32-filterable is needed.",
@@ -945,7 +945,7 @@ def export_all(out: Path, scene: Path = DEFAULT_SCENE, size=DEFAULT_SIZE, rsm_si
                methods=None) -> dict[str, dict]:
     """Every method's frame and every variant's, each into out/<name>/ (`methods`: only these
     names)."""
-    from vsgl_wgpu.renderer import METHODS
+    from vsgl_wgpu.frame.renderer import METHODS
 
     frames = {m: (m, None) for m in METHODS} | VARIANTS
     return {name: export(out / name, scene, size, rsm_size, meth, settings)

@@ -28,8 +28,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from vsgl_wgpu import mitsuba_export as mx  # noqa: E402
-from vsgl_wgpu.scene import load_scene  # noqa: E402
+from vsgl_wgpu.scene.loader import load_scene  # noqa: E402
+from vsgl_wgpu.truth import mitsuba_export as mx  # noqa: E402
 
 EPS = 1e-2
 TARGET = 1e-3
@@ -102,8 +102,8 @@ class Reference:
     def __init__(self):
         os.environ.setdefault("XDG_RUNTIME_DIR", "/tmp/xdg")
         os.makedirs(os.environ["XDG_RUNTIME_DIR"], exist_ok=True)
-        from vsgl_wgpu.device import get_gpu
-        from vsgl_wgpu import reference as ref_mod
+        from vsgl_wgpu.core.device import get_gpu
+        from vsgl_wgpu.truth import reference as ref_mod
 
         self.mod = ref_mod
         self.gpu = get_gpu()
@@ -294,7 +294,7 @@ def write_doc(path, a, W, H, m, r, mask, table, pngs, tte, lines):
         + f" on {platform.machine()} with {os.cpu_count()} CPU cores.",
         "",
         "## How the scene is exported",
-        "`vsgl_wgpu/mitsuba_export.py` builds a Mitsuba scene dict from the loaded scene (its docstring",
+        "`vsgl_wgpu/truth/mitsuba_export.py` builds a Mitsuba scene dict from the loaded scene (its docstring",
         "lists each convention and the Mitsuba source it was checked against): `path` integrator with",
         "`max_depth` 2 (direct) and 3 (direct + one bounce), `hide_emitters`; `spot` emitter with",
         "`intensity`, `cutoff_angle`, `beam_width` (Mitsuba's falloff is linear in the angle, as in",

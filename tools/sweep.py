@@ -19,7 +19,7 @@ e, N = mean(σ²/(r² + ε))/e (at least 1), and its time N × (seconds per spp,
 Speedup = that time / the method's frame time.
 
 Writes docs/sweep/<scene>.json (read by `render --budget-ms/--budget-error`, see
-vsgl_wgpu/budget.py), docs/sweep/README.md (tables), docs/sweep/<scene>_pareto.png (time vs error,
+vsgl_wgpu/apps/budget.py), docs/sweep/README.md (tables), docs/sweep/<scene>_pareto.png (time vs error,
 log-log, one curve per method, the Pareto front over all methods marked) and
 docs/sweep/<scene>_equal_time.png (each method's best configuration within one frame time beside
 the reference, with error maps). Reference images are cached in out/sweep_cache/ keyed by the
@@ -48,12 +48,19 @@ sys.path.insert(0, str(ROOT))
 os.environ.setdefault("XDG_RUNTIME_DIR", "/tmp/xdg")
 os.makedirs(os.environ["XDG_RUNTIME_DIR"], exist_ok=True)
 
-from vsgl_wgpu import budget  # noqa: E402
-from vsgl_wgpu.metrics import (REL_EPS, energy_ratio, flip_map, noise_relmse, relmse,  # noqa: E402
-                               rmse, silhouette_mask)
-from vsgl_wgpu.methods import METHODS, REGISTRY  # noqa: E402
-from vsgl_wgpu.renderer import Renderer, RenderSettings  # noqa: E402
-from vsgl_wgpu.scene import load_scene  # noqa: E402
+from vsgl_wgpu.apps import budget  # noqa: E402
+from vsgl_wgpu.frame.renderer import Renderer, RenderSettings  # noqa: E402
+from vsgl_wgpu.methods.registry import METHODS, REGISTRY  # noqa: E402
+from vsgl_wgpu.scene.loader import load_scene  # noqa: E402
+from vsgl_wgpu.truth.metrics import (  # noqa: E402
+    REL_EPS,
+    energy_ratio,
+    flip_map,
+    noise_relmse,
+    relmse,
+    rmse,
+    silhouette_mask,
+)
 
 OUT = ROOT / "docs" / "sweep"
 CACHE = ROOT / "out" / "sweep_cache"
@@ -123,7 +130,7 @@ class Progress:
 
 def sources_hash() -> str:
     h = hashlib.sha1()
-    for p in ("vsgl_wgpu/reference.py", "wgsl/reference.wgsl", "vsgl_wgpu/bvh.py", "wgsl/common/bvh.wgsl"):
+    for p in ("vsgl_wgpu/truth/reference.py", "wgsl/truth/reference.wgsl", "vsgl_wgpu/truth/bvh.py", "wgsl/common/bvh.wgsl"):
         f = ROOT / p
         if f.is_file():
             h.update(f.read_bytes())
@@ -135,7 +142,7 @@ def sources_hash() -> str:
 
 def reference(gpu, scene, scene_path, w, h, spp, seed=1):
     """The high-spp reference (cached) and a timing pilot rendered in this run."""
-    from vsgl_wgpu.reference import ReferenceRenderer, ReferenceSettings
+    from vsgl_wgpu.truth.reference import ReferenceRenderer, ReferenceSettings
 
     key = f"{Path(scene_path).stem}_{budget.scene_hash(scene, scene_path)}_{w}x{h}_{spp}_{seed}_{sources_hash()}"
     CACHE.mkdir(parents=True, exist_ok=True)
@@ -157,7 +164,7 @@ def reference(gpu, scene, scene_path, w, h, spp, seed=1):
 
 def time_reference(gpu, scene, w, h, spp):
     """Seconds per spp of the reference at this size, timed now (after a warm-up)."""
-    from vsgl_wgpu.reference import ReferenceRenderer, ReferenceSettings
+    from vsgl_wgpu.truth.reference import ReferenceRenderer, ReferenceSettings
 
     rr = ReferenceRenderer(gpu, scene, w, h, ReferenceSettings(spp=spp, seed=77))
     ReferenceRenderer(gpu, scene, w, h, ReferenceSettings(spp=1, seed=78)).render()
@@ -167,7 +174,7 @@ def time_reference(gpu, scene, w, h, spp):
 
 def time_mitsuba(scene, w, h, spp, ref, mask):
     """Mitsuba 3 pilot at this size: seconds per spp and per-sample variance factors."""
-    from vsgl_wgpu import mitsuba_export as mx
+    from vsgl_wgpu.truth import mitsuba_export as mx
 
     variant = mx.choose_variant(None)
     mx.render_mitsuba(scene, w, h, 4, seed=99, variant=variant)  # JIT / scene build warm-up
@@ -379,7 +386,7 @@ def markdown(docs, args_line):
     L = ["# Speed against accuracy", "",
          f"Written by `{args_line}`. Method, definitions and caveats: the docstring of "
          "`tools/sweep.py`; the JSON beside this file is what the budget "
-         "chooser reads (`render --budget-ms T` / `--budget-error E`, `vsgl_wgpu/budget.py`). Temporal stability: [temporal.md](temporal.md) "
+         "chooser reads (`render --budget-ms T` / `--budget-error E`, `vsgl_wgpu/apps/budget.py`). Temporal stability: [temporal.md](temporal.md) "
          "(`tools/temporal.py`). Failure cases (`scenes/vpl_corner.json`, `glossy_receiver.json`, "
          "`thin_geometry.json`, `light_leak.json`; bounds in `tests/test_failure_cases.py`) are "
          "swept like the other scenes: their equal-time sheets are their pictures.", "",
@@ -565,7 +572,7 @@ def main(argv=None):
     a.methods = a.methods.split(",") if a.methods else None
     scenes = [s for s in a.scenes.split(",") if s]
 
-    from vsgl_wgpu.device import get_gpu
+    from vsgl_wgpu.core.device import get_gpu
 
     gpu = get_gpu()
     machine = machine_line(gpu)

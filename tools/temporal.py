@@ -38,11 +38,11 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from sweep import OUT, ROOT, Progress, label, machine_line, tonemap  # noqa: E402
 
-from vsgl_wgpu import budget  # noqa: E402
-from vsgl_wgpu.methods import REGISTRY  # noqa: E402
-from vsgl_wgpu.metrics import silhouette_mask  # noqa: E402
-from vsgl_wgpu.renderer import Renderer  # noqa: E402
-from vsgl_wgpu.scene import load_scene  # noqa: E402
+from vsgl_wgpu.apps import budget  # noqa: E402
+from vsgl_wgpu.frame.renderer import Renderer  # noqa: E402
+from vsgl_wgpu.methods.registry import REGISTRY  # noqa: E402
+from vsgl_wgpu.scene.loader import load_scene  # noqa: E402
+from vsgl_wgpu.truth.metrics import silhouette_mask  # noqa: E402
 
 
 def light_path(light, n, radius):
@@ -99,8 +99,8 @@ def main(argv=None):
     a.scale = a.scale or (0.1875 if q else 0.25)
     spp = a.spp or (64 if q else 768)
 
-    from vsgl_wgpu.device import get_gpu
-    from vsgl_wgpu.reference import ReferenceRenderer, ReferenceSettings
+    from vsgl_wgpu.core.device import get_gpu
+    from vsgl_wgpu.truth.reference import ReferenceRenderer, ReferenceSettings
 
     gpu = get_gpu()
     machine = machine_line(gpu)

@@ -1,6 +1,6 @@
 // Browser harness: replays the frame recorded by tools/export_pass_io.py in this browser's
 // WebGPU, from the project's WGSL files as they are (fetched from the served tree, `#include`
-// resolved exactly like vsgl_wgpu/shaders.py). Data-driven: every object (buffers, textures,
+// resolved exactly like vsgl_wgpu/core/shaders.py). Data-driven: every object (buffers, textures,
 // views, shader modules, pipelines, bind groups) and every command of every pass comes from the
 // manifest, so a pass joins by appearing in the Python frame graph. Plain JS, no build step.
 //
@@ -40,7 +40,7 @@ async function post(key, body, type = "application/octet-stream") {
   if (!r.ok) throw new Error(`POST ${key}: ${r.status}`);
 }
 
-// --- the include mechanism of vsgl_wgpu/shaders.py --------------------------------------------
+// --- the include mechanism of vsgl_wgpu/core/shaders.py --------------------------------------------
 // `^\s*#include\s+"([^"]+)"\s*$` (multi-line) replaced by the file (paths relative to wgsl/),
 // itself resolved, each file at most once per shader. Python reads with universal newlines.
 const INCLUDE = /^\s*#include\s+"([^"]+)"\s*$/gm;
@@ -414,7 +414,7 @@ async function main() {
       ["file", "same text as Python", "compile errors"]);
     for (const rel of Object.keys(shaders)) {
       let errs = [];
-      if (!rel.includes("/")) {
+      if (!rel.startsWith("common/")) {  // common/ holds the included helpers
         const { errors } = await scoped(device, async () => {
           const mod = device.createShaderModule({ label: rel, code: shaders[rel] });
           const ci = await mod.getCompilationInfo();
@@ -424,7 +424,7 @@ async function main() {
         errs = errors;
         report.compile[rel] = errs;
       }
-      rowS([rel, report.shaders[rel].match, errs.join("<br>") || (rel.includes("/") ? "(included)" : "none")],
+      rowS([rel, report.shaders[rel].match, errs.join("<br>") || (rel.startsWith("common/") ? "(included)" : "none")],
         !report.shaders[rel].match || errs.length);
     }
 

@@ -1,4 +1,4 @@
-// Ray queries against the BVH of vsgl_wgpu/bvh.py (bind group 1: nodes, triangles in leaf order).
+// Ray queries against the BVH of vsgl_wgpu/truth/bvh.py (bind group 1: nodes, triangles in leaf order).
 // Three queries: closest hit, any hit (shadow rays) and an iterator over every hit along a ray
 // (for one-bounce transport without the y -> x visibility, where every surface on the ray counts).
 

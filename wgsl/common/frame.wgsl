@@ -1,4 +1,4 @@
-// Per-frame constants shared by every pass (packed by name from Python: vsgl_wgpu/shaders.py
+// Per-frame constants shared by every pass (packed by name from Python: vsgl_wgpu/core/shaders.py
 // reads this struct's layout, so this file is the single definition).
 struct Frame {
   view_proj: mat4x4<f32>,        // world -> camera clip (WebGPU depth 0..1)

@@ -1,4 +1,4 @@
-// Settings of the imperfect shadow maps (vsgl_wgpu/ism_settings.py packs them by name), read from
+// Settings of the imperfect shadow maps (vsgl_wgpu/methods/ism/settings.py packs them by name), read from
 // a storage buffer: lavapipe bakes uniform values that drive loops into the shader (WGPU_NOTES.md).
 struct IsmParams {
   vpl_count: u32,       // N VPLs = N tiles of the atlas

@@ -1,5 +1,5 @@
 // Vertex input shared by the raster passes (G-buffer from the camera, RSM from the spot):
-// de-indexed triangles carrying their face normal and material (vsgl_wgpu/gpu_scene.py).
+// de-indexed triangles carrying their face normal and material (vsgl_wgpu/scene/gpu_scene.py).
 
 struct VertexIn {
   @location(0) position: vec3<f32>,

@@ -1,0 +1,598 @@
+"""The windowed real-time demo: `python -m vsgl_wgpu demo [SCENE]`.
+
+A rendercanvas window (glfw; Qt where it is imported; the Jupyter backend in a notebook) that
+renders continuously: orbit camera, interactive spot light, method switching (generic over
+`renderer.METHODS`), views total / direct / indirect / error against a progressive reference,
+per-pass GPU ms and fps in the title, screenshots with the float images.
+
+Frame loop (`Demo.draw`): acquire the canvas texture (a minimised / occluded window raises
+wgpu's DrawCancelled there, and rendercanvas skips the frame), render one frame of the method
+(`Renderer.frame`), maybe one pass of the reference, and blit the chosen view into the canvas
+texture (`passes/present.py`). Pipelines, bind groups and textures are built when the method,
+the window size or the reference change, never per frame; camera and light changes repack the
+renderer's uniforms once per frame at most. A resize rebuilds the renderer at the new size once
+the size has been stable for RESIZE_SETTLE_S (the blit scales the old image meanwhile).
+
+The demo never opens a window without a display: glfw aborts the whole process then, so the
+display is checked first and the command exits with status 2 and one line.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import re
+import socket
+import sys
+import time
+import traceback
+import warnings
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from ..core.data import shipped_path
+from ..core.device import add_device_arguments
+from ..core.errors import UserError
+from .orbit import Orbit, move_light
+
+VIEWS = ("total", "direct", "indirect", "error")
+DEFAULT_SCENE = shipped_path("scenes", "cornell_box.json")
+RESIZE_SETTLE_S = 0.15  # rebuild the renderer once the window size is stable this long
+REFERENCE_SETTLE_S = 0.25  # restart the reference once camera and light are still this long
+TITLE_PERIOD_S = 0.5
+WARMUP_FRAMES = 3  # left out of the summary's fps (shader compilation, first present)
+LIGHT_STEP_REL = 0.02  # a light key moves it by this × the scene's diagonal
+EXPOSURE_STEP = 2 ** 0.5
+
+HELP = """\
+vsgl_wgpu demo — controls
+  left drag            rotate the camera about its pivot
+  right / middle drag  pan (the point under the pointer follows it)
+  wheel                zoom
+  Shift + left drag    move the spot light in the image plane (it keeps aiming at its target)
+  Shift + right drag   move the spot's aim point in the image plane
+  arrows, PgUp/PgDn    move the spot light right/left, forward/back, up/down
+  Shift + arrows/PgUp  move its aim point instead
+  1..9 / m, M          choose a method / next, previous method ({methods})
+  t d i e / v          view total, direct, indirect, error vs the reference / next view
+  + / -                exposure up / down (×√2)
+  ] / [                error view gain up / down (×2)
+  r                    reset camera and light to the scene's
+  s                    save a screenshot, the float images and the view state (--out)
+  h, ?, F1             print this help
+  q, Escape            quit"""
+
+
+def _size(text: str) -> tuple[int, int]:
+    m = re.match(r"^(\d+)x(\d+)$", text)
+    if not m or int(m.group(1)) < 1 or int(m.group(2)) < 1:
+        raise argparse.ArgumentTypeError(f"size must be WxH (e.g. 640x480), got {text!r}")
+    return int(m.group(1)), int(m.group(2))
+
+
+# --- command line --------------------------------------------------------------------------------
+
+
+def add_demo_parser(subparsers) -> argparse.ArgumentParser:
+    from ..core import settings as settings_mod
+    from ..frame.renderer import METHODS, RenderSettings
+
+    d = subparsers.add_parser(
+        "demo",
+        help="interactive window: orbit camera, moving light, methods and views side by side",
+        description="Open a window that renders SCENE continuously (rendercanvas: glfw, or Qt "
+        "where imported). Press h in the window for the controls.",
+        epilog=HELP.format(methods=", ".join(METHODS)),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    d.add_argument("scene", type=Path, nargs="?", default=DEFAULT_SCENE,
+                   help="scene JSON file (default scenes/cornell_box.json)")
+    d.add_argument("--method", default=METHODS[0], choices=METHODS, help="initial method")
+    d.add_argument("--view", default="total", choices=VIEWS, help="initial view")
+    d.add_argument("--size", type=_size, default=None,
+                   help="window size WxH (default: the scene's render size, else 256x256)")
+    d.add_argument("--render-scale", type=float, default=1.0,
+                   help="render at this fraction of the window's pixels, blit upscaled (0.1..1)")
+    d.add_argument("--out", type=Path, default=Path("out/demo"),
+                   help="directory for screenshots and float images (key s)")
+    d.add_argument("--max-fps", type=float, default=60.0, help="frame rate cap (default 60)")
+    d.add_argument("--max-frames", type=int, default=None,
+                   help="quit after this many frames and print the frame statistics")
+    d.add_argument("--error-gain", type=float, default=4.0,
+                   help="error view: |Δ luminance| × exposure × gain (default 4)")
+    d.add_argument("--reference-spp", type=int, default=1024,
+                   help="error view: the progressive reference stops at this many samples/pixel")
+    d.add_argument("--reference-spp-per-pass", type=int, default=1,
+                   help="error view: reference samples per pixel added each frame")
+    add_device_arguments(d)
+    settings_mod.add_arguments(d, RenderSettings)
+    return d
+
+
+def display_problem() -> str | None:
+    """Why no window can open here (None: it can). glfw aborts the process without a display,
+    so this runs before rendercanvas.auto is imported."""
+    env = os.environ
+    forced = env.get("RENDERCANVAS_FORCE_OFFSCREEN", env.get("WGPU_FORCE_OFFSCREEN", "")).lower()
+    if forced in ("1", "true", "yes"):
+        return None
+    backend = env.get("RENDERCANVAS_BACKEND", env.get("WGPU_GUI_BACKEND", "")).strip().lower()
+    if backend and backend not in ("auto", "glfw", "qt", "pyside6", "pyqt6", "pyside2", "pyqt5",
+                                   "wx"):
+        return None  # jupyter, offscreen...: no native window
+    if not sys.platform.startswith("linux"):
+        return None
+    if env.get("WAYLAND_DISPLAY"):
+        return None
+    display = env.get("DISPLAY", "")
+    if not display:
+        return ("no display: DISPLAY and WAYLAND_DISPLAY are unset (run it on a desktop, under "
+                "`xvfb-run -a`, or use `render` for offscreen images)")
+    m = re.match(r"^(?:unix)?:(\d+)(?:\.\d+)?$", display)
+    if m:  # a local X server: is anything listening?
+        path = f"/tmp/.X11-unix/X{m.group(1)}"
+        for addr in (path, "\0" + path):  # file socket, then Linux abstract socket
+            s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+            s.settimeout(1.0)
+            try:
+                s.connect(addr)
+                return None
+            except OSError:
+                pass
+            finally:
+                s.close()
+        return f"no display: no X server answers on DISPLAY={display}"
+    return None  # a remote display (ssh -X, host:N): let the toolkit try
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    from ..core import settings as settings_mod
+    from ..core.device import gpu_from_arguments
+    from ..frame.renderer import RenderSettings
+    from ..scene.loader import load_scene
+
+    problem = display_problem()
+    if problem:
+        print(f"error: demo: {problem}", file=sys.stderr)
+        return 2
+    if not 0.1 <= args.render_scale <= 1.0:
+        raise UserError(f"--render-scale must be in [0.1, 1], got {args.render_scale}")
+    if args.max_frames is not None and args.max_frames < 1:
+        raise UserError(f"--max-frames must be >= 1, got {args.max_frames}")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        scene = load_scene(args.scene)
+    for w in caught:
+        print(f"warning: {w.message}", file=sys.stderr)
+    settings = settings_mod.from_arguments(args, RenderSettings)
+    gpu = gpu_from_arguments(args)
+    try:
+        from rendercanvas.auto import RenderCanvas, loop
+    except ImportError as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else "no GUI backend"
+        print(f"error: demo: cannot open a window: {first} (pip install glfw)", file=sys.stderr)
+        return 2
+    size = args.size or (scene.width, scene.height)
+    canvas = RenderCanvas(size=size, title="vsgl_wgpu demo", update_mode="continuous",
+                          max_fps=args.max_fps, vsync=False)
+    demo = Demo(gpu, scene, canvas, settings, method=args.method, view=args.view,
+                render_scale=args.render_scale, out_dir=args.out, error_gain=args.error_gain,
+                reference_spp=args.reference_spp,
+                reference_spp_per_pass=args.reference_spp_per_pass,
+                max_frames=args.max_frames, call_soon=loop.call_soon)
+    print(f"demo: {scene.path.name} on {gpu.description}, {type(canvas).__name__}; "
+          "press h in the window for help", flush=True)
+    if hasattr(canvas, "draw") and type(canvas).__name__ == "OffscreenRenderCanvas":
+        # RENDERCANVAS_FORCE_OFFSCREEN (tests): no event loop; draw the frames directly
+        for _ in range(args.max_frames or 3):
+            if demo.failed or canvas.get_closed():
+                break
+            canvas.draw()
+    else:
+        loop.run()
+    demo.print_summary()
+    return 1 if demo.failed else 0
+
+
+# --- the progressive reference (error view) ------------------------------------------------------
+
+
+class ProgressiveReference:
+    """The ground truth accumulating while camera and light stand still, for the error view:
+    `reference.ReferenceRenderer` driven pass by pass (`reset`, `step`), its running means read
+    on the GPU by the present pass."""
+
+    def __init__(self, gpu, spp_max: int, spp_per_pass: int):
+        self.gpu, self.spp_max, self.spp_per_pass = gpu, max(1, spp_max), max(1, spp_per_pass)
+        self.renderer = None
+        self.stale = True
+
+    @property
+    def spp(self) -> int:
+        return self.renderer.spp_done if self.renderer is not None else 0
+
+    def invalidate(self) -> None:
+        self.stale = True
+
+    def rebuild(self, scene, width: int, height: int):
+        """A fresh accumulation for this camera, light and size; returns its ReferenceBinding."""
+        from ..truth.reference import ReferenceRenderer, ReferenceSettings
+        from .present import ReferenceBinding
+
+        self.renderer = ReferenceRenderer(
+            self.gpu, scene, width, height,
+            ReferenceSettings(spp=self.spp_max, spp_per_pass=self.spp_per_pass))
+        self.renderer.reset()
+        self.stale = False
+        return ReferenceBinding(self.renderer.mean_buffer, self.renderer.image_offset("total"),
+                                width, height)
+
+    def step(self) -> None:
+        if self.renderer is None or self.stale or self.spp >= self.spp_max:
+            return
+        self.renderer.step(min(self.spp_per_pass, self.spp_max - self.spp))
+
+    def read_total(self) -> np.ndarray | None:
+        """The accumulated total (float32 H×W×3), for screenshots."""
+        if self.renderer is None:
+            return None
+        r = self.renderer
+        n = r.width * r.height
+        raw = np.frombuffer(self.gpu.device.queue.read_buffer(
+            r.mean_buffer, r.image_offset("total") * 16, n * 16), np.float32)
+        return raw.reshape(r.height, r.width, 4)[..., :3].copy()
+
+
+# --- the application ---------------------------------------------------------------------------
+
+
+class Demo:
+    def __init__(self, gpu, scene, canvas, settings, *, method: str, view: str = "total",
+                 render_scale: float = 1.0, out_dir: Path = Path("out/demo"),
+                 error_gain: float = 4.0, reference_spp: int = 1024,
+                 reference_spp_per_pass: int = 1, max_frames: int | None = None,
+                 call_soon=None):
+        from ..frame.renderer import METHODS
+        from .present import Presenter
+
+        self.gpu, self.canvas, self.settings = gpu, canvas, settings
+        self.scene0 = scene  # as loaded: the reset state
+        self.scene = replace(scene)  # the live copy whose camera and light we move
+        self.methods = tuple(METHODS)
+        if method not in self.methods:
+            raise UserError(f"unknown method {method!r}; choose from {', '.join(self.methods)}")
+        self.method, self.view = method, view
+        self.exposure = settings.exposure
+        self.error_gain = error_gain
+        self.render_scale = render_scale
+        self.out_dir = Path(out_dir)
+        self.max_frames = max_frames
+        self.call_soon = call_soon or (lambda f: f())
+        lo, hi = scene.bounds
+        self.light_step = LIGHT_STEP_REL * float(np.linalg.norm(hi - lo))
+        self.orbit = Orbit.from_camera(scene.camera)
+
+        self.context = canvas.get_wgpu_context()
+        self.format = self.context.get_preferred_format(gpu.adapter)
+        self.context.configure(device=gpu.device, format=self.format)
+        self.presenter = Presenter(gpu.device, self.format)
+        self.reference = ProgressiveReference(gpu, reference_spp, reference_spp_per_pass)
+
+        self.renderer = None
+        self._renderers: dict[str, object] = {}  # per method, for the current size
+        self.render_size: tuple[int, int] | None = None
+        self.camera_dirty = self.light_dirty = False
+        self.last_change = time.perf_counter()
+        self.last_resize = -math.inf
+        self.drag = None  # (mode, last x, last y)
+        self.screenshot_requested = False
+        self.shots = 0
+        self.failed = False
+        self.frames = 0
+        # frame statistics, preallocated: a ring of frame intervals and per-pass ms
+        self._ring = 256
+        self._dt = np.zeros(self._ring)
+        self._pass_ms = np.zeros((self._ring, 16))
+        self._pass_names: list[str] = []
+        self._pass_count = 0
+        self._last_frame_t = None
+        self._last_title_t = -math.inf
+        self._timing = None
+        self._run_dt = [0.0, 0]  # whole run after the warm-up frames: seconds, frames
+
+        canvas.add_event_handler(self.handle_event, "pointer_down", "pointer_move", "pointer_up",
+                                 "wheel", "key_down", "resize")
+        canvas.request_draw(self.draw)
+
+    # --- building (not per frame) --------------------------------------------------------------
+
+    def _wanted_size(self) -> tuple[int, int]:
+        pw, ph = self.canvas.get_physical_size()
+        s = self.render_scale
+        return max(1, round(pw * s)), max(1, round(ph * s))
+
+    def _build(self, size: tuple[int, int]) -> None:
+        """The renderer of the current method at `size` (cached per method until a resize), and
+        the present bind groups for its images."""
+        from ..frame.renderer import Renderer
+
+        if size != self.render_size:
+            self._renderers.clear()
+            self.render_size = size
+            self.reference.invalidate()
+        r = self._renderers.get(self.method)
+        if r is None:
+            r = Renderer(self.gpu, replace(self.scene), size[0], size[1], self.method,
+                         self.settings)
+            self._renderers[self.method] = r
+        r.set_camera(self.scene.camera)
+        r.set_light(self.scene.light)
+        self.renderer = r
+        g = r.graph
+        self.presenter.bind({"total": g.textures[r.total.name],
+                             "direct": g.textures[r.direct.name],
+                             "indirect": g.textures[r.indirect.name]},
+                            self.presenter.reference if self.presenter.has_reference else None)
+        self._pass_names = []
+
+    def set_method(self, method: str) -> None:
+        if method != self.method:
+            self.method = method
+            if self.render_size is not None:
+                self._build(self.render_size)
+            print(f"demo: method {method}", flush=True)
+
+    def set_view(self, view: str) -> None:
+        self.view = view
+        print(f"demo: view {view}", flush=True)
+
+    # --- input ---------------------------------------------------------------------------------
+
+    def _camera_changed(self) -> None:
+        self.scene.camera = self.orbit.camera()
+        self.camera_dirty = True
+        self.last_change = time.perf_counter()
+        self.reference.invalidate()
+
+    def _set_light(self, light) -> None:
+        self.scene.light = light
+        self.light_dirty = True
+        self.last_change = time.perf_counter()
+        self.reference.invalidate()
+
+    def handle_event(self, event: dict) -> None:
+        t = event["event_type"]
+        if t == "pointer_down":
+            shift = "Shift" in event.get("modifiers", ())
+            b = event.get("button", 0)
+            mode = {(1, False): "rotate", (2, False): "pan", (3, False): "pan",
+                    (1, True): "light", (2, True): "aim", (3, True): "aim"}.get((b, shift))
+            self.drag = (mode, event["x"], event["y"]) if mode else None
+        elif t == "pointer_move" and self.drag is not None:
+            if not event.get("buttons"):
+                self.drag = None
+                return
+            mode, x0, y0 = self.drag
+            dx, dy = event["x"] - x0, event["y"] - y0
+            self.drag = (mode, event["x"], event["y"])
+            self._apply_drag(mode, dx, dy)
+        elif t == "pointer_up":
+            if self.drag is not None:
+                mode, x0, y0 = self.drag
+                self._apply_drag(mode, event["x"] - x0, event["y"] - y0)
+            self.drag = None
+        elif t == "wheel":
+            self.orbit = self.orbit.zoom(event.get("dy", 0.0))
+            self._camera_changed()
+        elif t == "key_down":
+            self.handle_key(event.get("key", ""), event.get("modifiers", ()))
+        elif t == "resize":
+            self.last_resize = time.perf_counter()
+
+    def _apply_drag(self, mode: str, dx: float, dy: float) -> None:
+        if dx == 0 and dy == 0:
+            return
+        h = max(1.0, self.canvas.get_logical_size()[1])  # pointer events are in logical pixels
+        if mode == "rotate":
+            self.orbit = self.orbit.rotate(dx, dy)
+            self._camera_changed()
+        elif mode == "pan":
+            self.orbit = self.orbit.pan(dx, dy, h)
+            self._camera_changed()
+        elif mode == "light":
+            light = self.scene.light
+            self._set_light(move_light(light, position=self.orbit.drag_point(light.position, dx, dy, h)))
+        elif mode == "aim":
+            light = self.scene.light
+            self._set_light(move_light(light, target=self.orbit.drag_point(light.target, dx, dy, h)))
+
+    def handle_key(self, key: str, modifiers=()) -> None:
+        shift = "Shift" in modifiers
+        k = key.lower() if len(key) == 1 else key
+        if len(key) == 1 and key.isdigit() and key != "0":
+            i = int(key) - 1
+            if i < len(self.methods):
+                self.set_method(self.methods[i])
+        elif k == "m":
+            step = -1 if (shift or key == "M") else 1
+            self.set_method(self.methods[(self.methods.index(self.method) + step) % len(self.methods)])
+        elif k in ("t", "d", "i", "e"):
+            self.set_view({"t": "total", "d": "direct", "i": "indirect", "e": "error"}[k])
+        elif k == "v":
+            self.set_view(VIEWS[(VIEWS.index(self.view) + 1) % len(VIEWS)])
+        elif key in ("+", "="):
+            self.exposure *= EXPOSURE_STEP
+        elif key in ("-", "_"):
+            self.exposure /= EXPOSURE_STEP
+        elif key == "]":
+            self.error_gain *= 2
+        elif key == "[":
+            self.error_gain /= 2
+        elif k == "r":
+            self.orbit = Orbit.from_camera(self.scene0.camera)
+            self._camera_changed()
+            self._set_light(self.scene0.light)
+        elif k == "s":
+            self.screenshot_requested = True
+        elif k in ("h", "?") or key == "F1" or (key == "/" and shift):  # glfw: Shift+/ is "/"
+            print(HELP.format(methods=", ".join(self.methods)), flush=True)
+        elif k == "q" or key == "Escape":
+            self.call_soon(self.canvas.close)
+        elif key in ("ArrowLeft", "ArrowRight", "ArrowUp", "ArrowDown", "PageUp", "PageDown"):
+            right, fwd, up = self.orbit.step_axes()
+            d = {"ArrowLeft": -right, "ArrowRight": right, "ArrowUp": fwd, "ArrowDown": -fwd,
+                 "PageUp": up, "PageDown": -up}[key] * self.light_step
+            light = self.scene.light
+            if shift:
+                self._set_light(move_light(light, target=light.target + d))
+            else:
+                self._set_light(move_light(light, position=light.position + d))
+
+    # --- the frame -----------------------------------------------------------------------------
+
+    def draw(self) -> None:
+        import wgpu
+
+        if self.failed:
+            return
+        try:
+            self._draw()
+        except wgpu.DrawCancelled:
+            raise  # minimised / occluded: rendercanvas skips this frame
+        except Exception as exc:
+            # rendercanvas only logs draw errors; make them fatal and visible instead
+            self.failed = True
+            traceback.print_exc()
+            print(f"error: demo: draw failed: {type(exc).__name__}: {exc}", file=sys.stderr)
+            self.call_soon(self.canvas.close)
+
+    def _draw(self) -> None:
+        now = time.perf_counter()
+        texture = self.context.get_current_texture()  # DrawCancelled when minimised
+        want = self._wanted_size()
+        if self.renderer is None or (want != self.render_size
+                                     and now - self.last_resize >= RESIZE_SETTLE_S):
+            self._build(want)
+        if self.camera_dirty:
+            self.renderer.set_camera(self.scene.camera)
+            self.camera_dirty = False
+        if self.light_dirty:
+            self.renderer.set_light(self.scene.light)
+            self.light_dirty = False
+        timing = self.renderer.frame()
+
+        mode = 0
+        if self.view == "error":
+            ref = self.reference
+            if ref.stale and now - self.last_change >= REFERENCE_SETTLE_S:
+                self.presenter.set_reference(ref.rebuild(replace(self.scene), *self.render_size))
+            if self.view == "error" and not ref.stale:
+                ref.step()
+                mode = 1
+        source = "total" if self.view == "error" else self.view
+        device = self.gpu.device
+        enc = device.create_command_encoder(label="present")
+        tw, th = texture.size[0], texture.size[1]
+        self.presenter.encode(enc, texture.create_view(), (tw, th), source,
+                              exposure=self.exposure, mode=mode, error_gain=self.error_gain)
+        device.queue.submit([enc.finish()])
+
+        if self.screenshot_requested:
+            self.screenshot_requested = False
+            self.save_screenshot((tw, th), source, mode)
+        self._record(now, timing)
+
+    def _record(self, now: float, timing) -> None:
+        i = self.frames % self._ring
+        if self._last_frame_t is not None:
+            self._dt[i] = now - self._last_frame_t
+            if self.frames > WARMUP_FRAMES:
+                self._run_dt[0] += now - self._last_frame_t
+                self._run_dt[1] += 1
+        self._last_frame_t = now
+        if not self._pass_names:  # a new renderer: its passes
+            self._pass_names = [p.name for p in timing.passes][: self._pass_ms.shape[1]]
+            self._pass_count = 0
+        k = self._pass_count % self._ring
+        for j, p in enumerate(timing.passes[: self._pass_ms.shape[1]]):
+            self._pass_ms[k, j] = p.ms
+        self._pass_count += 1
+        self._timing = timing
+        self.frames += 1
+        if now - self._last_title_t >= TITLE_PERIOD_S:
+            self._last_title_t = now
+            self.canvas.set_title(self.title())
+        if self.max_frames is not None and self.frames >= self.max_frames:
+            self.call_soon(self.canvas.close)
+
+    def fps(self) -> float:
+        n = min(self.frames - 1, self._ring, 30)
+        if n <= 0:
+            return 0.0
+        idx = [(self.frames - 1 - k) % self._ring for k in range(n)]
+        return float(n / max(self._dt[idx].sum(), 1e-9))
+
+    def title(self) -> str:
+        parts = [f"vsgl_wgpu · {self.method} · {self.view}", f"{self.fps():.1f} fps"]
+        t = self._timing
+        if t is not None:
+            passes = " ".join(f"{p.name} {p.ms:.1f}" for p in t.passes)
+            gpu = f"gpu {t.gpu_ms:.1f}" if t.gpu_ms is not None else f"frame {t.host_ms:.1f}"
+            parts.append(f"{passes} · {gpu} ms")
+        if self.render_size:
+            parts.append(f"{self.render_size[0]}x{self.render_size[1]}")
+        if self.view == "error":
+            parts.append("ref restarting" if self.reference.stale else f"ref {self.reference.spp} spp")
+        return " · ".join(parts)
+
+    # --- screenshots ---------------------------------------------------------------------------
+
+    def save_screenshot(self, size, source: str, mode: int) -> Path:
+        from .images import save_radiance, write_png
+
+        out = self.out_dir / f"shot-{self.shots:03d}"
+        self.shots += 1
+        images = self.renderer.images()
+        save_radiance(out, {"direct": images.direct, "indirect": images.indirect,
+                            "total": images.total}, images.display, self.exposure)
+        shot = self.presenter.render_to_array(size, source, exposure=self.exposure, mode=mode,
+                                              error_gain=self.error_gain)
+        write_png(out / "screenshot.png", shot)
+        if mode == 1:
+            ref = self.reference.read_total()
+            if ref is not None:
+                np.save(out / "reference_total.npy", ref)
+        cam, light = self.scene.camera, self.scene.light
+        state = {
+            "scene": str(self.scene.path), "method": self.method, "view": self.view,
+            "exposure": self.exposure, "error_gain": self.error_gain,
+            "window_size": list(size), "render_size": list(self.render_size),
+            "camera": {"eye": cam.eye.tolist(), "target": cam.target.tolist(),
+                       "up": cam.up.tolist(), "fov_y_deg": cam.fov_y_deg},
+            "light": {"position": light.position.tolist(), "target": light.target.tolist()},
+            "reference_spp": self.reference.spp if mode == 1 else 0,
+            "frame": self.frames,
+        }
+        tmp = out / "state.json.tmp"
+        tmp.write_text(json.dumps(state, indent=1))
+        tmp.replace(out / "state.json")  # written last: its presence means the shot is complete
+        print(f"demo: saved {out}", flush=True)
+        return out
+
+    def print_summary(self) -> None:
+        if self.frames == 0:
+            print("demo: no frame drawn", flush=True)
+            return
+        seconds, frames = self._run_dt
+        fps = frames / seconds if seconds > 0 else 0.0
+        n = max(1, min(self._pass_count, self._ring))  # frames of the last renderer
+        med = np.median(self._pass_ms[:n, : len(self._pass_names)], axis=0)
+        passes = ", ".join(f"{name} {m:.2f}" for name, m in zip(self._pass_names, med))
+        size = f"{self.render_size[0]}x{self.render_size[1]}" if self.render_size else "?"
+        print(f"demo: {self.frames} frames, {fps:.1f} fps; at {size} {self.method}: median ms "
+              f"{passes}",
+              flush=True)

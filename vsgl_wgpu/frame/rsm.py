@@ -1,0 +1,33 @@
+"""Reflective shadow map: the spot's raster of position, normal and reflected flux per texel
+(also the shadow map of the direct pass)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..core.graph import FrameGraph, Texture
+from ..core.passes import add_scene_raster
+
+
+@dataclass(frozen=True)
+class Rsm:
+    """Every texel a VPL (Dachsbacher & Stamminger 2005)."""
+
+    position: Texture  # rgba32float: xyz, w = 1 where covered
+    normal: Texture  # rgba16float: face normal toward the light, w = diffuse weight
+    flux: Texture  # rgba16float: albedo·Φ_in / texel area, a = GGX α
+    depth: Texture
+
+    @property
+    def size(self) -> int:
+        return self.position.size[0]
+
+
+def rsm_pass(g: FrameGraph, frame, scene, size: int) -> Rsm:
+    rsm = Rsm(g.texture("rsm.position", "rgba32float", (size, size)),
+              g.texture("rsm.normal", "rgba16float", (size, size)),
+              g.texture("rsm.flux", "rgba16float", (size, size)),
+              g.texture("rsm.depth", "depth32float", (size, size)))
+    add_scene_raster(g, "rsm", "frame/rsm.wgsl", scene, {"frame": frame, "materials": scene.materials},
+                     targets=(rsm.position, rsm.normal, rsm.flux), depth=rsm.depth)
+    return rsm

@@ -1,0 +1,47 @@
+"""Imperfect shadow maps (Ritschel et al. 2008): VPLs importance-sampled from the RSM, each
+with a tiny paraboloid depth map splatted from a point cloud, holes filled by pull-push."""
+
+from __future__ import annotations
+
+from ...core.graph import FrameGraph, Texture
+from ..base import FrameInputs, Method, storage
+from ..rsm.rsm_blur import rsm_blur_pass
+from .ism_points import ism_points_pass
+from .ism_pull_push import ism_pull_push_passes
+from .ism_shade import blur_params, ism_shade_pass
+from .ism_splat import ism_splat_passes
+from .ism_vpls import ism_vpl_passes
+from .settings import IsmSettings, sample_points, scene_area
+
+_R = 256  # the sweep's RSM size
+
+
+def build_ism(g: FrameGraph, inp: FrameInputs, s: IsmSettings) -> Texture:
+    """ISM (Ritschel et al. 2008): points → VPLs from the RSM → splats → pull-push → shading
+    [→ interleave blur]."""
+    tris, r = inp.scene.scene.triangles, inp.rsm.size
+    n = s.vpl_count(r)
+    params = storage(inp.device, "ism.params", s.params_bytes(r, scene_area(tris)))
+    samples = storage(inp.device, "ism.samples", sample_points(tris, s.points, s.seed))
+    pattern = storage(inp.device, "ism.pattern", s.vpl_pattern())
+    points = ism_points_pass(g, params, samples, inp.scene.vertices, s.points)
+    vpls = ism_vpl_passes(g, inp.frame, params, pattern, inp.rsm, n,
+                          importance=s.selection == "flux")
+    depth = ism_splat_passes(g, params, points, vpls, n, s.tile, s.tile_words(),
+                             s.points_per_vpl)
+    if s.levels:
+        ism_pull_push_passes(g, params, depth, n)
+    out = ism_shade_pass(g, inp.frame, params, inp.gbuffer, vpls, depth)
+    if s.interleave > 1:
+        gather = storage(inp.device, "ism.blur_params", blur_params(s.normal_cos, s.distance_rel))
+        out = rsm_blur_pass(g, inp.frame, gather, inp.gbuffer, out, name="ism_blur")
+    return out
+
+
+METHOD = Method("ism", "imperfect shadow maps (Ritschel et al. 2008)", build_ism, IsmSettings,
+                sweep=({"rsm_size": _R},) + tuple({"rsm_size": _R, **kw} for kw in (
+                    {"tile": 16}, {"tile": 64}, {"points": 4096}, {"points": 16384},
+                    {"points": 262144}, {"points_per_vpl": 512}, {"points_per_vpl": 8192},
+                    {"vpls": 64}, {"vpls": 1024}, {"vpls": 64, "tile": 16, "points_per_vpl": 512})),
+                temporal=({"rsm_size": _R},),
+                colour="#2ca02c")

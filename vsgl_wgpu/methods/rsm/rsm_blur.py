@@ -1,0 +1,17 @@
+"""Geometry-aware 4×4 blur that averages out the interleaved (rotated) gather pattern."""
+
+from __future__ import annotations
+
+from ...core.graph import FrameGraph, Texture
+from ...core.passes import add_compute
+from ...frame.gbuffer import GBuffer
+
+
+def rsm_blur_pass(g: FrameGraph, frame, params, gbuffer: GBuffer, src: Texture,
+                  name: str = "rsm_blur") -> Texture:
+    dst = g.texture(f"{name}.out", src.format, src.size)
+    add_compute(g, name, "rsm/rsm_blur.wgsl", {
+        "frame": frame, "params": params, "gbuffer_position": gbuffer.position,
+        "gbuffer_normal": gbuffer.normal, "indirect_in": src, "indirect_out": dst,
+    }, size=dst.size)
+    return dst

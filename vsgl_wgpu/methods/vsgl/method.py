@@ -1,0 +1,44 @@
+"""Virtual spherical Gaussian lights (Tokuyoshi 2015): the RSM mip pyramid clustered into SG
+lights (a level, a flux cut or filtered importance sampling), shaded analytically."""
+
+from __future__ import annotations
+
+from ...core.device import check_loop_iterations
+from ...core.graph import FrameGraph, Texture
+from ..base import FrameInputs, Method, storage
+from .rsm_mips import rsm_mips_pass
+from .settings import VsglSettings
+from .vsgl_build import vsgl_build_passes
+from .vsgl_shade import vsgl_shade_pass
+
+_R = 256  # the sweep's RSM size
+
+
+def build_vsgl(g: FrameGraph, inp: FrameInputs, s: VsglSettings) -> Texture:
+    glossy = any(m.diffuse_weight < 1.0 for m in inp.scene.scene.materials)
+    # the shading's light loops: diffuse, glossy receivers, SG lobes (glossy reflectors or
+    # lobes = sg); a cut holds up to about 3× --vsgl-count lights
+    loops = 1 + glossy + (glossy or s.lobes == "sg")
+    per_count = 3 if s.placement == "cut" else 1  # lights per --vsgl-count
+    check_loop_iterations(inp.loop_cap, loops * per_count * s.count,
+                          f"VSGL shading of up to {per_count * s.count} lights in {loops} light "
+                          "loop(s)",
+                          f"use --vsgl-count {(inp.loop_cap or 0) // (loops * per_count)} or less")
+    r = inp.rsm.size
+    params = storage(inp.device, "vsgl.params", s.params_bytes(r, glossy))
+    clusters = rsm_mips_pass(g, inp.frame, inp.rsm, sg_diffuse=s.lobes == "sg")
+    vsgls = vsgl_build_passes(g, inp.frame, params, clusters, r, s.placement, s.count)
+    return vsgl_shade_pass(g, inp.frame, params, inp.gbuffer, vsgls)
+
+
+METHOD = Method("vsgl", "virtual spherical Gaussian lights (Tokuyoshi 2015)", build_vsgl, VsglSettings,
+                sweep=tuple(
+                    [{"rsm_size": _R, "count": c} for c in (4, 16, 64, 256, 1024, 4096)]
+                    + [{"rsm_size": _R, "count": 256, "lobes": "sg"},
+                       {"rsm_size": 128, "count": 1024}]
+                    + [{"rsm_size": _R, "count": c, "placement": "fis"} for c in (64, 256, 1024)]),
+                sweep_quick=tuple({"rsm_size": _R, "count": c} for c in (16, 64, 256, 1024)),
+                temporal=({"rsm_size": _R}, {"rsm_size": _R, "count": 64},
+                          {"rsm_size": _R, "placement": "fis"},
+                          {"rsm_size": _R, "placement": "fis", "fis_filter": "box"}),
+                colour="#d62728")

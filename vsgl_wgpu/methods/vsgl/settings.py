@@ -1,0 +1,68 @@
+"""Settings of virtual spherical Gaussian lights (Tokuyoshi 2015) and their GPU form."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...core.errors import UserError
+from ...core.settings import setting
+from ...core.shaders import struct_layout
+
+PARAMS_LAYOUT = struct_layout("common/vsgl.wgsl", "VsglParams")
+
+
+@dataclass(frozen=True)
+class VsglSettings:
+    count: int = setting(256, "VSGL: number of lights; with --vsgl-placement level a power of 4 "
+                         "up to R² (one per RSM texel, the convergence limit), with cut about it, "
+                         "with fis exactly it",
+                         1, 1 << 26)
+    placement: str = setting(
+        "cut", "VSGL: 'level' clusters one RSM mip level (equal footprints); 'cut' takes the "
+        "coarsest clusters carrying ≤ 2/count of the flux whose normals agree (importance-"
+        "driven; 1-3× count lights); 'fis' filters the pyramid over kernels around count "
+        "stratified flux samples, each kernel holding 1/count of the flux (Tokuyoshi 2016); "
+        "'fis-centre' sizes the kernels from the PDF at their centre (plain filtered importance "
+        "sampling)", choices=("level", "cut", "fis", "fis-centre"))
+    fis_filter: str = setting(
+        "bilinear", "VSGL: with --vsgl-placement fis/fis-centre, a kernel's footprint within a "
+        "pyramid level: 'bilinear', a tent over 2×2 clusters (texture filtering, as the paper), or "
+        "'box', the one cluster holding the kernel's centre (never mixes neighbours across an "
+        "edge)", choices=("bilinear", "box"))
+    foreshortening: str = setting(
+        "none", "VSGL: 'none' takes each Gaussian face-on (the author's code); 'cos' divides the "
+        "emitted radiance by |ω·n| (the seed document's formula)", choices=("none", "cos"))
+    lobes: str = setting(
+        "cosine", "VSGL: diffuse VPLs emit as a clamped cosine about the cluster's mean normal "
+        "('cosine', exact for coplanar VPLs) or as an SG lobe of sharpness 2.29 ('sg', the "
+        "paper); glossy VPLs always as SG lobes", choices=("cosine", "sg"))
+
+    def level(self, rsm_size: int) -> int:
+        if self.placement == "cut":
+            if rsm_size > 1024:
+                raise UserError("--vsgl-placement cut supports RSMs up to 1024² (dispatch size)")
+            return 0
+        if self.placement.startswith("fis"):
+            if self.count > rsm_size * rsm_size:
+                raise UserError(f"--vsgl-placement {self.placement} takes at most one VSGL per "
+                                f"RSM texel ({rsm_size}²), got --vsgl-count {self.count}")
+            return 0
+        side = math.isqrt(self.count)
+        if side * side != self.count or side & (side - 1) or side > rsm_size:
+            raise UserError(f"--vsgl-count must be a power of 4 up to the RSM's {rsm_size}² "
+                            f"texels, got {self.count}")
+        return int(math.log2(rsm_size // side))
+
+    def params_bytes(self, rsm_size: int, glossy_reflectors: bool) -> np.ndarray:
+        levels = int(rsm_size).bit_length()
+        return PARAMS_LAYOUT.pack({
+            "count": self.count, "level": self.level(rsm_size),
+            "foreshortening": int(self.foreshortening == "cos"), "lobes": int(self.lobes == "sg"),
+            "clusters": sum(4**k for k in range(levels)), "levels": levels,
+            "glossy": int(glossy_reflectors or self.lobes == "sg"),
+            "fis_kernel": int(self.placement == "fis-centre"),
+            "fis_box": int(self.fis_filter == "box"), "_pad0": 0, "_pad1": 0, "_pad2": 0,
+        })

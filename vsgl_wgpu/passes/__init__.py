@@ -1,1 +1,0 @@
-"""The frame's passes, one module each; `base` holds the two pass shapes they share."""

@@ -1,0 +1,326 @@
+"""Scene files (CONVENTIONS.md schema) into validated triangles, materials, camera and spot light.
+
+Every error names the file, the JSON key and what is wrong; degenerate triangles are dropped
+with a warning rather than failing the load.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..core.errors import SceneError
+
+DEGENERATE_AREA_REL = 1e-12  # triangle area below this × (scene extent)² is degenerate
+
+
+@dataclass(frozen=True)
+class Camera:
+    eye: np.ndarray
+    target: np.ndarray
+    up: np.ndarray
+    fov_y_deg: float
+
+    def basis(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(r, u, f) as CONVENTIONS.md defines them."""
+        f = _normalize(self.target - self.eye)
+        r = _normalize(np.cross(f, self.up))
+        u = np.cross(r, f)
+        return r, u, f
+
+
+@dataclass(frozen=True)
+class SpotLight:
+    position: np.ndarray
+    target: np.ndarray
+    intensity: np.ndarray  # on-axis radiant intensity, W/sr per channel
+    cutoff_deg: float
+    beam_width_deg: float
+
+    @property
+    def axis(self) -> np.ndarray:
+        return _normalize(self.target - self.position)
+
+    def falloff(self, cos_theta: np.ndarray) -> np.ndarray:
+        """CONVENTIONS.md: 1 inside the beam, linear in the angle to 0 at the cutoff."""
+        theta = np.degrees(np.arccos(np.clip(cos_theta, -1.0, 1.0)))
+        t = (self.cutoff_deg - theta) / (self.cutoff_deg - self.beam_width_deg)
+        return np.clip(t, 0.0, 1.0)
+
+    def power(self) -> np.ndarray:
+        """Φ = 2π I [1 + (sin β − sin γ)/(γ − β)], the flux into the cone."""
+        b, g = math.radians(self.beam_width_deg), math.radians(self.cutoff_deg)
+        return 2 * math.pi * self.intensity * (1 + (math.sin(b) - math.sin(g)) / (g - b))
+
+
+@dataclass(frozen=True)
+class Material:
+    name: str
+    albedo: np.ndarray
+    roughness: float | None  # None: Lambertian; else GGX α
+    diffuse_weight: float  # f = w·albedo/π + (1 − w)·GGX; 1 for Lambertian
+
+    @property
+    def is_glossy(self) -> bool:
+        return self.roughness is not None and self.diffuse_weight < 1.0
+
+
+@dataclass
+class Scene:
+    path: Path
+    camera: Camera
+    light: SpotLight
+    materials: list[Material]
+    triangles: np.ndarray  # (T, 3, 3) float32 world positions
+    material_ids: np.ndarray  # (T,) uint32
+    width: int = 256
+    height: int = 256
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        pts = self.triangles.reshape(-1, 3)
+        return pts.min(0), pts.max(0)
+
+    def face_normals(self) -> np.ndarray:
+        t = self.triangles.astype(np.float64)
+        n = np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
+        return (n / np.linalg.norm(n, axis=1, keepdims=True)).astype(np.float32)
+
+
+def _normalize(v: np.ndarray) -> np.ndarray:
+    return v / np.linalg.norm(v)
+
+
+class _Ctx:
+    """Where we are in the file, so errors can say `scene.json: meshes[2].albedo: ...`."""
+
+    def __init__(self, path: Path):
+        self.path = path
+
+    def fail(self, key: str, what: str) -> SceneError:
+        return SceneError(f"{self.path}: {key}: {what}")
+
+    def get(self, obj: dict, key: str, where: str, default=...):
+        if not isinstance(obj, dict):
+            raise self.fail(where, "must be an object")
+        if key not in obj:
+            if default is ...:
+                raise self.fail(f"{where}.{key}" if where else key, "missing")
+            return default
+        return obj[key]
+
+    def vec(self, value, key: str, n: int = 3) -> np.ndarray:
+        try:
+            arr = np.asarray(value, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise self.fail(key, f"must be a list of {n} numbers, got {value!r}") from None
+        if arr.shape != (n,):
+            raise self.fail(key, f"must be a list of {n} numbers, got {value!r}")
+        if not np.all(np.isfinite(arr)):
+            raise self.fail(key, f"must be finite, got {value!r}")
+        return arr
+
+    def number(self, value, key: str) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.fail(key, f"must be a number, got {value!r}")
+        if not math.isfinite(value):
+            raise self.fail(key, f"must be finite, got {value!r}")
+        return float(value)
+
+
+def _box(ctx: _Ctx, spec, key: str) -> np.ndarray:
+    lo = ctx.vec(ctx.get(spec, "min", key), f"{key}.min")
+    hi = ctx.vec(ctx.get(spec, "max", key), f"{key}.max")
+    if np.any(hi <= lo):
+        raise ctx.fail(key, f"max {hi.tolist()} must exceed min {lo.tolist()} on every axis")
+    c = np.array([[x, y, z] for z in (lo[2], hi[2]) for y in (lo[1], hi[1]) for x in (lo[0], hi[0])])
+    # corner index = x + 2y + 4z; two triangles per face, wound outward (normals flip anyway)
+    faces = [(0, 2, 3, 1), (4, 5, 7, 6), (0, 1, 5, 4), (2, 6, 7, 3), (0, 4, 6, 2), (1, 3, 7, 5)]
+    tris = []
+    for a, b, cc, d in faces:
+        tris += [(c[a], c[b], c[cc]), (c[a], c[cc], c[d])]
+    return np.array(tris)
+
+
+def _quad(ctx: _Ctx, spec, key: str) -> np.ndarray:
+    corners = ctx.get(spec, "corners", key)
+    if not isinstance(corners, list) or len(corners) != 4:
+        raise ctx.fail(f"{key}.corners", "must be a list of 4 points")
+    p = [ctx.vec(c, f"{key}.corners[{i}]") for i, c in enumerate(corners)]
+    return np.array([(p[0], p[1], p[2]), (p[0], p[2], p[3])])
+
+
+def _mesh_file(ctx: _Ctx, rel, key: str) -> np.ndarray:
+    import trimesh
+
+    if not isinstance(rel, str):
+        raise ctx.fail(key, f"must be a file path, got {rel!r}")
+    path = (ctx.path.parent / rel).resolve()
+    if not path.is_file():
+        raise ctx.fail(key, f"mesh file not found: {path}")
+    try:
+        mesh = trimesh.load(path, force="mesh", process=False)
+    except Exception as exc:
+        raise ctx.fail(key, f"cannot read mesh {path}: {exc}") from None
+    if not hasattr(mesh, "triangles") or len(mesh.faces) == 0:
+        raise ctx.fail(key, f"mesh {path} has no triangles")
+    return np.asarray(mesh.vertices, dtype=np.float64)[np.asarray(mesh.faces)]
+
+
+def _transform(ctx: _Ctx, value, key: str) -> np.ndarray:
+    try:
+        m = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        m = None
+    if m is None or m.shape != (4, 4):
+        raise ctx.fail(key, "must be a 4×4 row-major matrix (list of 4 rows of 4 numbers)")
+    if not np.all(np.isfinite(m)):
+        raise ctx.fail(key, "must be finite")
+    return m
+
+
+def _material(ctx: _Ctx, spec: dict, key: str, name: str) -> Material:
+    albedo = ctx.vec(ctx.get(spec, "albedo", key), f"{key}.albedo")
+    if np.any(albedo < 0) or np.any(albedo > 1):
+        raise ctx.fail(f"{key}.albedo", f"must be in [0, 1], got {albedo.tolist()}")
+    rough = ctx.get(spec, "roughness", key, None)
+    if rough is not None:
+        rough = ctx.number(rough, f"{key}.roughness")
+        if rough <= 0:
+            raise ctx.fail(f"{key}.roughness", f"must be > 0 or null (Lambertian), got {rough}")
+    weight = ctx.get(spec, "diffuse_weight", key, None)
+    if weight is None:
+        weight = 1.0 if rough is None else 0.0
+    else:
+        weight = ctx.number(weight, f"{key}.diffuse_weight")
+        if not 0 <= weight <= 1:
+            raise ctx.fail(f"{key}.diffuse_weight", f"must be in [0, 1], got {weight}")
+        if rough is None and weight != 1:
+            raise ctx.fail(f"{key}.diffuse_weight", "needs a GGX roughness (it is null)")
+    return Material(name, albedo.astype(np.float32), rough, float(weight))
+
+
+def load_scene(path: str | Path) -> Scene:
+    path = Path(path)
+    ctx = _Ctx(path)
+    if not path.is_file():
+        raise SceneError(f"{path}: scene file not found")
+    try:
+        doc = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise SceneError(f"{path}: bad JSON at line {exc.lineno} column {exc.colno}: {exc.msg}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise SceneError(f"{path}: cannot read: {exc}") from None
+    if not isinstance(doc, dict):
+        raise SceneError(f"{path}: the scene must be a JSON object")
+
+    cam = ctx.get(doc, "camera", "")
+    camera = Camera(
+        eye=ctx.vec(ctx.get(cam, "eye", "camera"), "camera.eye"),
+        target=ctx.vec(ctx.get(cam, "target", "camera"), "camera.target"),
+        up=ctx.vec(ctx.get(cam, "up", "camera"), "camera.up"),
+        fov_y_deg=ctx.number(ctx.get(cam, "fov_y_deg", "camera"), "camera.fov_y_deg"),
+    )
+    if not 0 < camera.fov_y_deg < 180:
+        raise ctx.fail("camera.fov_y_deg", f"must be in (0, 180), got {camera.fov_y_deg}")
+    f = camera.target - camera.eye
+    if np.linalg.norm(f) == 0:
+        raise ctx.fail("camera.target", "equals camera.eye")
+    if np.linalg.norm(np.cross(f, camera.up)) < 1e-9 * np.linalg.norm(f) * max(np.linalg.norm(camera.up), 1e-30):
+        raise ctx.fail("camera.up", "is parallel to the view direction (or zero)")
+
+    lit = ctx.get(doc, "light", "")
+    ltype = ctx.get(lit, "type", "light")
+    if ltype != "spot":
+        raise ctx.fail("light.type", f"only \"spot\" is supported, got {ltype!r}")
+    light = SpotLight(
+        position=ctx.vec(ctx.get(lit, "position", "light"), "light.position"),
+        target=ctx.vec(ctx.get(lit, "target", "light"), "light.target"),
+        intensity=ctx.vec(ctx.get(lit, "intensity", "light"), "light.intensity"),
+        cutoff_deg=ctx.number(ctx.get(lit, "cutoff_deg", "light"), "light.cutoff_deg"),
+        beam_width_deg=ctx.number(ctx.get(lit, "beam_width_deg", "light"), "light.beam_width_deg"),
+    )
+    if np.any(light.intensity < 0):
+        raise ctx.fail("light.intensity", f"must be ≥ 0, got {light.intensity.tolist()}")
+    if not 0 < light.beam_width_deg < light.cutoff_deg < 90:
+        raise ctx.fail(
+            "light.cutoff_deg",
+            f"cone angles out of order: need 0 < beam_width_deg < cutoff_deg < 90, got "
+            f"beam_width_deg={light.beam_width_deg}, cutoff_deg={light.cutoff_deg}",
+        )
+    if np.linalg.norm(light.target - light.position) == 0:
+        raise ctx.fail("light.target", "equals light.position")
+
+    meshes = ctx.get(doc, "meshes", "")
+    if not isinstance(meshes, list) or not meshes:
+        raise ctx.fail("meshes", "empty scene: need a non-empty list of meshes")
+    materials, tris, mids = [], [], []
+    for i, spec in enumerate(meshes):
+        key = f"meshes[{i}]"
+        if not isinstance(spec, dict):
+            raise ctx.fail(key, "must be an object")
+        shapes = [k for k in ("file", "box", "quad") if k in spec]
+        if len(shapes) != 1:
+            raise ctx.fail(key, f"needs exactly one of file, box, quad (got {shapes or 'none'})")
+        kind = shapes[0]
+        if kind == "file":
+            t = _mesh_file(ctx, spec["file"], f"{key}.file")
+        elif kind == "box":
+            t = _box(ctx, spec["box"], f"{key}.box")
+        else:
+            t = _quad(ctx, spec["quad"], f"{key}.quad")
+        if "transform" in spec:
+            m = _transform(ctx, spec["transform"], f"{key}.transform")
+            t = t @ m[:3, :3].T + m[:3, 3]
+        if not np.all(np.isfinite(t)):
+            bad = int(np.sum(~np.all(np.isfinite(t), axis=(1, 2))))
+            raise ctx.fail(f"{key}.{kind}", f"{bad} triangles have NaN or infinite vertices")
+        name = spec.get("name", f"{kind}{i}")
+        materials.append(_material(ctx, spec, key, str(name)))
+        tris.append(t)
+        mids.append(np.full(len(t), i, np.uint32))
+    triangles = np.concatenate(tris)
+    material_ids = np.concatenate(mids)
+
+    extent = float(np.max(triangles.reshape(-1, 3).max(0) - triangles.reshape(-1, 3).min(0)))
+    area = 0.5 * np.linalg.norm(
+        np.cross(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0]), axis=1
+    )
+    degenerate = area <= DEGENERATE_AREA_REL * max(extent, 1e-30) ** 2
+    if np.any(degenerate):
+        for i in np.unique(material_ids[degenerate]):
+            n = int(np.sum(degenerate & (material_ids == i)))
+            warnings.warn(f"{path}: meshes[{i}]: dropped {n} degenerate (zero-area) triangles")
+        triangles, material_ids = triangles[~degenerate], material_ids[~degenerate]
+    if len(triangles) == 0:
+        raise ctx.fail("meshes", "empty scene: no triangle with a non-zero area")
+
+    width, height = 256, 256
+    if "render" in doc:
+        r = doc["render"]
+        width = _size(ctx, ctx.get(r, "width", "render", 256), "render.width")
+        height = _size(ctx, ctx.get(r, "height", "render", 256), "render.height")
+    known = {"camera", "light", "meshes", "render"}
+    return Scene(
+        path=path,
+        camera=camera,
+        light=light,
+        materials=materials,
+        triangles=triangles.astype(np.float32),
+        material_ids=material_ids,
+        width=width,
+        height=height,
+        extra={k: v for k, v in doc.items() if k not in known},
+    )
+
+
+def _size(ctx: _Ctx, v, key: str) -> int:
+    if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= 8192:
+        raise ctx.fail(key, f"must be an integer in [1, 8192], got {v!r}")
+    return v
