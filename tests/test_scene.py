@@ -7,7 +7,7 @@ import pytest
 
 from conftest import SCENES, plane_scene
 from vsgl_wgpu.errors import SceneError
-from vsgl_wgpu.scene import load_scene
+from vsgl_wgpu.scene import DirectionalLight, PointLight, SpotLight, load_scene
 
 
 def test_cornell_box_loads_in_metres():
@@ -134,7 +134,7 @@ def test_scene_of_only_degenerate_triangles(write_scene):
     (lambda d: d.pop("camera"), "camera: missing"),
     (lambda d: d["camera"].pop("fov_y_deg"), "camera.fov_y_deg: missing"),
     (lambda d: d["camera"].update(eye=[0, 1]), "camera.eye: must be a list of 3 numbers"),
-    (lambda d: d["light"].update(type="point"), "light.type"),
+    (lambda d: d["light"].update(type="area"), "light.type"),
     (lambda d: d["light"].update(intensity=[1, -1, 1]), "light.intensity"),
     (lambda d: d["meshes"][0].update(roughness=0), "meshes[0].roughness"),
     (lambda d: d["meshes"][0].update(diffuse_weight=0.5), "meshes[0].diffuse_weight"),
@@ -146,3 +146,71 @@ def test_other_schema_errors(write_scene, mutate, key):
     doc = plane_scene()
     mutate(doc)
     assert key in _error(write_scene, doc)
+
+
+# --- lights -------------------------------------------------------------------------------------
+
+SPOT = {"type": "spot", "position": [0, 1, 0], "target": [0, 0, 0], "intensity": [1, 2, 3],
+        "cutoff_deg": 40, "beam_width_deg": 25}
+POINT = {"type": "point", "position": [0.5, 2, 0], "intensity": [4, 0, 1]}
+SUN = {"type": "directional", "direction": [0, -3, 4], "irradiance": [2, 2, 1]}
+
+
+def _with_lights(lights) -> dict:
+    doc = plane_scene()
+    del doc["light"]
+    doc["lights"] = lights
+    return doc
+
+
+def test_lights_of_three_types(write_scene):
+    s = load_scene(write_scene(_with_lights([SPOT, POINT, SUN])))
+    spot, point, sun = s.lights
+    assert isinstance(spot, SpotLight) and np.allclose(spot.axis, [0, -1, 0])
+    assert isinstance(point, PointLight) and np.allclose(point.position, [0.5, 2, 0])
+    assert np.allclose(point.power(), 4 * np.pi * np.array([4, 0, 1]))
+    assert isinstance(sun, DirectionalLight)
+    assert np.allclose(sun.direction, [0, -0.6, 0.8]) and np.allclose(sun.irradiance, [2, 2, 1])
+    assert s.light is spot and "lights" not in s.extra
+
+
+def test_single_light_is_the_first_of_lights(write_scene):
+    s = load_scene(write_scene(plane_scene()))
+    assert len(s.lights) == 1 and s.light is s.lights[0]
+
+
+def test_light_setter_replaces_the_first_light_of_this_copy_only(write_scene):
+    from dataclasses import replace
+
+    s = load_scene(write_scene(_with_lights([SPOT, POINT])))
+    copy = replace(s)
+    moved = replace(s.light, position=np.array([0.0, 3.0, 0.0]))
+    copy.light = moved
+    assert copy.lights[0] is moved and copy.lights[1] is s.lights[1]
+    assert s.light is not moved  # replace() shares the list; the setter must not mutate it
+
+
+@pytest.mark.parametrize("lights,key,what", [
+    ([], "lights", "non-empty list"),
+    ({"type": "point"}, "lights", "non-empty list"),
+    ([SPOT, 3], "lights[1]", "must be an object"),
+    ([POINT, {**SUN, "type": "area"}], "lights[1].type", '"directional", got \'area\''),
+    ([{**SUN, "direction": [0, 0, 0]}], "lights[0].direction", "non-zero"),
+    ([{**POINT, "intensity": [1, -1, 1]}], "lights[0].intensity", "≥ 0"),
+    ([{**SUN, "irradiance": [1, 1, -0.5]}], "lights[0].irradiance", "≥ 0"),
+    ([SPOT, {k: v for k, v in POINT.items() if k != "position"}], "lights[1].position", "missing"),
+    ([SUN, {**SPOT, "cutoff_deg": 20}], "lights[1].cutoff_deg", "out of order"),
+    ([{**SPOT, "target": SPOT["position"]}], "lights[0].target", "equals lights[0].position"),
+])
+def test_light_errors(write_scene, lights, key, what):
+    msg = _error(write_scene, _with_lights(lights))
+    assert f"{key}: " in msg and what in msg, msg
+
+
+def test_light_and_lights_or_neither(write_scene):
+    both = plane_scene()
+    both["lights"] = [POINT]
+    assert 'lights: a scene has "light" or "lights", not both' in _error(write_scene, both)
+    neither = plane_scene()
+    del neither["light"]
+    assert "lights: missing" in _error(write_scene, neither)

@@ -1,4 +1,4 @@
-"""Scene files (CONVENTIONS.md schema) into validated triangles, materials, camera and spot light.
+"""Scene files (CONVENTIONS.md schema) into validated triangles, materials, camera and lights.
 
 Every error names the file, the JSON key and what is wrong; degenerate triangles are dropped
 with a warning rather than failing the load.
@@ -33,6 +33,13 @@ class Camera:
         u = np.cross(r, f)
         return r, u, f
 
+    def pinhole(self, width: int, height: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(r·tan(fov_y/2)·W/H, u·tan(fov_y/2), f): pixel (x, y) looks along
+        f + (2x/W − 1)·first + (1 − 2y/H)·second (CONVENTIONS.md pinhole)."""
+        r, u, f = self.basis()
+        t = math.tan(math.radians(self.fov_y_deg) / 2)
+        return r * t * width / height, u * t, f
+
 
 @dataclass(frozen=True)
 class SpotLight:
@@ -59,6 +66,24 @@ class SpotLight:
 
 
 @dataclass(frozen=True)
+class PointLight:
+    position: np.ndarray
+    intensity: np.ndarray  # radiant intensity in every direction, W/sr per channel
+
+    def power(self) -> np.ndarray:
+        return 4 * math.pi * self.intensity
+
+
+@dataclass(frozen=True)
+class DirectionalLight:
+    direction: np.ndarray  # unit vector, the way the light travels
+    irradiance: np.ndarray  # W/m² per channel on a surface facing the light
+
+
+Light = SpotLight | PointLight | DirectionalLight
+
+
+@dataclass(frozen=True)
 class Material:
     name: str
     albedo: np.ndarray
@@ -74,7 +99,7 @@ class Material:
 class Scene:
     path: Path
     camera: Camera
-    light: SpotLight
+    lights: list[Light]  # at least one; they add
     materials: list[Material]
     triangles: np.ndarray  # (T, 3, 3) float32 world positions
     material_ids: np.ndarray  # (T,) uint32
@@ -83,9 +108,25 @@ class Scene:
     extra: dict = field(default_factory=dict)
 
     @property
+    def light(self) -> Light:
+        """The first light (for code written for one spot)."""
+        return self.lights[0]
+
+    @light.setter
+    def light(self, light: Light) -> None:
+        # a new list: copies made with dataclasses.replace share the old one
+        self.lights = [light, *self.lights[1:]]
+
+    @property
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         pts = self.triangles.reshape(-1, 3)
         return pts.min(0), pts.max(0)
+
+    @property
+    def bounding_sphere(self) -> tuple[np.ndarray, float]:
+        """Centre and radius of the sphere around the bounding box (float64)."""
+        lo, hi = (b.astype(np.float64) for b in self.bounds)
+        return (lo + hi) / 2, float(np.linalg.norm(hi - lo)) / 2
 
     def face_normals(self) -> np.ndarray:
         t = self.triangles.astype(np.float64)
@@ -206,6 +247,58 @@ def _material(ctx: _Ctx, spec: dict, key: str, name: str) -> Material:
     return Material(name, albedo.astype(np.float32), rough, float(weight))
 
 
+def _nonnegative(ctx: _Ctx, spec: dict, name: str, key: str) -> np.ndarray:
+    v = ctx.vec(ctx.get(spec, name, key), f"{key}.{name}")
+    if np.any(v < 0):
+        raise ctx.fail(f"{key}.{name}", f"must be ≥ 0, got {v.tolist()}")
+    return v
+
+
+def _light(ctx: _Ctx, spec, key: str) -> Light:
+    ltype = ctx.get(spec, "type", key)
+    if ltype == "point":
+        return PointLight(position=ctx.vec(ctx.get(spec, "position", key), f"{key}.position"),
+                          intensity=_nonnegative(ctx, spec, "intensity", key))
+    if ltype == "directional":
+        direction = ctx.vec(ctx.get(spec, "direction", key), f"{key}.direction")
+        if np.linalg.norm(direction) == 0:
+            raise ctx.fail(f"{key}.direction", "must be non-zero (the way the light travels)")
+        return DirectionalLight(direction=_normalize(direction),
+                                irradiance=_nonnegative(ctx, spec, "irradiance", key))
+    if ltype != "spot":
+        raise ctx.fail(f"{key}.type", f"must be \"spot\", \"point\" or \"directional\", got {ltype!r}")
+    light = SpotLight(
+        position=ctx.vec(ctx.get(spec, "position", key), f"{key}.position"),
+        target=ctx.vec(ctx.get(spec, "target", key), f"{key}.target"),
+        intensity=_nonnegative(ctx, spec, "intensity", key),
+        cutoff_deg=ctx.number(ctx.get(spec, "cutoff_deg", key), f"{key}.cutoff_deg"),
+        beam_width_deg=ctx.number(ctx.get(spec, "beam_width_deg", key), f"{key}.beam_width_deg"),
+    )
+    if not 0 < light.beam_width_deg < light.cutoff_deg < 90:
+        raise ctx.fail(
+            f"{key}.cutoff_deg",
+            f"cone angles out of order: need 0 < beam_width_deg < cutoff_deg < 90, got "
+            f"beam_width_deg={light.beam_width_deg}, cutoff_deg={light.cutoff_deg}",
+        )
+    if np.linalg.norm(light.target - light.position) == 0:
+        raise ctx.fail(f"{key}.target", f"equals {key}.position")
+    return light
+
+
+def _lights(ctx: _Ctx, doc: dict) -> list[Light]:
+    """`"lights": [...]` or the single `"light"` of the original schema."""
+    if "light" in doc and "lights" in doc:
+        raise ctx.fail("lights", "a scene has \"light\" or \"lights\", not both")
+    if "light" in doc:
+        return [_light(ctx, doc["light"], "light")]
+    if "lights" not in doc:
+        raise ctx.fail("lights", "missing (a scene needs \"lights\" or \"light\")")
+    specs = doc["lights"]
+    if not isinstance(specs, list) or not specs:
+        raise ctx.fail("lights", f"must be a non-empty list of lights, got {specs!r}")
+    return [_light(ctx, spec, f"lights[{i}]") for i, spec in enumerate(specs)]
+
+
 def load_scene(path: str | Path) -> Scene:
     path = Path(path)
     ctx = _Ctx(path)
@@ -235,27 +328,7 @@ def load_scene(path: str | Path) -> Scene:
     if np.linalg.norm(np.cross(f, camera.up)) < 1e-9 * np.linalg.norm(f) * max(np.linalg.norm(camera.up), 1e-30):
         raise ctx.fail("camera.up", "is parallel to the view direction (or zero)")
 
-    lit = ctx.get(doc, "light", "")
-    ltype = ctx.get(lit, "type", "light")
-    if ltype != "spot":
-        raise ctx.fail("light.type", f"only \"spot\" is supported, got {ltype!r}")
-    light = SpotLight(
-        position=ctx.vec(ctx.get(lit, "position", "light"), "light.position"),
-        target=ctx.vec(ctx.get(lit, "target", "light"), "light.target"),
-        intensity=ctx.vec(ctx.get(lit, "intensity", "light"), "light.intensity"),
-        cutoff_deg=ctx.number(ctx.get(lit, "cutoff_deg", "light"), "light.cutoff_deg"),
-        beam_width_deg=ctx.number(ctx.get(lit, "beam_width_deg", "light"), "light.beam_width_deg"),
-    )
-    if np.any(light.intensity < 0):
-        raise ctx.fail("light.intensity", f"must be ≥ 0, got {light.intensity.tolist()}")
-    if not 0 < light.beam_width_deg < light.cutoff_deg < 90:
-        raise ctx.fail(
-            "light.cutoff_deg",
-            f"cone angles out of order: need 0 < beam_width_deg < cutoff_deg < 90, got "
-            f"beam_width_deg={light.beam_width_deg}, cutoff_deg={light.cutoff_deg}",
-        )
-    if np.linalg.norm(light.target - light.position) == 0:
-        raise ctx.fail("light.target", "equals light.position")
+    lights = _lights(ctx, doc)
 
     meshes = ctx.get(doc, "meshes", "")
     if not isinstance(meshes, list) or not meshes:
@@ -306,11 +379,11 @@ def load_scene(path: str | Path) -> Scene:
         r = doc["render"]
         width = _size(ctx, ctx.get(r, "width", "render", 256), "render.width")
         height = _size(ctx, ctx.get(r, "height", "render", 256), "render.height")
-    known = {"camera", "light", "meshes", "render"}
+    known = {"camera", "light", "lights", "meshes", "render"}
     return Scene(
         path=path,
         camera=camera,
-        light=light,
+        lights=lights,
         materials=materials,
         triangles=triangles.astype(np.float32),
         material_ids=material_ids,
