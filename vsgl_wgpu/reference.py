@@ -2,7 +2,7 @@
 
 One compute pass (wgsl/reference.wgsl) per `spp_per_pass` samples per pixel; the GPU keeps the
 per-pixel running mean and M2 of direct, indirect, indirect_novis and total. Everything is
-allocated in the constructor; a pass writes 16 bytes of pass state, dispatches, and reads back
+allocated in the constructor; a pass writes 12 bytes of pass state, dispatches, and reads back
 the ray count (plus the indirect statistics when an error estimate is wanted).
 
 Error estimate (`rel_error`): the expected relMSE of the indirect image against its limit, by
@@ -25,8 +25,8 @@ import wgpu
 
 from .bvh import GpuBvh
 from .device import Gpu
-from .frame_uniforms import view_and_light
 from .gpu_scene import material_table
+from .lights import light_power, pack_lights
 from .scene import Scene
 from .shaders import load_shader, struct_layout
 
@@ -97,8 +97,12 @@ class ReferenceRenderer:
         self._materials = device.create_buffer_with_data(
             label="reference.materials", data=material_table(scene).tobytes(), usage=wgpu.BufferUsage.STORAGE
         )
-        self._pass = device.create_buffer(
-            label="reference.pass", size=16, usage=wgpu.BufferUsage.STORAGE | wgpu.BufferUsage.COPY_DST
+        self._lights = device.create_buffer_with_data(
+            label="reference.lights", data=pack_lights(scene.lights).tobytes(), usage=wgpu.BufferUsage.STORAGE
+        )
+        self._pass = device.create_buffer_with_data(
+            label="reference.pass", data=self._pack_pass_state().tobytes(),
+            usage=wgpu.BufferUsage.STORAGE | wgpu.BufferUsage.COPY_DST,
         )
         stat_usage = wgpu.BufferUsage.STORAGE | wgpu.BufferUsage.COPY_SRC | wgpu.BufferUsage.COPY_DST
         self._stat_bytes = len(IMAGES) * n * 16
@@ -112,7 +116,7 @@ class ReferenceRenderer:
             size=256 + 2 * n * 16,
             usage=wgpu.BufferUsage.MAP_READ | wgpu.BufferUsage.COPY_DST,
         )
-        self._pass_data = np.zeros(4, np.uint32)
+        self._pass_data = np.zeros(3, np.uint32)  # the per-pass words of PassState
         self._ind = np.zeros((2, n, 4), np.float32)  # indirect mean, m2 read back per pass
 
         module = device.create_shader_module(label=SHADER, code=load_shader(SHADER))
@@ -129,24 +133,26 @@ class ReferenceRenderer:
                 {"binding": 3, "resource": {"buffer": self._mean}},
                 {"binding": 4, "resource": {"buffer": self._m2}},
                 {"binding": 5, "resource": {"buffer": self._rays}},
+                {"binding": 6, "resource": {"buffer": self._lights}},
             ],
         )
         self._bind1 = self.bvh.bind_group(device, self._pipeline.get_bind_group_layout(1))
         self._groups = (math.ceil(width / WORKGROUP), math.ceil(height / WORKGROUP))
 
     def _pack_params(self) -> np.ndarray:
-        scene, light = self.scene, self.scene.light
+        scene = self.scene
         pts = scene.triangles.reshape(-1, 3)
         lo, hi = scene.bounds
         scale = max(float(np.abs(pts).max()), float(np.max(hi - lo)), float(np.abs(scene.camera.eye).max()))
-        values = view_and_light(scene, self.width, self.height)
-        values["eye"][3] = RAY_OFFSET_REL * scale  # eye.w carries the ray offset
+        right, up, forward = scene.camera.pinhole(self.width, self.height)
+        centre, radius = scene.bounding_sphere
         return struct_layout(SHADER, "RefParams").pack(
             {
-                **values,
-                "light_cone": np.array(
-                    [math.radians(light.cutoff_deg), math.radians(light.beam_width_deg), 0.0, 0.0]
-                ),
+                "eye": np.array([*scene.camera.eye, RAY_OFFSET_REL * scale]),  # .w: the ray offset
+                "cam_right": np.array([*right, 0.0]),
+                "cam_up": np.array([*up, 0.0]),
+                "cam_forward": np.array([*forward, 0.0]),
+                "scene_sphere": np.array([*centre, radius]),
                 "width": self.width,
                 "height": self.height,
                 "seed": self.settings.seed & 0xFFFFFFFF,
@@ -154,10 +160,25 @@ class ReferenceRenderer:
             }
         )
 
+    def _pack_pass_state(self) -> np.ndarray:
+        """`struct PassState` before the first pass: pass 0, the light count, then per light
+        (cumulative probability, P_k) with P_k ∝ its power (mean over channels; uniform if every
+        light is black). The last light with P_k > 0 gets a cumulative probability of exactly 1."""
+        lights = self.scene.lights
+        radius = self.scene.bounding_sphere[1]
+        power = np.array([float(np.mean(light_power(light, radius))) for light in lights])
+        p = power / power.sum() if power.sum() > 0 else np.full(len(lights), 1 / len(lights))
+        cdf = np.cumsum(p)
+        cdf[np.flatnonzero(p)[-1]:] = 1.0
+        out = np.zeros(4 + 2 * len(lights), np.float32)
+        out[3:4].view(np.uint32)[0] = len(lights)
+        out[4:] = np.column_stack([cdf, p]).reshape(-1)
+        return out
+
     def _run_pass(self, index: int, done: int, samples: int, want_error: bool) -> int:
         """One pass; returns its ray count (and fills self._ind when want_error)."""
         device, n = self.device, self._n
-        self._pass_data[:] = (index, done, samples, 0)
+        self._pass_data[:] = (index, done, samples)
         device.queue.write_buffer(self._pass, 0, self._pass_data)
         enc = device.create_command_encoder()
         enc.clear_buffer(self._rays)
