@@ -7,6 +7,9 @@ The export follows CONVENTIONS.md, which was written to match these Mitsuba 3 pl
   ``beam_width`` in degrees; falloff 1 inside the beam, ``(cutoff − θ)/(cutoff − beam)`` linear in
   the *angle* between them, 0 outside; irradiance ``I·falloff/d²`` (no 1/π). Local +z is the
   axis, so ``to_world = look_at(position, target, up)``.
+- ``point`` emitter: ``intensity`` (W/sr, every direction) at ``position``; ``directional``:
+  ``irradiance`` (W/m² on a surface facing it), ``direction`` = the way the light travels.
+  Every light of ``Scene.lights`` is one emitter; Mitsuba's emitters add.
 - Lambert: ``twosided(diffuse)``, f = albedo/π.
 - GGX: ``twosided(roughconductor)`` with ``distribution='ggx'``, ``alpha`` = the scene's α,
   ``sample_visible``, no ``material`` preset, so Mitsuba's default complex IOR η = 0 + 1i, whose
@@ -55,7 +58,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .camera import any_up
-from .scene import Scene
+from .scene import DirectionalLight, Light, PointLight, Scene
 
 MIN_LLVM_MAJOR = 17
 _LLVM_DIRS = (
@@ -199,6 +202,22 @@ def _look_at(eye, target, up):
     )
 
 
+def emitter_dict(light: Light) -> dict:
+    """Mitsuba emitter dict of a project light (CONVENTIONS.md lights)."""
+    if isinstance(light, PointLight):
+        return {"type": "point", "position": [float(x) for x in light.position], "intensity": _rgb(light.intensity)}
+    if isinstance(light, DirectionalLight):
+        return {"type": "directional", "direction": [float(x) for x in light.direction],
+                "irradiance": _rgb(light.irradiance)}
+    return {
+        "type": "spot",
+        "intensity": _rgb(light.intensity),
+        "cutoff_angle": float(light.cutoff_deg),
+        "beam_width": float(light.beam_width_deg),
+        "to_world": _look_at(light.position, light.target, any_up(light.axis)),
+    }
+
+
 def integrator_dict(max_depth: int) -> dict:
     return {"type": "path", "max_depth": int(max_depth), "hide_emitters": True}
 
@@ -210,10 +229,9 @@ def to_mitsuba_dict(scene: Scene, width: int, height: int, spp: int, max_depth: 
     """
     if _CHOSEN is None:
         choose_variant()
-    cam, light = scene.camera, scene.light
+    cam = scene.camera
     lo, hi = scene.bounds
     extent = float(np.linalg.norm(np.maximum(hi, cam.eye) - np.minimum(lo, cam.eye)))
-    axis = light.axis
     d: dict = {
         "type": "scene",
         "integrator": integrator_dict(max_depth),
@@ -235,14 +253,9 @@ def to_mitsuba_dict(scene: Scene, width: int, height: int, spp: int, max_depth: 
                 "sample_border": False,
             },
         },
-        "light": {
-            "type": "spot",
-            "intensity": _rgb(light.intensity),
-            "cutoff_angle": float(light.cutoff_deg),
-            "beam_width": float(light.beam_width_deg),
-            "to_world": _look_at(light.position, light.target, any_up(axis)),
-        },
     }
+    for i, light in enumerate(scene.lights):
+        d[f"light_{i:03d}"] = emitter_dict(light)
     for i, mat in enumerate(scene.materials):
         sel = scene.material_ids == i
         if not np.any(sel):
