@@ -1,5 +1,8 @@
 """The GPU reference against closed forms and quadrature, its invariants, and the BVH.
 
+Lights: spot, point and directional against closed forms on a plane, point against quadrature
+over two facing squares, and several lights add.
+
 Tolerances are derived from the renderer's own variance of the mean (z-scores), plus a small
 relative term for the f32 arithmetic and the pixel-centre quadrature of the analytic side.
 """
@@ -12,8 +15,9 @@ import math
 import numpy as np
 import pytest
 
+from agreement import agreement, assert_agree
 from vsgl_wgpu.bvh import MAX_DEPTH, build_bvh
-from vsgl_wgpu.scene import load_scene
+from vsgl_wgpu.scene import DirectionalLight, SpotLight, load_scene
 
 Z = 4.0  # z-score bound of the aggregate checks (two-sided tail 6e-5 per check)
 Z_PIXEL = 5.0  # per-pixel checks: ~2000 values each, two-sided tail 6e-7 per value
@@ -45,6 +49,20 @@ def brdf(albedo, alpha, weight, n, l, v):
         f = f + (1 - weight) * spec
     ok = (nl > 0) & (nv > 0)
     return np.where(ok, f, 0.0)[..., None] * np.asarray(albedo)
+
+
+def toward_light(light, x):
+    """Unit directions from points x (..., 3) to a loaded light and the irradiance (..., 3) on a
+    surface facing it, unshadowed (CONVENTIONS.md: I·falloff/d², I/d², E)."""
+    if isinstance(light, DirectionalLight):
+        return np.broadcast_to(-light.direction, x.shape), np.broadcast_to(light.irradiance, x.shape)
+    to_l = light.position - x
+    d2 = np.sum(to_l * to_l, -1, keepdims=True)
+    l = to_l / np.sqrt(d2)
+    e = light.intensity / d2
+    if isinstance(light, SpotLight):
+        e = e * light.falloff(np.sum(-l * light.axis, -1))[..., None]
+    return l, e
 
 
 def camera_points(scene, width, height, plane_z, sub=1):
@@ -114,13 +132,22 @@ def test_quadrature_reproduces_square_form_factor():
     assert ff == pytest.approx(0.199825, abs=2e-6)
 
 
-# receiver (albedo, α, diffuse weight), emitter (albedo, α, diffuse weight), spot (cutoff, beam)
-WIDE, RAMP = (80, 70), (60, 40)  # emitter corners are 54.7° off the axis: inside / in the ramp
+def spot_down(cutoff, beam):
+    return {"type": "spot", "position": [0, 0, 0.5], "target": [0, 0, 0], "intensity": [2.0, 2.0, 2.0],
+            "cutoff_deg": cutoff, "beam_width_deg": beam}
+
+
+# receiver (albedo, α, diffuse weight), emitter (albedo, α, diffuse weight), light
+WIDE, RAMP = spot_down(80, 70), spot_down(60, 40)  # emitter corners are 54.7° off the axis: inside / in the ramp
+POINT = {"type": "point", "position": [0, 0, 0.5], "intensity": [2.0, 2.0, 2.0]}
+SUN = {"type": "directional", "direction": [1.2, 0.3, -1.0], "irradiance": [2.0, 2.0, 2.0]}
 SQUARE_CASES = {
     "lambert": ([0.8, 0.6, 0.4], None, 1.0, [0.7, 0.7, 0.7], None, 1.0, WIDE),
     "lambert_ramp": ([0.8, 0.6, 0.4], None, 1.0, [0.7, 0.7, 0.7], None, 1.0, RAMP),
     "glossy_receiver": ([0.8, 0.6, 0.4], 0.3, 0.25, [0.7, 0.7, 0.7], None, 1.0, WIDE),
     "glossy_reflector": ([0.8, 0.6, 0.4], None, 1.0, [0.9, 0.8, 0.7], 0.25, 0.0, RAMP),
+    "point": ([0.8, 0.6, 0.4], None, 1.0, [0.7, 0.7, 0.7], None, 1.0, POINT),
+    "sun": ([0.8, 0.6, 0.4], None, 1.0, [0.9, 0.8, 0.7], 0.25, 0.5, SUN),
 }
 
 
@@ -128,12 +155,13 @@ SQUARE_CASES = {
 def test_facing_squares_one_bounce(tmp_path, case):
     """Receiver square z = 1 seen from inside; emitter square z = 0 lit by a spot at z = 0.5
     (behind it the receiver is unlit) whose beam covers the emitter or whose linear ramp crosses
-    it (which exercises the Newton inversion of the emission sampler). L(x) = ∫_E f_x L_e cos θ_x cos θ_y / r² dA by 64²-node
+    it (which exercises the Newton inversion of the emission sampler), by a point light there
+    (which lights the receiver too), or by the sun passing beside the receiver onto the whole
+    emitter (light rays from the disc around the scene, most of which miss the emitter).
+    L(x) = ∫_E f_x L_e cos θ_x cos θ_y / r² dA by 64²-node
     Gauss–Legendre at each pixel centre (pixels cover 1/80 of the square: the centre-vs-area
     difference is ~1e-5 relative)."""
-    ra, rr, rw, ea, er, ew, (cutoff, beam) = SQUARE_CASES[case]
-    light = {"type": "spot", "position": [0, 0, 0.5], "target": [0, 0, 0], "intensity": [2.0, 2.0, 2.0],
-             "cutoff_deg": cutoff, "beam_width_deg": beam}
+    ra, rr, rw, ea, er, ew, light = SQUARE_CASES[case]
     doc = {
         "camera": {"eye": [0.0, 0.0, 0.2], "target": [0, 0, 1], "up": [0, 1, 0], "fov_y_deg": 2 * math.degrees(math.atan(0.1 / 0.8))},
         "light": light,
@@ -150,12 +178,8 @@ def test_facing_squares_one_bounce(tmp_path, case):
     x, v = x[:, :, 0], v[:, :, 0]  # (H, W, 3)
     q, qw = gauss_square(0.5)
     y = np.concatenate([q, np.zeros((len(q), 1))], 1)  # (Q, 3) on the emitter, normal +z
-    lp = np.array(light["position"], float)
-    to_l = lp - y
-    dl2 = np.sum(to_l * to_l, -1)
-    l_y = to_l / np.sqrt(dl2)[:, None]
-    falloff = scene.light.falloff(np.sum(-l_y * scene.light.axis, -1))
-    e_y = 2.0 * falloff * l_y[:, 2] / dl2  # irradiance on the emitter (n_y = +z)
+    l_y, e_y = toward_light(scene.light, y)
+    e_y = e_y * l_y[:, 2:]  # irradiance on the emitter (n_y = +z)
     xy = y[None, None] - x[:, :, None]  # (H, W, Q, 3) x → y
     r2 = np.sum(xy * xy, -1)
     w_xy = xy / np.sqrt(r2)[..., None]
@@ -165,7 +189,7 @@ def test_facing_squares_one_bounce(tmp_path, case):
     f_x = brdf(ra, rr if rr else 0.0, rw, n_x, w_xy, v[:, :, None])
     cos_x = w_xy[..., 2]
     cos_y = w_xy[..., 2]
-    integrand = f_x * f_y * (e_y[None, None, :, None] * (cos_x * cos_y / r2)[..., None])
+    integrand = f_x * f_y * (e_y[None, None] * (cos_x * cos_y / r2)[..., None])
     expected = np.einsum("hwqc,q->hwc", integrand, qw)
 
     got, var = res.indirect.astype(np.float64), res.variance["indirect"].astype(np.float64)
@@ -178,36 +202,42 @@ def test_facing_squares_one_bounce(tmp_path, case):
     # paths are heavy-tailed, so 128 spp under-estimate their variance somewhat)
     z = (got - expected) / np.sqrt(var)
     assert np.mean(z * z) < 2.0, np.mean(z * z)
-    # no direct light on the receiver; novis = indirect without occluders
-    assert np.all(res.direct == 0)
+    # no direct light on the receiver but from the point light; novis = indirect without occluders
+    assert np.all(res.direct == 0) == (light is not POINT)
     np.testing.assert_allclose(res.indirect_novis, res.indirect, rtol=1e-5, atol=1e-7)
 
 
 # --- (b) direct light on a plane -------------------------------------------------------------
 
 
+PLANE_LIGHTS = {
+    "spot": {"type": "spot", "position": [0.1, 0.0, 1.0], "target": [0.1, 0.0, 0.0], "intensity": [3.0, 2.0, 1.0],
+             "cutoff_deg": 40, "beam_width_deg": 20},
+    "point": {"type": "point", "position": [0.1, 0.0, 1.0], "intensity": [3.0, 2.0, 1.0]},
+    "sun": {"type": "directional", "direction": [0.3, 0.2, -1.0], "irradiance": [3.0, 2.0, 1.0]},
+}
+
+
+@pytest.mark.parametrize("light", list(PLANE_LIGHTS))
 @pytest.mark.parametrize("mat", [([0.7, 0.5, 0.3], None, 1.0), ([0.9, 0.9, 0.6], 0.35, 0.3)])
-def test_direct_on_plane(tmp_path, mat):
-    """L = f(l, v) I falloff(θ) cos θ_l / d², averaged over each pixel (8 × 8 midpoints), with
-    the beam edge and the cutoff (linear ramp) inside the view."""
-    light = {"type": "spot", "position": [0.1, 0.0, 1.0], "target": [0.1, 0.0, 0.0], "intensity": [3.0, 2.0, 1.0],
-             "cutoff_deg": 40, "beam_width_deg": 20}
+def test_direct_on_plane(tmp_path, mat, light):
+    """L = f(l, v) e cos θ_l with e = I falloff(θ) / d², I / d² or E (spot, point, sun),
+    averaged over each pixel (8 × 8 midpoints); the spot's beam edge and cutoff (linear ramp)
+    are inside the view."""
+    light = PLANE_LIGHTS[light]
     doc = {
         "camera": {"eye": [0.0, -1.2, 2.2], "target": [0, 0, 0], "up": [0, 0, 1], "fov_y_deg": 45},
-        "light": light,
+        "lights": [light],
         "meshes": [{"name": "plane", "quad": {"corners": quad(0.0, 3.0, True)}, **material(mat)}],
     }
     scene = write_scene(tmp_path, "plane", doc)
     w, h = 32, 24
     res = render(scene, w, h, spp=32)
     x, v = camera_points(scene, w, h, 0.0, sub=8)
-    to_l = np.array(light["position"]) - x
-    d2 = np.sum(to_l * to_l, -1)
-    l = to_l / np.sqrt(d2)[..., None]
-    falloff = scene.light.falloff(np.sum(-l * scene.light.axis, -1))
+    l, e = toward_light(scene.light, x)
     n = np.array([0, 0, 1.0])
     f = brdf(mat[0], mat[1] or 0.0, mat[2], n, l, v)
-    radiance = f * (falloff * l[..., 2] / d2)[..., None] * np.array(light["intensity"])
+    radiance = f * e * l[..., 2:]
     expected = radiance.mean(2)
     got, var = res.direct.astype(np.float64), res.variance["direct"].astype(np.float64)
     # Direct light's only noise is the jitter over the pixel, whose spread the 64 midpoints
@@ -245,7 +275,48 @@ def test_novis_exceeds_indirect_behind_wall(tmp_path):
     assert diff.mean() > 0.05 * ind.mean()
 
 
-# --- (d) determinism, stopping -------------------------------------------------------------
+# --- (d) lights add ------------------------------------------------------------------------
+
+
+def test_two_lights_are_the_sum_of_each_alone():
+    """The spot and the point light of two_lights.json together against each alone, independent
+    seeds: direct, indirect and indirect_novis agree within noise. The light strategy then picks
+    one light per sample by power, whose probability must cancel in the estimate."""
+    from dataclasses import replace
+
+    scene = load_scene("scenes/two_lights.json")
+    w = h = 24
+    both = render(scene, w, h, spp=64, seed=1)
+    alone = [render(replace(scene, lights=[light]), w, h, spp=64, seed=2 + i)
+             for i, light in enumerate(scene.lights)]
+    for part in ("direct", "indirect", "indirect_novis"):
+        st = agreement(getattr(both, part), both.variance[part],
+                       sum(getattr(a, part) for a in alone), sum(a.variance[part] for a in alone))
+        print(part, st)
+        assert_agree(f"{part}: both lights vs the sum of each alone", st)
+
+
+def test_pack_lights_layout():
+    """`array<Light>` of common/light.wgsl: 80-byte stride, fields by name, kinds from the WGSL."""
+    from vsgl_wgpu.lights import LIGHT_LAYOUT, pack_lights
+
+    scene = load_scene("scenes/two_lights.json")
+    sun = DirectionalLight(direction=np.array([0.0, -1.0, 0.0]), irradiance=np.array([1.0, 2.0, 3.0]))
+    raw = pack_lights([*scene.lights, sun])
+    assert LIGHT_LAYOUT.size == 80 and raw.size == 3 * 80
+    f = raw.view(np.float32).reshape(3, 20)
+    kinds = raw.view(np.uint32).reshape(3, 20)[:, 16]
+    assert kinds.tolist() == [0, 1, 2]  # LIGHT_SPOT, LIGHT_POINT, LIGHT_DIRECTIONAL
+    spot = scene.lights[0]
+    np.testing.assert_allclose(f[0, 0:3], spot.position, rtol=1e-7)
+    np.testing.assert_allclose(f[0, 4:7], spot.axis, rtol=1e-6)
+    np.testing.assert_allclose(f[0, 12:15], [math.radians(50), math.radians(35), math.cos(math.radians(50))],
+                               rtol=1e-6)
+    np.testing.assert_allclose(f[1, 8:11], scene.lights[1].intensity, rtol=1e-7)
+    np.testing.assert_allclose(f[2, 4:11], [0, -1, 0, 0, 1, 2, 3])
+
+
+# --- (e) determinism, stopping -------------------------------------------------------------
 
 
 def test_same_seed_bit_identical():
@@ -281,7 +352,7 @@ def test_stops_at_target_error_or_time_and_reports_progress():
         ReferenceSettings(spp=None)
 
 
-# --- (e) BVH ---------------------------------------------------------------------------------
+# --- (f) BVH ---------------------------------------------------------------------------------
 
 
 def _check_bvh(tris):
