@@ -23,12 +23,16 @@ def agreement(a, var_a, b, var_b, mask=None) -> dict:
     if mask is None:
         mask = np.ones(a.shape[:2], bool)
     var = pooled(var_a) + pooled(var_b)
-    live = mask[..., None] & (var > 0)
+    # A variance at float32 rounding is no noise to score (a pixel of constant radiance, such as
+    # a Lambertian plane in the sun, whose batch means differ in the last bit): such pixels are
+    # compared as zero-variance ones, to 1e-6 of the brightest value.
+    tiny = 1e-6 * max(float(np.abs(b).max()), 1e-30)
+    live = mask[..., None] & (var > tiny * tiny)
     z = np.where(live, (a - b) / np.sqrt(np.where(live, var, 1.0)), 0.0)
     n = max(int(mask.sum()), 1)
     diff = ((a - b) * mask[..., None]).sum((0, 1)) / n
     sig = np.sqrt(((var_a + var_b) * mask[..., None]).sum((0, 1))) / n
-    both_zero_mismatch = np.sum(mask[..., None] & (var <= 0) & (np.abs(a - b) > 1e-6 * max(np.abs(b).max(), 1e-30)))
+    both_zero_mismatch = np.sum(mask[..., None] & ~live & (np.abs(a - b) > tiny))
     mb = (b * mask[..., None]).sum((0, 1)) / n
     return {
         "frac_bad": float(np.mean(np.abs(z[live]) > Z_PIXEL)) if live.any() else 0.0,

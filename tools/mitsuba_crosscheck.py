@@ -61,7 +61,10 @@ def compare(a, va, b, vb, mask):
     mean_b = (b * m3).sum((0, 1)) / n
     sig = np.sqrt(((va + vb) * m3).sum((0, 1))) / n
     var = pooled(va) + pooled(vb)
-    live = m3 & (var > 0)
+    # variances at float32 rounding (constant radiance, e.g. a Lambertian plane in the sun) are
+    # no noise: a z-score against them only measures rounding
+    tiny = 1e-6 * max(float(np.abs(b).max()), 1e-30)
+    live = m3 & (var > tiny * tiny)
     z = np.where(live, (a - b) / np.sqrt(np.where(live, var, 1)), 0)
     out = {
         "mean_ref": mean_a,
@@ -296,9 +299,10 @@ def write_doc(path, a, W, H, m, r, mask, table, pngs, tte, lines):
         "## How the scene is exported",
         "`vsgl_wgpu/mitsuba_export.py` builds a Mitsuba scene dict from the loaded scene (its docstring",
         "lists each convention and the Mitsuba source it was checked against): `path` integrator with",
-        "`max_depth` 2 (direct) and 3 (direct + one bounce), `hide_emitters`; `spot` emitter with",
-        "`intensity`, `cutoff_angle`, `beam_width` (Mitsuba's falloff is linear in the angle, as in",
-        "CONVENTIONS.md); `twosided(diffuse)`; `twosided(roughconductor)` with `ggx`, `alpha` = α,",
+        "`max_depth` 2 (direct) and 3 (direct + one bounce), `hide_emitters`; one emitter per light:",
+        "`spot` with `intensity`, `cutoff_angle`, `beam_width` (Mitsuba's falloff is linear in the",
+        "angle, as in CONVENTIONS.md), `point` with `intensity`, `directional` with `irradiance` and",
+        "`direction`; `twosided(diffuse)`; `twosided(roughconductor)` with `ggx`, `alpha` = α,",
         "`sample_visible`, η = 0 + 1i (conductor Fresnel exactly 1) and `specular_reflectance` = albedo;",
         "`blendbsdf` for `diffuse_weight`; `perspective` sensor with `fov_axis` y and `look_at`",
         "(the image is not mirrored: checked against the CONVENTIONS pinhole); `hdrfilm` with a `box`",
