@@ -48,7 +48,7 @@ struct PassState {
   samples_before: u32,  // samples already merged into the statistics
   samples: u32,         // samples per pixel in this pass
   light_count: u32,
-  light_pick: array<vec2<f32>>,  // per light: probability of it or one before it, P_k ∝ power
+  light_pick: array<vec2<f32>>,  // per light: (P of it or one before it, P_k), P_k ∝ power
 }
 
 const IMAGES: u32 = 4u;  // direct, indirect, indirect_novis, total: image k at k·W·H
