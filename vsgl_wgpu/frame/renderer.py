@@ -56,6 +56,12 @@ class Renderer:
         limit = gpu.device.limits["max-texture-dimension-2d"]
         if not (1 <= width <= limit and 1 <= height <= limit):
             raise UserError(f"image size {width}x{height} outside 1..{limit}")
+        kinds = [type(light).__name__ for light in scene.lights]
+        if kinds != ["SpotLight"]:
+            # the raster frame is wired for one spot (its RSM, shadow and Frame uniform); the
+            # reference renders any lights
+            raise UserError(f"{scene.path}: method {method} renders exactly one spot light so "
+                            f"far; this scene has {', '.join(kinds)} (use --method reference)")
         self.gpu, self.scene, self.method, self.settings = gpu, scene, method, settings
         self.width, self.height = width, height
         device = gpu.device
