@@ -131,7 +131,7 @@ def test_a_subgraph_built_twice_gets_its_own_resources(gpu):
     g = FrameGraph(gpu)
     gs = GpuScene.upload(device, scene)
     a, b = rsm_pass(g, frame, gs, 32), rsm_pass(g, frame, gs, 32)
-    assert a.flux.name == "rsm.flux" and b.flux.name == "rsm.flux#2"
+    assert a.flux.name == "rsm.flux" and b.flux.name == "rsm.flux@2"
     g.compile()
     g.run_frame()
     fa, fb = g.read_texture(a.flux), g.read_texture(b.flux)
@@ -148,16 +148,3 @@ def test_every_registered_method_has_flags_and_builds(gpu):
     for m in REGISTRY.values():
         assert (m.name in fields) == (m.settings is not None)
         assert m.sweep and m.summary
-
-
-def test_the_raster_frame_refuses_lights_it_does_not_render(gpu):
-    """One spot is what the raster frame renders today; other lights are a clear error, not a
-    crash or a silently missing light (the reference renders them)."""
-    from vsgl_wgpu.core.errors import UserError
-    from vsgl_wgpu.frame.renderer import Renderer
-    from vsgl_wgpu.scene.loader import load_scene
-
-    scene = load_scene(SCENES / "two_lights.json")
-    with pytest.raises(UserError, match="two_lights.json: method vsgl renders exactly one spot "
-                                        "light so far; this scene has SpotLight, PointLight"):
-        Renderer(gpu, scene, 16, 16, "vsgl")

@@ -8,7 +8,6 @@ import pytest
 from conftest import ROOT, SCENES, mask_of, render_method
 
 from vsgl_wgpu.frame.renderer import Renderer, RenderSettings
-from vsgl_wgpu.frame.uniforms import FRAME_LAYOUT
 from vsgl_wgpu.methods.ism.settings import (
     IsmSettings,
     basis,
@@ -215,9 +214,7 @@ def test_vpl_selection_energy_and_stability(gpu, cornell):
     vpls, _ = ism_state(r)
     flux = r.graph.read_texture("rsm.flux").astype(np.float64)
     covered = r.graph.read_texture("rsm.position")[..., 3] > 0
-    # the texel area (Frame.light_cone.w): the RSM stores flux / area
-    a = np.frombuffer(r._frame_bytes[FRAME_LAYOUT.offset("light_cone"):][:16].tobytes(),
-                      np.float32)[3]
+    a = r.views[0].texel_area(64)  # the RSM stores flux / texel area
     total = (flux[..., :3][covered].sum(0)) * a
     # importance by Φ.r + Φ.g + Φ.b: that sum is exact, each channel an estimate (measured ±1.3 %)
     assert vpls[:, 8:11].sum() == pytest.approx(total.sum(), rel=2e-3)

@@ -7,7 +7,6 @@ from analytic import spot_falloff
 from conftest import plane_scene
 
 from vsgl_wgpu.frame.renderer import Renderer, RenderSettings
-from vsgl_wgpu.frame.uniforms import rsm_texel_area
 from vsgl_wgpu.scene.loader import load_scene
 
 
@@ -16,7 +15,16 @@ def rsm_flux(gpu, path, rsm_size):
     r = Renderer(gpu, scene, 16, 16, "direct", RenderSettings(rsm_size=rsm_size))
     r.frame()
     flux = r.graph.read_texture("rsm.flux")[..., :3].astype(np.float64)
-    return scene, r, flux * rsm_texel_area(scene, rsm_size)
+    return scene, r, flux * r.views[0].texel_area(rsm_size)
+
+
+def total_flux(gpu, path, rsm_size):
+    """Σ over every view of every light of the RSM texels' reflected flux [W]."""
+    scene = load_scene(path)
+    r = Renderer(gpu, scene, 16, 16, "direct", RenderSettings(rsm_size=rsm_size))
+    r.frame()
+    return sum(r.graph.read_texture(rsm.flux)[..., :3].astype(np.float64).sum((0, 1))
+               * view.texel_area(rsm_size) for rsm, view in zip(r.rsms, r.views))
 
 
 def quad_power(light, y, x0, x1, z0, z1, n=2000):
@@ -63,3 +71,28 @@ def test_rsm_flux_of_partially_lit_quad(gpu, write_scene):
     covered = pos[..., 3] > 0
     assert np.abs(pos[covered][:, 1]).max() < 1e-5
     assert np.allclose(nrm[covered][:, :3], [0, 1, 0], atol=1e-3)
+
+
+def test_point_light_cube_faces_hold_its_whole_power(gpu, write_scene):
+    """A point light inside a closed box of albedo a: its six faces' texels reflect a·4πI, each
+    direction counted once (the faces partition the sphere)."""
+    box = {"box": {"min": [-1.0, -0.7, -0.9], "max": [1.2, 1.0, 1.1]}, "albedo": [0.5, 0.5, 0.5],
+           "roughness": None}
+    doc = {"camera": {"eye": [0, 0, 0.5], "target": [0, 0, 0], "up": [0, 1, 0], "fov_y_deg": 60},
+           "lights": [{"type": "point", "position": [0.2, 0.1, -0.1],
+                       "intensity": [1.0, 2.0, 0.5]}],
+           "meshes": [box]}
+    flux = total_flux(gpu, write_scene(doc), 128)
+    np.testing.assert_allclose(flux, 0.5 * 4 * np.pi * np.array([1.0, 2.0, 0.5]), rtol=1e-3)
+
+
+def test_directional_light_texels_carry_irradiance_times_area(gpu, write_scene):
+    """The sun on a plane: the orthographic map's texels reflect a·E·cosθ·A_plane."""
+    d = np.array([0.3, -1.0, 0.45])
+    doc = plane_scene(size=4.0)
+    doc.pop("light")
+    doc["lights"] = [{"type": "directional", "direction": d.tolist(),
+                      "irradiance": [2.0, 1.0, 0.5]}]
+    flux = total_flux(gpu, write_scene(doc), 256)
+    cos = -d[1] / np.linalg.norm(d)
+    np.testing.assert_allclose(flux, 0.5 * np.array([2.0, 1.0, 0.5]) * cos * 16.0, rtol=2e-3)

@@ -377,9 +377,15 @@ def _walk_refs(v, out: list):
             _walk_refs(x, out)
 
 
-# Frames beside every method's defaults, for passes that only a non-default setting builds:
-# name -> (method, RenderSettings fields)
-VARIANTS = {"vsgl-fis": ("vsgl", {"vsgl": VsglSettings(placement="fis")})}
+# Frames beside every method's defaults, for passes that only a non-default setting or scene
+# builds: name -> (method, RenderSettings fields, scene or None for the default)
+VARIANTS = {
+    "vsgl-fis": ("vsgl", {"vsgl": VsglSettings(placement="fis")}, None),
+    # a spot and a point light: seven light views, their sums
+    "two-lights": ("direct", None, ROOT / "scenes" / "two_lights.json"),
+    # a directional light: the orthographic view through VSGL's passes
+    "sun-vsgl": ("vsgl", None, ROOT / "scenes" / "sun.json"),
+}
 
 
 def export(out_dir: Path, scene_path: Path = DEFAULT_SCENE, size=DEFAULT_SIZE,
@@ -947,9 +953,9 @@ def export_all(out: Path, scene: Path = DEFAULT_SCENE, size=DEFAULT_SIZE, rsm_si
     names)."""
     from vsgl_wgpu.frame.renderer import METHODS
 
-    frames = {m: (m, None) for m in METHODS} | VARIANTS
-    return {name: export(out / name, scene, size, rsm_size, meth, settings)
-            for name, (meth, settings) in frames.items() if not methods or name in methods}
+    frames = {m: (m, None, None) for m in METHODS} | VARIANTS
+    return {name: export(out / name, own or scene, size, rsm_size, meth, settings)
+            for name, (meth, settings, own) in frames.items() if not methods or name in methods}
 
 
 def main(argv=None) -> int:

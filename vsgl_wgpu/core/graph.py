@@ -106,25 +106,27 @@ class FrameGraph:
 
     # --- building ------------------------------------------------------------------------------
 
-    def _unique(self, name: str) -> str:
-        if name not in self.handles:
+    @staticmethod
+    def _unique(name: str, taken) -> str:
+        """`name`, or `name@k` for the k-th instance (a subgraph built once per light view)."""
+        if name not in taken:
             return name
         k = 2
-        while f"{name}#{k}" in self.handles:
+        while f"{name}@{k}" in taken:
             k += 1
-        return f"{name}#{k}"
+        return f"{name}@{k}"
 
     def texture(self, name: str, format: str, size: tuple[int, int]) -> Texture:
         w, h = (int(v) for v in size)
         limit = self.device.limits["max-texture-dimension-2d"]
         if not (1 <= w <= limit and 1 <= h <= limit):
             raise ValueError(f"texture {name}: size {w}x{h} outside 1..{limit}")
-        t = Texture(self._unique(name), format, (w, h))
+        t = Texture(self._unique(name, self.handles), format, (w, h))
         self.handles[t.name] = t
         return t
 
     def buffer(self, name: str, size: int, indirect: bool = False) -> Buffer:
-        b = Buffer(self._unique(name), max(int(size), 4), indirect)
+        b = Buffer(self._unique(name, self.handles), max(int(size), 4), indirect)
         self.handles[b.name] = b
         return b
 
@@ -134,6 +136,7 @@ class FrameGraph:
         for h in (*p.reads, *p.writes):
             if self.handles.get(h.name) is not h:
                 raise ValueError(f"{p.name}: {h.name} is not a handle of this graph")
+        p.name = self._unique(p.name, {q.name for q in self.passes})  # names time and label it
         self.passes.append(p)
         return p
 

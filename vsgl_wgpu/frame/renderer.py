@@ -14,11 +14,12 @@ from ..core.settings import setting
 from ..methods.registry import METHODS, REGISTRY, FrameInputs
 from ..scene.gpu_scene import GpuScene
 from ..scene.loader import Scene
+from .add import add_pass
 from .composite import composite_pass
 from .direct import direct_pass
 from .gbuffer import gbuffer_pass
-from .rsm import rsm_pass
-from .uniforms import FRAME_LAYOUT, ShadowSettings, frame_values
+from .rsm import Rsm, rsm_pass
+from .uniforms import FRAME_LAYOUT, ShadowSettings, frame_values, light_views
 
 
 def _render_settings_cls() -> type:
@@ -56,56 +57,79 @@ class Renderer:
         limit = gpu.device.limits["max-texture-dimension-2d"]
         if not (1 <= width <= limit and 1 <= height <= limit):
             raise UserError(f"image size {width}x{height} outside 1..{limit}")
-        kinds = [type(light).__name__ for light in scene.lights]
-        if kinds != ["SpotLight"]:
-            # the raster frame is wired for one spot (its RSM, shadow and Frame uniform); the
-            # reference renders any lights
-            raise UserError(f"{scene.path}: method {method} renders exactly one spot light so "
-                            f"far; this scene has {', '.join(kinds)} (use --method reference)")
         self.gpu, self.scene, self.method, self.settings = gpu, scene, method, settings
         self.width, self.height = width, height
-        device = gpu.device
-        self.gpu_scene = GpuScene.upload(device, scene)
-        self.frame_buffer = device.create_buffer(
-            label="frame", size=FRAME_LAYOUT.size,
-            usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST,
-        )
-        self._frame_bytes = np.zeros(FRAME_LAYOUT.size, np.uint8)
+        self.gpu_scene = GpuScene.upload(gpu.device, scene)
+        self._build()
+
+    def _build(self) -> None:
+        """The frame, top to bottom: the G-buffer, then per light view (a spot, each cube face
+        of a point light, a directional light) its RSM, its direct light and the method's
+        indirect light, the views' contributions summed; then the composite. Pipelines, bind
+        groups and textures are made here, once per configuration of lights."""
+        device, s = self.gpu.device, self.settings
+        size = (self.width, self.height)
+        self.views = light_views(self.scene)
+        self._layout = _light_layout(self.scene)
+        self.frames = [device.create_buffer(
+            label=f"frame.view{i}", size=FRAME_LAYOUT.size,
+            usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST)
+            for i in range(len(self.views))]
+        self._frame_bytes = [np.zeros(FRAME_LAYOUT.size, np.uint8) for _ in self.frames]
         self._pack_uniforms()
-        # the frame, top to bottom: G-buffer and RSM (shared), direct light, the method's
-        # indirect light, composite
-        g = self.graph = FrameGraph(gpu)
-        frame = self.frame_buffer
-        self.gbuffer = gbuffer_pass(g, frame, self.gpu_scene, (width, height))
-        self.rsm = rsm_pass(g, frame, self.gpu_scene, settings.rsm_size)
-        self.direct = direct_pass(g, frame, self.gbuffer, self.rsm)
-        m = REGISTRY[method]
-        inputs = FrameInputs(device, frame, self.gpu_scene, self.gbuffer, self.rsm, gpu.loop_cap)
-        indirect = m.build(g, inputs, getattr(settings, m.name) if m.settings else None)
+        g = self.graph = FrameGraph(self.gpu)
+        m = REGISTRY[self.method]
+        self.gbuffer = gbuffer_pass(g, self.frames[0], self.gpu_scene, size)
+        self.rsms, direct, indirect = [], None, None
+        for view, frame in zip(self.views, self.frames):
+            rsm = rsm_pass(g, frame, self.gpu_scene, view.rsm_size(s.rsm_size))
+            self.rsms.append(rsm)
+            d = direct_pass(g, frame, self.gbuffer, rsm)
+            direct = d if direct is None else add_pass(g, direct, d, "direct")
+            inputs = FrameInputs(device, frame, self.gpu_scene, self.gbuffer, rsm,
+                                 self.gpu.loop_cap)
+            ind = m.build(g, inputs, getattr(s, m.name) if m.settings else None)
+            if ind is not None:
+                indirect = ind if indirect is None else add_pass(g, indirect, ind, "indirect")
+        self.direct = direct
         # no indirect light: a texture no pass writes, which reads as zeros
-        self.indirect = indirect or g.texture("radiance.indirect", "rgba32float", (width, height))
-        self.total, self.display = composite_pass(g, frame, self.direct, self.indirect)
+        self.indirect = indirect or g.texture("radiance.indirect", "rgba32float", size)
+        self.total, self.display = composite_pass(g, self.frames[0], self.direct, self.indirect)
         g.compile()
 
+    @property
+    def rsm(self) -> Rsm:
+        """The first light view's RSM."""
+        return self.rsms[0]
+
     def _pack_uniforms(self) -> None:
-        """Matrices and light constants, recomputed only when the camera or light changes."""
-        values = frame_values(
-            self.scene, self.width, self.height, self.settings.rsm_size,
-            shadow=self.settings.shadow, exposure=self.settings.exposure,
-        )
-        FRAME_LAYOUT.pack(values, out=self._frame_bytes)
+        """Matrices and light constants, recomputed only when the camera or a light changes."""
+        for view, out in zip(self.views, self._frame_bytes):
+            FRAME_LAYOUT.pack(frame_values(self.scene, self.width, self.height, view,
+                                           self.settings.rsm_size, shadow=self.settings.shadow,
+                                           exposure=self.settings.exposure), out=out)
         self._uniforms_dirty = True
 
     def _write_uniforms(self) -> None:
-        """Upload the Frame uniform if the camera or light moved since the last frame."""
+        """Upload the Frame uniforms if the camera or a light moved since the last frame."""
         if self._uniforms_dirty:
-            self.gpu.device.queue.write_buffer(self.frame_buffer, 0, self._frame_bytes)
+            for buf, data in zip(self.frames, self._frame_bytes):
+                self.gpu.device.queue.write_buffer(buf, 0, data)
             self._uniforms_dirty = False
 
+    def set_lights(self, lights) -> None:
+        """New lights, taking effect at the next frame: moved lights only update the uniforms;
+        another number or type of lights rebuilds the frame graph."""
+        self.scene.lights = list(lights)
+        if _light_layout(self.scene) == self._layout:
+            self.views = light_views(self.scene)
+            self._pack_uniforms()
+        else:
+            self._build()
+
     def set_light(self, light) -> None:
-        """Move the spot (a new SpotLight); takes effect at the next frame."""
-        self.scene.light = light
-        self._pack_uniforms()
+        """Replace the first light (e.g. move the spot)."""
+        self.set_lights([light, *self.scene.lights[1:]])
 
     def set_camera(self, camera) -> None:
         self.scene.camera = camera
@@ -123,3 +147,8 @@ class Renderer:
             total=g.read_texture(self.total)[..., :3],
             display=g.read_texture(self.display)[..., :3],
         )
+
+
+def _light_layout(scene: Scene) -> tuple[type, ...]:
+    """What the frame graph's shape depends on: how many lights of which type."""
+    return tuple(type(light) for light in scene.lights)

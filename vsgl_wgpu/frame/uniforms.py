@@ -1,4 +1,14 @@
-"""Values of `struct Frame` (wgsl/common/frame.wgsl) for a scene, a view size and settings."""
+"""Values of `struct Frame` (wgsl/common/frame.wgsl): the camera, and one view of one light.
+
+A light is rendered through its raster views, each with its own RSM, shadow lookup and Frame
+uniform (the camera fields are the same in all of them):
+- a spot: one perspective view over its cone (fov = 2·cutoff), the spot's angular profile;
+- a point light: six perspective views of 90°, the faces of a cube map; each face lights only
+  the receivers in its own frustum (the direction's dominant axis), so the faces partition the
+  sphere and their sums equal the point light's;
+- a directional light: one orthographic view over the scene's bounding sphere, so the RSM's
+  texels have a fixed world area and carry irradiance × area of flux.
+"""
 
 from __future__ import annotations
 
@@ -6,13 +16,17 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import trimesh
 
 from ..core.settings import setting
 from ..core.shaders import struct_layout
-from ..scene.camera import any_up, look_at, near_far, perspective
-from ..scene.loader import Scene
+from ..scene.camera import any_up, look_at, near_far, orthographic, perspective
+from ..scene.lights import KIND
+from ..scene.loader import DirectionalLight, PointLight, Scene, SpotLight
 
 FRAME_LAYOUT = struct_layout("common/frame.wgsl", "Frame")
+_CUBE_AXES = tuple(np.array(a, np.float64) for a in (
+    (1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1)))
 
 
 @dataclass(frozen=True)
@@ -25,13 +39,72 @@ class ShadowSettings:
         1.0, "shadow: occluder must be nearer by this many RSM texels to shadow", 0, 16)
 
 
-def light_view_proj(scene: Scene) -> np.ndarray:
-    """The spot's perspective over its cone (fov = 2·cutoff), near/far fitted to the scene."""
-    light = scene.light
-    axis = light.axis
-    view = look_at(light.position, light.target, any_up(axis))
-    near, far = near_far(scene.triangles.reshape(-1, 3).astype(np.float64), light.position, axis)
-    return perspective(2 * math.radians(light.cutoff_deg), 1.0, near, far) @ view
+@dataclass(frozen=True)
+class LightView:
+    """One raster view of a light (module docstring): what its RSM sees."""
+
+    light: SpotLight | PointLight | DirectionalLight
+    origin: np.ndarray  # perspective: the light's position; orthographic: the near plane's centre
+    axis: np.ndarray  # the view's direction (spot axis, cube face axis, direction of travel)
+    view_proj: np.ndarray  # world → the view's clip space
+    half_extent: float  # perspective: tan(half the fov); orthographic: half the side, world units
+    size_scale: float = 1.0  # its RSM's side relative to the configured RSM size
+
+    def rsm_size(self, rsm_size: int) -> int:
+        """Its RSM's side: a cube face gets half the configured side (six faces hold 1.5× the
+        texels of one spot map), at least 16."""
+        return max(16, int(rsm_size * self.size_scale))
+
+    def texel_area(self, rsm_size: int) -> float:
+        """Area of one RSM texel: perspective, on the image plane at unit distance (its solid
+        angle is this × cos³θ); orthographic, in the world, perpendicular to the direction. The
+        RSM flux texture stores flux / texel area so that its values stay well inside float16's
+        normal range."""
+        return (2 * self.half_extent / self.rsm_size(rsm_size)) ** 2
+
+
+def _near(scene: Scene, position: np.ndarray, far: float) -> float:
+    """Half the distance from `position` to the nearest triangle: no surface is nearer, so the
+    near plane need not sit at a vertex's depth (which may be ≤ 0 for a cube face or a spot
+    under a ceiling, leaving far/near at 10⁴ and the depth test without precision)."""
+    tris = scene.triangles.astype(np.float64)
+    closest = trimesh.triangles.closest_point(tris, np.broadcast_to(position, (len(tris), 3)))
+    return max(0.5 * float(np.linalg.norm(closest - position, axis=1).min()), far * 1e-5)
+
+
+def _depth_range(scene: Scene, points: np.ndarray, position: np.ndarray, axis: np.ndarray
+                 ) -> tuple[float, float]:
+    far = near_far(points, position, axis)[1]
+    return _near(scene, position, far), far
+
+
+def light_views(scene: Scene) -> list[LightView]:
+    """Every light's raster views, in the order of `scene.lights`."""
+    points = scene.triangles.reshape(-1, 3).astype(np.float64)
+    views = []
+    for light in scene.lights:
+        if isinstance(light, SpotLight):
+            axis = light.axis
+            near, far = _depth_range(scene, points, light.position, axis)
+            vp = perspective(2 * math.radians(light.cutoff_deg), 1.0, near, far) @ look_at(
+                light.position, light.target, any_up(axis))
+            views.append(LightView(light, light.position, axis, vp,
+                                   math.tan(math.radians(light.cutoff_deg))))
+        elif isinstance(light, PointLight):
+            for axis in _CUBE_AXES:
+                near, far = _depth_range(scene, points, light.position, axis)
+                vp = perspective(math.pi / 2, 1.0, near, far) @ look_at(
+                    light.position, light.position + axis, any_up(axis))
+                views.append(LightView(light, light.position, axis, vp, 1.0, size_scale=0.5))
+        else:
+            centre, radius = scene.bounding_sphere
+            axis = light.direction / np.linalg.norm(light.direction)
+            radius = max(radius, 1e-6) * 1.001  # the sphere's rim inside the map
+            origin = centre - 2 * radius * axis
+            vp = orthographic(radius, radius, 3 * radius) @ look_at(
+                origin, centre, any_up(axis))
+            views.append(LightView(light, origin, axis, vp, radius))
+    return views
 
 
 def camera_view_proj(scene: Scene, width: int, height: int) -> np.ndarray:
@@ -42,23 +115,13 @@ def camera_view_proj(scene: Scene, width: int, height: int) -> np.ndarray:
     return proj @ look_at(cam.eye, cam.target, cam.up)
 
 
-def rsm_texel_area(scene: Scene, rsm_size: int) -> float:
-    """Area of one RSM texel on the image plane at unit distance: (2 tan γ / R)².
-
-    A texel's solid angle is this × cos³θ (θ to the spot axis); the RSM flux texture stores
-    flux / texel area so that its values stay well inside float16's normal range.
-    """
-    return (2 * math.tan(math.radians(scene.light.cutoff_deg)) / rsm_size) ** 2
-
-
 def _v4(v, w: float = 0.0) -> np.ndarray:
     return np.array([*np.asarray(v, np.float64), w])
 
 
-def view_and_light(scene: Scene, width: int, height: int) -> dict:
-    """The pinhole rays of CONVENTIONS.md (eye, r·tan(fov/2)·W/H, u·tan(fov/2), f) and the spot
-    (position, axis, intensity) as vec4s: shared by `struct Frame` and the reference's params."""
-    cam, light = scene.camera, scene.light
+def camera_values(scene: Scene, width: int, height: int) -> dict:
+    """The pinhole rays of CONVENTIONS.md (eye, r·tan(fov/2)·W/H, u·tan(fov/2), f)."""
+    cam = scene.camera
     r, u, f = cam.basis()
     t = math.tan(math.radians(cam.fov_y_deg) / 2)
     return {
@@ -66,39 +129,44 @@ def view_and_light(scene: Scene, width: int, height: int) -> dict:
         "cam_right": _v4(r * t * width / height),
         "cam_up": _v4(u * t),
         "cam_forward": _v4(f),
-        "light_pos": _v4(light.position, 1.0),
-        "light_axis": _v4(light.axis),
-        "light_intensity": _v4(light.intensity),
+        "view_proj": camera_view_proj(scene, width, height),
+        "screen": np.array([width, height, 1 / width, 1 / height]),
     }
 
 
-def frame_values(
-    scene: Scene,
-    width: int,
-    height: int,
-    rsm_size: int,
-    shadow: ShadowSettings = ShadowSettings(),
-    exposure: float = 1.0,
-) -> dict:
-    light = scene.light
+def view_values(view: LightView, rsm_size: int) -> dict:
+    """The light fields of `struct Frame` for one view."""
+    light, r = view.light, view.rsm_size(rsm_size)
+    if isinstance(light, SpotLight):
+        intensity = light.intensity
+        cone = (math.radians(light.cutoff_deg), math.radians(light.beam_width_deg))
+    elif isinstance(light, PointLight):
+        intensity, cone = light.intensity, (0.0, 0.0)
+    else:
+        intensity, cone = light.irradiance, (0.0, 0.0)
     return {
-        **view_and_light(scene, width, height),
-        "view_proj": camera_view_proj(scene, width, height),
-        "light_view_proj": light_view_proj(scene),
-        "light_cone": np.array(
-            [
-                math.radians(light.cutoff_deg),
-                math.radians(light.beam_width_deg),
-                math.tan(math.radians(light.cutoff_deg)),
-                rsm_texel_area(scene, rsm_size),
-            ]
-        ),
-        "screen": np.array([width, height, 1 / width, 1 / height]),
-        "rsm": np.array([rsm_size, 1 / rsm_size, 0, 0]),
+        "light_view_proj": view.view_proj,
+        "light_pos": _v4(view.origin, 1.0),
+        "light_axis": _v4(view.axis),
+        "light_intensity": _v4(intensity),
+        "light_cone": np.array([*cone, view.half_extent, view.texel_area(rsm_size)]),
+        "light_kind": np.array([KIND[type(light)], 0, 0, 0]),
+        "rsm": np.array([r, 1 / r, 0, 0]),
+    }
+
+
+def frame_values(scene: Scene, width: int, height: int, view: LightView, rsm_size: int,
+                 shadow: ShadowSettings = ShadowSettings(), exposure: float = 1.0) -> dict:
+    return {
+        **camera_values(scene, width, height),
+        **view_values(view, rsm_size),
         "shadow": np.array([shadow.normal_offset, shadow.depth_bias, 0, 0]),
         "exposure": exposure,
     }
 
 
-def pack_frame(scene: Scene, width: int, height: int, rsm_size: int, **kw) -> np.ndarray:
-    return FRAME_LAYOUT.pack(frame_values(scene, width, height, rsm_size, **kw))
+def pack_frame(scene: Scene, width: int, height: int, rsm_size: int, view: int = 0,
+               **kw) -> np.ndarray:
+    """`struct Frame` for the scene's `view`-th light view."""
+    return FRAME_LAYOUT.pack(frame_values(scene, width, height, light_views(scene)[view],
+                                          rsm_size, **kw))

@@ -32,6 +32,15 @@ def perspective(fov_y_rad: float, aspect: float, near: float, far: float) -> np.
     return m
 
 
+def orthographic(half: float, near: float, far: float) -> np.ndarray:
+    """View → clip of a square orthographic view `2·half` wide, depth mapped to [0, 1]."""
+    m = np.eye(4)
+    m[0, 0] = m[1, 1] = 1.0 / half
+    m[2, 2] = 1.0 / (near - far)
+    m[2, 3] = near / (near - far)
+    return m
+
+
 def any_up(axis: np.ndarray) -> np.ndarray:
     """An up vector not parallel to `axis` (for the spot light's frame)."""
     up = np.array([0.0, 1.0, 0.0])

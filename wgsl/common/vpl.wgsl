@@ -23,12 +23,15 @@ fn read_vpl(rsm_position: texture_2d<f32>, rsm_normal: texture_2d<f32>,
   vpl.shape.albedo = vec3<f32>(1.0);
   vpl.shape.alpha = flux.a;
   vpl.shape.diffuse_weight = n.w;
-  let to_vpl = p.xyz - f.light_pos.xyz;
-  let d2 = dot(to_vpl, to_vpl);
-  let w = to_vpl * inverseSqrt(d2);
-  let cos_axis = dot(w, f.light_axis.xyz);
-  let cos_p = max(dot(vpl.normal, -w), 1e-3);
-  vpl.area = f.light_cone.w * cos_axis * cos_axis * cos_axis * d2 / cos_p;
+  let cos_p = max(dot(vpl.normal, light_dir_at(f, p.xyz)), 1e-3);
+  if (view_is_ortho(f)) {
+    vpl.area = f.light_cone.w / cos_p;  // a world-space texel, projected onto the surface
+  } else {
+    let to_vpl = p.xyz - f.light_pos.xyz;
+    let d2 = dot(to_vpl, to_vpl);
+    let cos_axis = dot(to_vpl, f.light_axis.xyz) * inverseSqrt(d2);
+    vpl.area = f.light_cone.w * cos_axis * cos_axis * cos_axis * d2 / cos_p;
+  }
   return vpl;
 }
 
@@ -40,8 +43,9 @@ struct VplGuard {
   clamp: f32,
 }
 
-// L(x → v) = f_x(ω, v) · I_p(−ω) · cos_x / d², I_p(ω') = Φ_p · f_p(l_p, ω') · cos_p(ω').
-fn vpl_radiance(vpl: Vpl, light_pos: vec3<f32>, s: Surface, v: vec3<f32>, g: VplGuard)
+// L(x → v) = f_x(ω, v) · I_p(−ω) · cos_x / d², I_p(ω') = Φ_p · f_p(l_p, ω') · cos_p(ω'), with
+// l_p the direction from the VPL to the light (light_dir_at).
+fn vpl_radiance(vpl: Vpl, l_p: vec3<f32>, s: Surface, v: vec3<f32>, g: VplGuard)
     -> vec3<f32> {
   let y = vpl.position - vpl.normal * (g.offset * sqrt(vpl.area));
   let to_vpl = y - s.position;
@@ -52,7 +56,6 @@ fn vpl_radiance(vpl: Vpl, light_pos: vec3<f32>, s: Surface, v: vec3<f32>, g: Vpl
   if (cos_x <= 0.0 || cos_p <= 0.0) {
     return vec3<f32>(0.0);
   }
-  let l_p = normalize(light_pos - vpl.position);
   let emit = vpl.flux * brdf_eval(vpl.shape, vpl.normal, l_p, -w) * cos_p;
   return brdf_eval(s.material, s.normal, w, v) * emit * (cos_x / max(d2, g.clamp * vpl.area));
 }

@@ -1,7 +1,6 @@
 // Direct light: spot → visible surface → eye, L = f(l, v) · I(ω)·cos θ / d² · V (CONVENTIONS.md).
 #include "common/frame.wgsl"
 #include "common/brdf.wgsl"
-#include "common/spot.wgsl"
 #include "common/shadow.wgsl"
 #include "common/gbuffer_read.wgsl"
 
@@ -22,16 +21,12 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
   let s = read_surface(gbuffer_position, gbuffer_normal, gbuffer_material, px);
   var radiance = vec3<f32>(0.0);
   if (s.covered) {
-    let to_light = frame.light_pos.xyz - s.position;
-    let d2 = dot(to_light, to_light);
-    let l = to_light * inverseSqrt(d2);
+    let la = light_at(frame_light(frame), s.position);
     let v = normalize(frame.eye.xyz - s.position);
-    let cos_l = dot(s.normal, l);
-    if (cos_l > 0.0) {
-      let intensity = spot_intensity(s.position, frame.light_pos.xyz, frame.light_axis.xyz,
-                                     frame.light_intensity.rgb, frame.light_cone);
+    let cos_l = dot(s.normal, la.l);
+    if (cos_l > 0.0 && view_owns(frame, -la.l)) {
       let vis = shadow_visibility(rsm_position, frame, s.position, s.normal);
-      radiance = brdf_eval(s.material, s.normal, l, v) * intensity * (cos_l / d2) * vis;
+      radiance = brdf_eval(s.material, s.normal, la.l, v) * la.e * cos_l * vis;
     }
   }
   textureStore(direct_out, px, vec4<f32>(radiance, 1.0));

@@ -1,8 +1,8 @@
-// Reflective shadow map (Dachsbacher & Stamminger 2005): the spot's view, each texel a VPL with
+// Reflective shadow map (Dachsbacher & Stamminger 2005): one view of a light (a spot's cone, a
+// point light's cube face, a directional light's orthographic view), each texel a VPL with
 // world position, normal and reflected flux.
 #include "common/frame.wgsl"
 #include "common/brdf.wgsl"
-#include "common/spot.wgsl"
 #include "common/raster.wgsl"
 
 @group(0) @binding(0) var<uniform> frame: Frame;
@@ -22,18 +22,16 @@ fn vs_main(v: VertexIn) -> VertexOut {
 @fragment
 fn fs_main(in: VertexOut) -> RsmOut {
   let m = materials[in.material];
-  let to_p = in.world - frame.light_pos.xyz;
-  let cos_theta = dot(normalize(to_p), frame.light_axis.xyz);
+  let l = light_dir_at(frame, in.world);
   // Flux through the texel = I·falloff(θ)·Ω with Ω = A·cos³θ for a perspective map whose image
-  // plane sits at unit distance (A = texel area there). Stored divided by A so that float16
-  // keeps its precision; consumers multiply by frame.light_cone.w. Summed over texels this is the
-  // power the spot sends onto the surfaces, times albedo (tests/test_rsm.py checks it).
-  let incident = frame.light_intensity.rgb
-               * spot_falloff(cos_theta, frame.light_cone.x, frame.light_cone.y)
-               * cos_theta * cos_theta * cos_theta;
+  // plane sits at unit distance (A = texel area there), or E·A for an orthographic one (A in the
+  // world). Stored divided by A so that float16 keeps its precision; consumers multiply by
+  // frame.light_cone.w. Summed over texels this is the power the light sends onto the surfaces,
+  // times albedo (tests/test_rsm.py checks it).
+  let incident = view_flux_density(frame, -l);
   var out: RsmOut;
   out.position = vec4<f32>(in.world, 1.0);
-  out.normal = vec4<f32>(face_toward(in.normal, -to_p), m.diffuse_weight);
+  out.normal = vec4<f32>(face_toward(in.normal, l), m.diffuse_weight);
   out.flux = vec4<f32>(m.albedo * incident, m.alpha);
   return out;
 }

@@ -82,7 +82,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
       vpl.shape.alpha = p.alpha;
       vpl.shape.diffuse_weight = p.diffuse_weight;
       vpl.area = p.area;
-      let l = vpl_radiance(vpl, frame.light_pos.xyz, s, v, g);
+      let l = vpl_radiance(vpl, light_dir_at(frame, vpl.position), s, v, g);
       if (any(l > vec3<f32>(0.0))) {
         radiance += l * visibility(i, p.position, p.normal, s.position, s.normal);
       }

@@ -67,7 +67,7 @@ fn gather_pattern(s: Surface, v: vec3<f32>, rotation: f32) -> vec3<f32> {
     }
     let vpl = read_vpl(rsm_position, rsm_normal, rsm_flux, texel, frame);
     if (vpl.covered) {
-      sum += smp.z * vpl_radiance(vpl, frame.light_pos.xyz, s, v, g);
+      sum += smp.z * vpl_radiance(vpl, light_dir_at(frame, vpl.position), s, v, g);
     }
   }
   return sum;
@@ -79,7 +79,7 @@ fn full_vpl(texel: vec2<i32>, size: vec2<i32>, s: Surface, v: vec3<f32>, g: VplG
     return vec3<f32>(0.0);
   }
   let vpl = read_vpl(rsm_position, rsm_normal, rsm_flux, texel, frame);
-  return select(vec3<f32>(0.0), vpl_radiance(vpl, frame.light_pos.xyz, s, v, g), vpl.covered);
+  return select(vec3<f32>(0.0), vpl_radiance(vpl, light_dir_at(frame, vpl.position), s, v, g), vpl.covered);
 }
 
 // Indirect radiance of full-resolution pixel px; `cell` picks the pattern's rotation.

@@ -53,7 +53,7 @@ fn leaf(@builtin(global_invocation_id) gid: vec3<u32>) {
     // moments about the light's position: keeps S_yy/S_w − |μ|² free of cancellation in
     // scenes far from the origin
     let y = vpl.position - frame.light_pos.xyz;
-    let w_in = normalize(-y);
+    let w_in = light_dir_at(frame, vpl.position);
     c.sum_w = w;
     c.sum_wy = w * y;
     // a VPL is a texel-sized patch, not a point: a uniform square of area A has variance A/6
