@@ -21,10 +21,10 @@ def _direct_bindings(g, frame):
     gb = dict(position=g.texture("p", "rgba32float", (8, 8)),
               normal=g.texture("n", "rgba16float", (8, 8)),
               material=g.texture("m", "rgba16float", (8, 8)))
-    rsm = g.texture("rsm.p", "rgba32float", (16, 16))
+    shadow = g.texture("shadow", "r32float", (16, 16))
     out = g.texture("out", "rgba32float", (8, 8))
     return {"frame": frame, "gbuffer_position": gb["position"], "gbuffer_normal": gb["normal"],
-            "gbuffer_material": gb["material"], "rsm_position": rsm, "direct_out": out}
+            "gbuffer_material": gb["material"], "shadow_map": shadow, "direct_out": out}
 
 
 @pytest.fixture
@@ -48,7 +48,7 @@ def test_bindings_by_name_are_accepted_and_sorted_into_reads_and_writes(gpu, fra
     b = _direct_bindings(g, frame)
     p = _add(g, b)
     assert [h.name for h in p.writes] == ["out"]
-    assert {h.name for h in p.reads} == {"p", "n", "m", "rsm.p"}
+    assert {h.name for h in p.reads} == {"p", "n", "m", "shadow"}
 
 
 @pytest.mark.parametrize("change, message", [
@@ -56,13 +56,13 @@ def test_bindings_by_name_are_accepted_and_sorted_into_reads_and_writes(gpu, fra
     (lambda b: {**b, "direct_out": b["gbuffer_normal"], "gbuffer_normal": b["direct_out"]},
      "binding 'direct_out'.*writes rgba32float, n is rgba16float"),
     # a buffer and a texture swapped
-    (lambda b: {**b, "frame": b["rsm_position"], "rsm_position": b["frame"]},
+    (lambda b: {**b, "frame": b["shadow_map"], "shadow_map": b["frame"]},
      "binding 'frame'.*needs a buffer"),
     (lambda b: {k: v for k, v in b.items() if k != "gbuffer_material"},
      r"binding\(s\) \['gbuffer_material'\] not given"),
-    (lambda b: {**{k: v for k, v in b.items() if k != "rsm_position"},
-                "rsm_positon": b["rsm_position"]},
-     r"unknown binding\(s\) \['rsm_positon'\]"),
+    (lambda b: {**{k: v for k, v in b.items() if k != "shadow_map"},
+                "shadow_mpa": b["shadow_map"]},
+     r"unknown binding\(s\) \['shadow_mpa'\]"),
 ])
 def test_a_wrong_binding_fails_naming_pass_shader_and_binding(gpu, frame, change, message):
     from vsgl_wgpu.core.graph import FrameGraph
@@ -106,12 +106,12 @@ def test_a_pass_cannot_read_what_only_a_later_pass_writes(gpu, frame):
     g = FrameGraph(gpu)
     b = _direct_bindings(g, frame)
     _add(g, b)
-    # a later pass writes the RSM positions that `direct` read
+    # a later pass writes the G-buffer positions that `direct` read
     add_compute(g, "composite", "frame/composite.wgsl", {
-        "frame": frame, "direct_in": b["direct_out"], "indirect_in": b["gbuffer_position"],
-        "total_out": b["rsm_position"], "display_out": g.texture("d", "rgba8unorm", (16, 16))},
-        size=(16, 16))
-    with pytest.raises(ValueError, match="direct reads rsm.p before composite writes it"):
+        "frame": frame, "direct_in": b["direct_out"], "indirect_in": b["gbuffer_normal"],
+        "total_out": b["gbuffer_position"], "display_out": g.texture("d", "rgba8unorm", (8, 8))},
+        size=(8, 8))
+    with pytest.raises(ValueError, match="direct reads p before composite writes it"):
         g.compile()
 
 

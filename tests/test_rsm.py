@@ -12,7 +12,7 @@ from vsgl_wgpu.scene.loader import load_scene
 
 def rsm_flux(gpu, path, rsm_size):
     scene = load_scene(path)
-    r = Renderer(gpu, scene, 16, 16, "direct", RenderSettings(rsm_size=rsm_size))
+    r = Renderer(gpu, scene, 16, 16, "rsm", RenderSettings(rsm_size=rsm_size))
     r.frame()
     flux = r.graph.read_texture("rsm.flux")[..., :3].astype(np.float64)
     return scene, r, flux * r.views[0].texel_area(rsm_size)
@@ -21,7 +21,7 @@ def rsm_flux(gpu, path, rsm_size):
 def total_flux(gpu, path, rsm_size):
     """Σ over every view of every light of the RSM texels' reflected flux [W]."""
     scene = load_scene(path)
-    r = Renderer(gpu, scene, 16, 16, "direct", RenderSettings(rsm_size=rsm_size))
+    r = Renderer(gpu, scene, 16, 16, "rsm", RenderSettings(rsm_size=rsm_size))
     r.frame()
     return sum(r.graph.read_texture(rsm.flux)[..., :3].astype(np.float64).sum((0, 1))
                * view.texel_area(rsm_size) for rsm, view in zip(r.rsms, r.views))

@@ -411,7 +411,7 @@ def test_broken_shader_fails_the_comparison(broken_page, exported):
     assert verdict["composite"], "a WGSL syntax error went unnoticed"
     assert report["compile"]["frame/composite.wgsl"], "the page did not report composite.wgsl's error"
     assert not report["shaders"]["frame/composite.wgsl"]["match"]
-    for name in ("gbuffer", "rsm"):
+    for name in ("gbuffer", "shadow"):
         assert verdict[name] == [], f"{name} does not use the broken code: {verdict[name]}"
 
 

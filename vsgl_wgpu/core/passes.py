@@ -232,12 +232,14 @@ class ComputePass(Pass):
 
 def add_scene_raster(graph: FrameGraph, name: str, shader: str, scene: GpuScene,
                      bindings: dict[str, Bindable], targets: tuple[Texture, ...],
-                     depth: Texture) -> "SceneRasterPass":
-    """Add a raster of the scene's triangles into colour `targets` and a `depth` target."""
+                     depth: Texture, clear: tuple[float, float, float, float] = (0, 0, 0, 0)
+                     ) -> "SceneRasterPass":
+    """Add a raster of the scene's triangles into colour `targets` (cleared to `clear`) and a
+    `depth` target."""
     if depth.format not in _DEPTH_FORMATS:
         raise BindingError(f"pass {name}: the depth target {depth.name} is {depth.format}")
     p = SceneRasterPass(name, ShaderBindings(name, shader, ("vs_main", "fs_main"), bindings),
-                        scene, targets, depth)
+                        scene, targets, depth, clear)
     p.bindings.register(graph)
     for t in (*targets, depth):
         graph.use(t, wgpu.TextureUsage.RENDER_ATTACHMENT)
@@ -252,6 +254,7 @@ class SceneRasterPass(Pass):
     scene: GpuScene
     targets: tuple[Texture, ...]
     depth: Texture
+    clear: tuple[float, float, float, float]
     kind: ClassVar[str] = "render"
 
     def __post_init__(self) -> None:
@@ -286,7 +289,7 @@ class SceneRasterPass(Pass):
             "label": self.name,
             "color_attachments": [
                 {"view": graph.view(t), "load_op": "clear", "store_op": "store",
-                 "clear_value": (0, 0, 0, 0)}
+                 "clear_value": self.clear}
                 for t in self.targets
             ],
             "depth_stencil_attachment": {

@@ -18,15 +18,24 @@ from .add import add_pass
 from .composite import composite_pass
 from .direct import direct_pass
 from .gbuffer import gbuffer_pass
-from .rsm import Rsm, rsm_pass
-from .uniforms import FRAME_LAYOUT, ShadowSettings, frame_values, light_views
+from .rsm import rsm_pass
+from .shadow import shadow_pass
+from .uniforms import (
+    FRAME_LAYOUT,
+    ShadowSettings,
+    frame_values,
+    light_views,
+    receiver_samples,
+    shadow_size,
+)
 
 
 def _render_settings_cls() -> type:
     """The settings of a render: the shared ones, then one field per registered method that has
     settings (named after it, so its flags are --<method>-<field>)."""
     shared = [
-        ("rsm_size", int, setting(512, "RSM (and shadow map) resolution R, R×R texels", 16, 4096)),
+        ("rsm_size", int, setting(512, "RSM resolution R, R×R texels (a point light's cube faces: "
+                                  "R/2)", 16, 4096)),
         ("exposure", float, setting(1.0, "display: PNG = sRGB(clamp(exposure × radiance))",
                                     1e-6, 1e6)),
         ("shadow", ShadowSettings, field(default_factory=ShadowSettings)),
@@ -80,27 +89,29 @@ class Renderer:
         g = self.graph = FrameGraph(self.gpu)
         m = REGISTRY[self.method]
         self.gbuffer = gbuffer_pass(g, self.frames[0], self.gpu_scene, size)
-        self.rsms, direct, indirect = [], None, None
-        for view, frame in zip(self.views, self.frames):
+        # shadow maps sized for this camera once, when the graph is built (not per frame)
+        receivers = receiver_samples(self.scene)
+        self.shadow_sizes = [shadow_size(self.scene, view, *size, s.shadow, receivers)
+                             for view in self.views]
+        self.shadows, self.rsms, direct, indirect = [], [], None, None
+        for view, frame, side in zip(self.views, self.frames, self.shadow_sizes):
+            shadow = shadow_pass(g, frame, self.gpu_scene, side)
+            self.shadows.append(shadow)
+            d = direct_pass(g, frame, self.gbuffer, shadow)
+            direct = d if direct is None else add_pass(g, direct, d, "direct")
+            if not m.needs_rsm:
+                continue
             rsm = rsm_pass(g, frame, self.gpu_scene, view.rsm_size(s.rsm_size))
             self.rsms.append(rsm)
-            d = direct_pass(g, frame, self.gbuffer, rsm)
-            direct = d if direct is None else add_pass(g, direct, d, "direct")
             inputs = FrameInputs(device, frame, self.gpu_scene, self.gbuffer, rsm,
                                  self.gpu.loop_cap)
             ind = m.build(g, inputs, getattr(s, m.name) if m.settings else None)
-            if ind is not None:
-                indirect = ind if indirect is None else add_pass(g, indirect, ind, "indirect")
+            indirect = ind if indirect is None else add_pass(g, indirect, ind, "indirect")
         self.direct = direct
         # no indirect light: a texture no pass writes, which reads as zeros
         self.indirect = indirect or g.texture("radiance.indirect", "rgba32float", size)
         self.total, self.display = composite_pass(g, self.frames[0], self.direct, self.indirect)
         g.compile()
-
-    @property
-    def rsm(self) -> Rsm:
-        """The first light view's RSM."""
-        return self.rsms[0]
 
     def _pack_uniforms(self) -> None:
         """Matrices and light constants, recomputed only when the camera or a light changes."""

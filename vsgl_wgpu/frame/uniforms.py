@@ -31,12 +31,21 @@ _CUBE_AXES = tuple(np.array(a, np.float64) for a in (
 
 @dataclass(frozen=True)
 class ShadowSettings:
-    """Shadow-map bias, in RSM texels at the receiver's distance (documented in README)."""
+    """The shadow maps' size and bias (bias in shadow-map texels at the receiver; README)."""
 
+    size: int = setting(0, "shadow: shadow map side in texels; 0 sizes each light view's map "
+                        "from its receivers' footprint on screen", 0, 8192)
+    texels_per_pixel: float = setting(
+        2.0, "shadow: with --shadow-size 0, shadow-map texels per screen pixel across the "
+        "receivers (90th percentile)", 0.25, 16)
+    max_size: int = setting(4096, "shadow: the largest side --shadow-size 0 chooses", 64, 8192)
+    pixel_rays: int = setting(4, "shadow: the direct light's shadow test averaged over N×N "
+                              "points of each pixel (its area, as the reference)", 1, 16)
     normal_offset: float = setting(
-        1.0, "shadow: receiver moved this many RSM texels along its normal before the lookup", 0, 16)
+        1.0, "shadow: receiver moved this many shadow-map texels along its normal before the "
+        "lookup", 0, 16)
     depth_bias: float = setting(
-        1.0, "shadow: occluder must be nearer by this many RSM texels to shadow", 0, 16)
+        1.0, "shadow: occluder must be nearer by this many shadow-map texels to shadow", 0, 16)
 
 
 @dataclass(frozen=True)
@@ -107,6 +116,45 @@ def light_views(scene: Scene) -> list[LightView]:
     return views
 
 
+def receiver_samples(scene: Scene, n: int = 4096, seed: int = 7) -> np.ndarray:
+    """`n` points spread over the scene's surfaces by area (a fixed set per scene)."""
+    tris = scene.triangles.astype(np.float64)
+    area = 0.5 * np.linalg.norm(np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]), axis=1)
+    rng = np.random.default_rng(seed)
+    t = rng.choice(len(tris), n, p=area / area.sum())
+    u, v = rng.random(n), rng.random(n)
+    flip = u + v > 1
+    u, v = np.where(flip, 1 - u, u), np.where(flip, 1 - v, v)
+    return tris[t, 0] + u[:, None] * (tris[t, 1] - tris[t, 0]) + v[:, None] * (tris[t, 2] - tris[t, 0])
+
+
+def shadow_size(scene: Scene, view: LightView, width: int, height: int,
+                s: ShadowSettings, receivers: np.ndarray) -> int:
+    """The side of `view`'s shadow map: given, or so that its texels are 1/texels_per_pixel of
+    a screen pixel at the receivers both the camera and the view see (90th percentile over a
+    fixed set of surface points), a multiple of 64 up to max_size. A pixel at camera depth d_c
+    spans 2·d_c·tan(fov/2)/H; a texel 2·h·d_l/S (perspective, h = tan(half fov), d_l the depth
+    along the light's axis) or 2·h/S (orthographic, h = half side)."""
+    if s.size:
+        return s.size
+    p4 = np.c_[receivers, np.ones(len(receivers))]
+    cam = p4 @ camera_view_proj(scene, width, height).T
+    lit = p4 @ view.view_proj.T
+    seen = (cam[:, 3] > 0) & np.all(np.abs(cam[:, :2]) <= cam[:, 3:4], axis=1)
+    seen &= (lit[:, 3] > 0) & np.all(np.abs(lit[:, :2]) <= lit[:, 3:4], axis=1)
+    if not seen.any():
+        return 64
+    _, _, forward = scene.camera.basis()
+    d_cam = (receivers[seen] - scene.camera.eye) @ forward
+    pixel = 2 * d_cam * math.tan(math.radians(scene.camera.fov_y_deg) / 2) / height
+    if isinstance(view.light, DirectionalLight):
+        texel_at_one = np.full(len(pixel), 2 * view.half_extent)
+    else:
+        texel_at_one = 2 * view.half_extent * ((receivers[seen] - view.origin) @ view.axis)
+    need = float(np.percentile(texel_at_one * s.texels_per_pixel / pixel, 90))
+    return int(min(max(64, -(-need // 64) * 64), s.max_size))
+
+
 def camera_view_proj(scene: Scene, width: int, height: int) -> np.ndarray:
     cam = scene.camera
     _, _, f = cam.basis()
@@ -160,7 +208,7 @@ def frame_values(scene: Scene, width: int, height: int, view: LightView, rsm_siz
     return {
         **camera_values(scene, width, height),
         **view_values(view, rsm_size),
-        "shadow": np.array([shadow.normal_offset, shadow.depth_bias, 0, 0]),
+        "shadow": np.array([shadow.normal_offset, shadow.depth_bias, shadow.pixel_rays, 0]),
         "exposure": exposure,
     }
 

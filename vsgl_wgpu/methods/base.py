@@ -38,6 +38,7 @@ class Method:
     sweep_quick: tuple[dict, ...] = ({"rsm_size": 256},)
     temporal: tuple[dict, ...] = ()
     colour: str = "#7f7f7f"  # in charts
+    needs_rsm: bool = True  # False: no RSM is rendered, and `build` is not called
 
 
 def _storage(device, label, data) -> wgpu.GPUBuffer:

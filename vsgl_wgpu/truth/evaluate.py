@@ -21,7 +21,7 @@ def reference_images(gpu: Gpu, scene: Scene, width: int, height: int, spp: int,
                      seed: int = 0) -> dict[str, np.ndarray]:
     """The reference's images and variances, cached on disk by scene content, size and spp."""
     key = hashlib.sha1(scene.triangles.tobytes() + repr(
-        (scene.camera, scene.light, [m.__dict__ for m in scene.materials], width, height, spp,
+        (scene.camera, scene.lights, [m.__dict__ for m in scene.materials], width, height, spp,
          seed)).encode()).hexdigest()[:16]
     path = cache_dir("reference") / f"{scene.path.stem}-{width}x{height}-{spp}spp-{key}.npz"
     if path.exists():

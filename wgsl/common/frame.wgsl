@@ -18,7 +18,7 @@ struct Frame {
   light_kind: vec4<u32>,         // LIGHT_SPOT, LIGHT_POINT (a cube face) or LIGHT_DIRECTIONAL
   screen: vec4<f32>,             // W, H, 1/W, 1/H
   rsm: vec4<f32>,                // R, 1/R, 0, 0
-  shadow: vec4<f32>,             // normal offset (texels), depth bias (texels), 0, 0
+  shadow: vec4<f32>,             // normal offset, depth bias (shadow-map texels), rays per pixel side, 0
   exposure: f32,
 }
 
@@ -74,9 +74,10 @@ fn view_flux_density(f: Frame, w: vec3<f32>) -> vec3<f32> {
   return f.light_intensity.rgb * profile * c * c * c;
 }
 
-// World size of one RSM texel at y (perspective: at y's depth along the axis).
-fn view_texel_world(f: Frame, y: vec3<f32>) -> f32 {
-  let t = 2.0 * f.light_cone.z * f.rsm.y;
+// World size at y of one texel of a map of side `size` over this view (perspective: at y's
+// depth along the axis).
+fn view_texel_world(f: Frame, y: vec3<f32>, size: f32) -> f32 {
+  let t = 2.0 * f.light_cone.z / size;
   if (view_is_ortho(f)) {
     return t;
   }

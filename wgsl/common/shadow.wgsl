@@ -1,30 +1,32 @@
-// Shadow-map visibility of the spot from the RSM's position texture.
+// Shadow-map visibility of one light view (frame/shadow_map.wgsl: distances from the light).
 //
-// The RSM stores world positions, so the test compares distances to the light (linear, unlike
-// perspective depth). Bias, in units of the RSM texel's footprint at the receiver's distance
-// (t = 2·tan(cutoff)/R · distance along the axis):
+// Distances along the light's rays are compared (linear, unlike perspective depth). Bias, in
+// units of the shadow map texel's footprint at the receiver (t = 2·tan(half fov)/S · depth along
+// the axis, or 2·half side/S for an orthographic view), so it shrinks as the map grows:
 //   - the receiver is moved `shadow.x` texels along its light-facing normal (normal offset),
 //     which removes acne on surfaces at grazing light;
 //   - the occluder must be nearer than the receiver by more than `shadow.y` texels.
-// PCF: the four texels around the projected point, each compared, weighted bilinearly, over a
-// 2×2 grid of offsets half a texel apart (a 3×3-texel tent).
+// Filtering: the reference averages every pixel over its area (CONVENTIONS.md), so a hard shadow
+// edge crossing a pixel leaves it partly lit. `pixel_shadow` does the same: it intersects an
+// N×N grid of rays through the pixel with the receiver's plane and averages the shadow test at
+// those points, each a bilinear PCF of the 2×2 texels around it. As the map's texels and the grid
+// shrink below the pixel, this converges to the pixel's exact lit fraction.
 
-fn rsm_visibility_at(rsm_position: texture_2d<f32>, f: Frame, texel: vec2<i32>,
-                     receiver_dist: f32, bias: f32) -> f32 {
-  let size = vec2<i32>(textureDimensions(rsm_position));
+fn shadow_test_at(shadow_map: texture_2d<f32>, texel: vec2<i32>, receiver_dist: f32,
+                  bias: f32) -> f32 {
+  let size = vec2<i32>(textureDimensions(shadow_map));
   if (any(texel < vec2<i32>(0)) || any(texel >= size)) {
-    return 1.0;  // outside the map: outside the cone, where the falloff is zero anyway
+    return 1.0;  // outside the map: outside the view (a spot's falloff or a cube face's frustum)
   }
-  let occ = textureLoad(rsm_position, texel, 0);
-  if (occ.w == 0.0) {
-    return 1.0;  // nothing rendered there
-  }
-  return select(0.0, 1.0, light_distance(f, occ.xyz) >= receiver_dist - bias);
+  let occluder = textureLoad(shadow_map, texel, 0).r;  // LIGHT_FAR where nothing was rendered
+  return select(0.0, 1.0, occluder >= receiver_dist - bias);
 }
 
-fn shadow_visibility(rsm_position: texture_2d<f32>, f: Frame, x: vec3<f32>, n_light: vec3<f32>)
+// The lit fraction at surface point x (normal n_light, facing the light): bilinear PCF.
+fn shadow_visibility(shadow_map: texture_2d<f32>, f: Frame, x: vec3<f32>, n_light: vec3<f32>)
     -> f32 {
-  let texel_world = view_texel_world(f, x);
+  let size = f32(textureDimensions(shadow_map).x);
+  let texel_world = view_texel_world(f, x, size);
   let p = x + n_light * (f.shadow.x * texel_world);
   let clip = f.light_view_proj * vec4<f32>(p, 1.0);
   if (clip.w <= 0.0) {
@@ -34,17 +36,37 @@ fn shadow_visibility(rsm_position: texture_2d<f32>, f: Frame, x: vec3<f32>, n_li
   let uv = vec2<f32>(0.5 * ndc.x + 0.5, 0.5 - 0.5 * ndc.y);  // row 0 at the top
   let receiver = light_distance(f, p);
   let bias = f.shadow.y * texel_world;
+  let st = uv * size - 0.5;  // texel-centre coordinates
+  let base = vec2<i32>(floor(st));
+  let w = fract(st);
+  let v00 = shadow_test_at(shadow_map, base, receiver, bias);
+  let v10 = shadow_test_at(shadow_map, base + vec2<i32>(1, 0), receiver, bias);
+  let v01 = shadow_test_at(shadow_map, base + vec2<i32>(0, 1), receiver, bias);
+  let v11 = shadow_test_at(shadow_map, base + vec2<i32>(1, 1), receiver, bias);
+  return mix(mix(v00, v10, w.x), mix(v01, v11, w.x), w.y);
+}
+
+// The lit fraction of pixel px, whose centre sees x on a surface of normal n (toward the
+// light): the mean of shadow_visibility over an N×N grid of the pixel's rays (N = shadow.z)
+// meeting the plane through x. A ray nearly parallel to the plane keeps the centre's point.
+fn pixel_shadow(shadow_map: texture_2d<f32>, f: Frame, px: vec2<i32>, x: vec3<f32>,
+                n: vec3<f32>) -> f32 {
+  let grid = max(i32(f.shadow.z), 1);
+  let eye = f.eye.xyz;
+  let plane = dot(x - eye, n);
   var vis = 0.0;
-  for (var k = 0; k < 4; k++) {
-    let offset = vec2<f32>(f32(k & 1), f32(k >> 1u)) - 0.5;
-    let st = (uv * f.rsm.x) + offset * 0.5 - 0.5;  // texel-centre coordinates
-    let base = vec2<i32>(floor(st));
-    let w = fract(st);
-    let v00 = rsm_visibility_at(rsm_position, f, base, receiver, bias);
-    let v10 = rsm_visibility_at(rsm_position, f, base + vec2<i32>(1, 0), receiver, bias);
-    let v01 = rsm_visibility_at(rsm_position, f, base + vec2<i32>(0, 1), receiver, bias);
-    let v11 = rsm_visibility_at(rsm_position, f, base + vec2<i32>(1, 1), receiver, bias);
-    vis += mix(mix(v00, v10, w.x), mix(v01, v11, w.x), w.y);
+  for (var j = 0; j < grid; j++) {
+    for (var i = 0; i < grid; i++) {
+      let sub = (vec2<f32>(px) + (vec2<f32>(f32(i), f32(j)) + 0.5) / f32(grid)) * f.screen.zw;
+      let d = f.cam_forward.xyz + (2.0 * sub.x - 1.0) * f.cam_right.xyz
+            + (1.0 - 2.0 * sub.y) * f.cam_up.xyz;
+      let dn = dot(d, n);
+      var y = x;
+      if (abs(dn) > 1e-6 * length(d)) {
+        y = eye + d * (plane / dn);
+      }
+      vis += shadow_visibility(shadow_map, f, y, n);
+    }
   }
-  return 0.25 * vis;
+  return vis / f32(grid * grid);
 }

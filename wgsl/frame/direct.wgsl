@@ -1,4 +1,5 @@
-// Direct light: spot → visible surface → eye, L = f(l, v) · I(ω)·cos θ / d² · V (CONVENTIONS.md).
+// Direct light of one light view → visible surface → eye: L = f(l, v) · E · cos θ · V, with E the
+// light's irradiance facing it (common/light.wgsl, CONVENTIONS.md) and V the shadow map's.
 #include "common/frame.wgsl"
 #include "common/brdf.wgsl"
 #include "common/shadow.wgsl"
@@ -8,7 +9,7 @@
 @group(0) @binding(1) var gbuffer_position: texture_2d<f32>;
 @group(0) @binding(2) var gbuffer_normal: texture_2d<f32>;
 @group(0) @binding(3) var gbuffer_material: texture_2d<f32>;
-@group(0) @binding(4) var rsm_position: texture_2d<f32>;
+@group(0) @binding(4) var shadow_map: texture_2d<f32>;  // frame/shadow_map.wgsl
 @group(0) @binding(5) var direct_out: texture_storage_2d<rgba32float, write>;
 
 @compute @workgroup_size(8, 8)
@@ -25,7 +26,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let v = normalize(frame.eye.xyz - s.position);
     let cos_l = dot(s.normal, la.l);
     if (cos_l > 0.0 && view_owns(frame, -la.l)) {
-      let vis = shadow_visibility(rsm_position, frame, s.position, s.normal);
+      let vis = pixel_shadow(shadow_map, frame, px, s.position, s.normal);
       radiance = brdf_eval(s.material, s.normal, la.l, v) * la.e * cos_l * vis;
     }
   }

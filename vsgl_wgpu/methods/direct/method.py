@@ -3,4 +3,5 @@ indirect light."""
 
 from ..base import Method
 
-METHOD = Method("direct", "direct light only (indirect = 0)", lambda g, inputs, settings: None)
+METHOD = Method("direct", "direct light only (indirect = 0)", lambda g, inputs, settings: None,
+                needs_rsm=False)
