@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 from conftest import SCENES
 
-from vsgl_wgpu.apps.orbit import PITCH_LIMIT, Orbit, move_light, project
-from vsgl_wgpu.scene.loader import Camera, load_scene
+from vsgl_wgpu.apps.orbit import (NEW_LIGHT_MARGIN_REL, NEW_SUN_TILT_DEG, PITCH_LIMIT, Orbit,
+                                  move_light, placed_light, project)
+from vsgl_wgpu.scene.loader import Camera, DirectionalLight, PointLight, SpotLight, load_scene
 
 W, H = 320, 240
 
@@ -131,3 +132,63 @@ def test_move_light_keeps_the_cone_and_refuses_degenerate_moves():
     assert np.array_equal(moved.target, light.target)
     assert moved.cutoff_deg == light.cutoff_deg and np.array_equal(moved.intensity, light.intensity)
     assert move_light(light, position=light.target) is light
+
+
+def test_move_light_moves_a_point_light():
+    light = PointLight(np.array([0.1, 0.5, 0.2]), np.array([1.0, 2.0, 3.0]))
+    moved = move_light(light, position=(0.3, 0.4, 0.2))
+    assert isinstance(moved, PointLight) and np.allclose(moved.position, (0.3, 0.4, 0.2))
+    assert np.array_equal(moved.intensity, light.intensity)
+
+
+def test_turn_moves_the_sky_point_with_the_pointer():
+    o = Orbit.from_camera(cam())
+    c = o.camera()
+    r, u, f = c.basis()
+    sky = f + 0.2 * r + 0.1 * u  # where the light comes from, in front of the camera
+    d = -sky / np.linalg.norm(sky)
+    k = o.rotate_rad_per_px
+    turned = o.turn(d, 20 * k, 10 * k)
+    assert math.isclose(np.linalg.norm(turned), 1.0)
+    assert math.isclose(np.dot(turned, d), math.cos(math.hypot(20, 10) * k), rel_tol=1e-3)
+    before, after = project(c, c.eye - d, W, H), project(c, c.eye - turned, W, H)
+    assert after[0] > before[0] + 5 and after[1] > before[1] + 2  # right and down
+    # deltas add up, and turning back restores the direction
+    assert np.allclose(o.turn(o.turn(d, 0.1, 0.0), -0.1, 0.0), d, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", ["cornell_box", "sun"])
+def test_placed_lights_light_what_the_camera_sees_like_the_first_light(name):
+    scene = load_scene(SCENES / f"{name}.json")
+    lo, hi = (b.astype(np.float64) for b in scene.bounds)
+    o = Orbit.from_camera(scene.camera).rotate(25, 0)
+    like = scene.light
+    if isinstance(like, DirectionalLight):
+        e_like = like.irradiance
+    else:
+        e_like = like.intensity / np.sum((like.target - like.position) ** 2)
+    for kind in (SpotLight, PointLight):
+        light = placed_light(kind, o, scene.bounds, like)
+        assert type(light) is kind
+        margin = NEW_LIGHT_MARGIN_REL * (hi - lo) - 1e-9
+        assert np.all(light.position >= lo + margin) and np.all(light.position <= hi - margin)
+        assert light.position[1] > (lo[1] + hi[1]) / 2  # above the middle, y up
+        floor = np.array([light.position[0], lo[1], light.position[2]])
+        assert np.allclose(light.intensity / np.sum((floor - light.position) ** 2), e_like)
+        if kind is SpotLight:
+            assert np.allclose(light.target, floor)  # straight down
+            assert 0 < light.beam_width_deg < light.cutoff_deg < 90
+    sun = placed_light(DirectionalLight, o, scene.bounds, like)
+    assert np.allclose(sun.irradiance, e_like)
+    assert math.isclose(-sun.direction[1], math.cos(math.radians(NEW_SUN_TILT_DEG)))
+    _, fwd, _ = o.step_axes()
+    assert np.dot(sun.direction, fwd) > 0  # away from the camera: it lights what faces it
+
+
+def test_a_light_placed_over_a_plane_is_above_it():
+    lo, hi = np.array([-4.0, 0.0, -4.0]), np.array([4.0, 0.0, 4.0])
+    o = Orbit.from_camera(cam(eye=(0, 2.5, 1.8), target=(0, 0, 0)))
+    like = PointLight(np.array([0.0, 1.0, 0.0]), np.array([1.0, 1.0, 1.0]))
+    light = placed_light(SpotLight, o, (lo, hi), like)
+    assert light.position[1] > 0.5 and light.target[1] == 0.0
+    assert np.allclose(light.intensity, light.position[1] ** 2)  # E = 1 on the plane, like `like`

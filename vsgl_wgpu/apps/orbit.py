@@ -1,4 +1,4 @@
-"""Orbit camera and spot-light controllers for the interactive demo: pure maths, no window.
+"""Orbit camera and light controllers for the interactive demo: pure maths, no window.
 
 Camera: the eye orbits a pivot (the camera target) at a distance, by yaw about the scene's up
 axis and pitch above its horizontal plane.
@@ -14,26 +14,43 @@ axis and pitch above its horizontal plane.
 Every update returns a new `scene.Camera` (the renderer's input); deltas add up (a drag in two
 halves gives the same camera as one drag) as long as no clamp is hit.
 
-Light: the spot keeps its cone and intensity; keys step its position (or, with Shift, its aim
-point) along the camera's horizontal right / forward directions and the world up axis, and a
-modifier drag moves the position (Shift + left) or the aim (Shift + right) in the image plane
-with the same grab semantics as the camera pan, at that point's own depth.
+Lights: a spot keeps its cone and intensity, a point light its intensity; keys step the position
+(or, with Shift, a spot's aim point) along the camera's horizontal right / forward directions and
+the world up axis, and a modifier drag moves the position (Shift + left) or the aim (Shift +
+right) in the image plane with the same grab semantics as the camera pan, at that point's own
+depth. A directional light has neither: it turns (`Orbit.turn`), the sky point it comes from
+following the pointer. New lights are placed where the camera looks (`placed_light`).
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..scene.loader import Camera, SpotLight
+from ..scene.loader import Camera, DirectionalLight, Light, PointLight, SpotLight
 
 PITCH_LIMIT = math.radians(89.0)
+# a new spot or point light: this × the scene's diagonal above where the camera looks, kept this
+# fraction of each extent inside the bounding box (a flat scene's box is first grown to
+# NEW_LIGHT_MIN_THICKNESS_REL of the diagonal, so a light over a plane is above it)
+NEW_LIGHT_HEIGHT_REL = 0.3
+NEW_LIGHT_MARGIN_REL = 0.1
+NEW_LIGHT_MIN_THICKNESS_REL = 0.2
+NEW_SPOT_CUTOFF_DEG, NEW_SPOT_BEAM_DEG = 45.0, 35.0
+NEW_SUN_TILT_DEG = 30.0  # a new directional light: this far off vertical, away from the camera
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
     return v / np.linalg.norm(v)
+
+
+def _rotate(v: np.ndarray, axis: np.ndarray, angle: float) -> np.ndarray:
+    """Rodrigues: `v` turned by `angle` radians about the unit `axis` (right-handed)."""
+    c, s = math.cos(angle), math.sin(angle)
+    return v * c + np.cross(axis, v) * s + axis * np.dot(axis, v) * (1 - c)
 
 
 def _horizontal_frame(up: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -133,16 +150,76 @@ class Orbit:
         fh = _unit(fh) if np.linalg.norm(fh) > 1e-9 else np.cross(up, r)
         return _unit(r - np.dot(r, up) * up), fh, up
 
+    def turn(self, direction: np.ndarray, yaw: float, pitch: float) -> np.ndarray:
+        """`direction` turned `yaw` radians about the camera's up and `pitch` about its right, the
+        way that moves the sky point it comes from right (yaw > 0) and down (pitch > 0) in the
+        image: the whole sky turns, so there are no poles to clamp at."""
+        r, u, _ = self.basis()
+        # about −u, f turns toward r; about −r, f turns toward −u (u = r × f)
+        d = _rotate(_rotate(np.asarray(direction, np.float64), -r, pitch), -u, yaw)
+        return _unit(d)
 
-def move_light(light: SpotLight, *, position: np.ndarray | None = None,
-               target: np.ndarray | None = None) -> SpotLight:
-    """A new SpotLight with a moved position and/or aim point (cone and intensity kept); a move
-    that would make position == target is refused (the light is returned unchanged)."""
+
+def move_light(light: SpotLight | PointLight, *, position: np.ndarray | None = None,
+               target: np.ndarray | None = None) -> SpotLight | PointLight:
+    """A new light with a moved position and/or (a spot's) aim point, everything else kept; a
+    spot move that would make position == target is refused (the light is returned unchanged).
+    A directional light turns instead (`Orbit.turn`)."""
     pos = light.position if position is None else np.asarray(position, np.float64)
+    if isinstance(light, PointLight):
+        return replace(light, position=pos)
     tgt = light.target if target is None else np.asarray(target, np.float64)
     if np.linalg.norm(tgt - pos) < 1e-9:
         return light
     return replace(light, position=pos, target=tgt)
+
+
+def _height_above_floor(point: np.ndarray, bounds, up: np.ndarray) -> float:
+    """How far `point` is above the lowest corner of the bounding box, along `up`."""
+    lowest = min(np.dot(c, up) for c in itertools.product(*zip(*bounds)))
+    return float(np.dot(point, up) - lowest)
+
+
+def _irradiance(light: Light, bounds, up: np.ndarray) -> np.ndarray:
+    """The irradiance a light gives the surface it lights, per channel: a spot's on-axis I/d² at
+    its target, a point light's I/d² on the floor straight below it, a directional light's own."""
+    if isinstance(light, DirectionalLight):
+        return light.irradiance
+    if isinstance(light, SpotLight):
+        d = float(np.linalg.norm(light.target - light.position))
+    else:
+        d = _height_above_floor(light.position, bounds, up)
+    return light.intensity / max(d, 1e-6) ** 2
+
+
+def placed_light(kind: type, orbit: Orbit, bounds, like: Light) -> Light:
+    """A new light of `kind` (SpotLight, PointLight or DirectionalLight) that lights what the
+    camera looks at about as brightly as `like` lights its own surface (`_irradiance`), so the
+    image stays exposed.
+
+    A spot or point light sits NEW_LIGHT_HEIGHT_REL of the diagonal above the point of the view
+    axis nearest the scene's centre, kept inside the bounding box; a spot aims straight down at
+    the floor. A directional light comes from above, NEW_SUN_TILT_DEG off vertical, travelling
+    away from the camera so that the surfaces the camera sees face it."""
+    lo, hi = (np.asarray(b, np.float64) for b in bounds)
+    _, fwd, up = orbit.step_axes()
+    irradiance = _irradiance(like, (lo, hi), up)
+    if kind is DirectionalLight:
+        t = math.radians(NEW_SUN_TILT_DEG)
+        return DirectionalLight(direction=_unit(-math.cos(t) * up + math.sin(t) * fwd),
+                                irradiance=irradiance.copy())
+    diag = float(np.linalg.norm(hi - lo))
+    centre, half = (lo + hi) / 2, np.maximum((hi - lo) / 2, NEW_LIGHT_MIN_THICKNESS_REL * diag / 2)
+    _, _, f = orbit.basis()
+    anchor = orbit.pivot + f * np.dot(centre - orbit.pivot, f)
+    inner = half * (1 - 2 * NEW_LIGHT_MARGIN_REL)
+    position = np.clip(anchor + NEW_LIGHT_HEIGHT_REL * diag * up, centre - inner, centre + inner)
+    height = max(_height_above_floor(position, (lo, hi), up), 1e-3 * diag)
+    intensity = irradiance * height ** 2
+    if kind is PointLight:
+        return PointLight(position=position, intensity=intensity)
+    return SpotLight(position=position, target=position - height * up, intensity=intensity,
+                     cutoff_deg=NEW_SPOT_CUTOFF_DEG, beam_width_deg=NEW_SPOT_BEAM_DEG)
 
 
 def project(camera: Camera, point: np.ndarray, width: int, height: int) -> np.ndarray:
