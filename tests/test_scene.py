@@ -7,7 +7,8 @@ import pytest
 from conftest import SCENES, plane_scene
 
 from vsgl_wgpu.core.errors import SceneError
-from vsgl_wgpu.scene.loader import DirectionalLight, PointLight, SpotLight, load_scene
+from vsgl_wgpu.scene.loader import (DirectionalLight, PointLight, SpotLight, light_spec,
+                                    load_scene)
 
 
 def test_cornell_box_loads_in_metres():
@@ -172,6 +173,14 @@ def test_lights_of_three_types(write_scene):
     assert isinstance(sun, DirectionalLight)
     assert np.allclose(sun.direction, [0, -0.6, 0.8]) and np.allclose(sun.irradiance, [2, 2, 1])
     assert s.light is spot and "lights" not in s.extra
+
+
+def test_light_spec_is_the_scene_file_entry(write_scene):
+    lights = load_scene(write_scene(_with_lights([SPOT, POINT, SUN]))).lights
+    again = load_scene(write_scene(_with_lights([light_spec(x) for x in lights]))).lights
+    for a, b in zip(lights, again, strict=True):
+        assert type(a) is type(b)
+        assert all(np.array_equal(getattr(a, f), getattr(b, f)) for f in a.__dataclass_fields__)
 
 
 def test_single_light_is_the_first_of_lights(write_scene):

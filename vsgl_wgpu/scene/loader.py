@@ -285,6 +285,21 @@ def _light(ctx: _Ctx, spec, key: str) -> Light:
     return light
 
 
+def light_spec(light: Light) -> dict:
+    """A light as its scene-file entry (the inverse of reading one), e.g. for saved view states."""
+    def v(x):
+        return [float(c) for c in x]
+
+    if isinstance(light, PointLight):
+        return {"type": "point", "position": v(light.position), "intensity": v(light.intensity)}
+    if isinstance(light, DirectionalLight):
+        return {"type": "directional", "direction": v(light.direction),
+                "irradiance": v(light.irradiance)}
+    return {"type": "spot", "position": v(light.position), "target": v(light.target),
+            "intensity": v(light.intensity), "cutoff_deg": float(light.cutoff_deg),
+            "beam_width_deg": float(light.beam_width_deg)}
+
+
 def _lights(ctx: _Ctx, doc: dict) -> list[Light]:
     """`"lights": [...]` or the single `"light"` of the original schema."""
     if "light" in doc and "lights" in doc:
