@@ -2,11 +2,14 @@
 
 - without a display: one line and exit status 2, never glfw's abort;
 - offscreen (RENDERCANVAS_FORCE_OFFSCREEN, no X needed): the app driven with synthetic events,
-  its canvas image against the offscreen renderer of the same view;
+  its canvas image against the offscreen renderer of the same view; lights of each type added,
+  selected, moved and deleted on the demo's state (the renderers' lights, graph rebuilt or not,
+  reference restarted, the last light kept);
 - under Xvfb with glfw: a scripted session through xdotool (real X input events: drags, wheel,
   keys) that switches method and view, moves camera and light, saves screenshots; the window's
   pixels (grabbed with xwd) are checked against the offscreen render of the same view, and the
-  camera against the orbit controller's prediction for the same pointer motion.
+  camera against the orbit controller's prediction for the same pointer motion; a second one
+  adds, selects, moves, turns and deletes lights by keystrokes.
 
 Tolerance: the window's sRGB encoding is the canvas format's (bgra8unorm-srgb), the offscreen
 PNG's is the composite shader's; they agree within one 8-bit step.
@@ -16,6 +19,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import math
 import os
 import re
 import shutil
@@ -44,12 +48,14 @@ def _env(**extra):
     return env
 
 
-def _offscreen(gpu, scene, method, camera=None, light=None, w=W, h=H):
+def _offscreen(gpu, scene, method, camera=None, light=None, w=W, h=H, lights=None):
     from vsgl_wgpu.frame.renderer import Renderer
 
     s = replace(scene)
     if camera is not None:
         s.camera = camera
+    if lights is not None:
+        s.lights = list(lights)
     if light is not None:
         s.light = light
     r = Renderer(gpu, s, w, h, method)
@@ -160,6 +166,125 @@ def test_offscreen_demo_matches_the_renderer(gpu, monkeypatch, tmp_path):
     canvas.close()
 
 
+def test_offscreen_demo_adds_selects_moves_and_deletes_lights(gpu, monkeypatch, tmp_path,
+                                                               capsys):
+    """The light controls on the demo's state, drawn offscreen: the open-topped box under the sun
+    (scenes/sun.json), where every light type lights what the camera sees."""
+    monkeypatch.setenv("RENDERCANVAS_FORCE_OFFSCREEN", "1")
+    from rendercanvas.offscreen import OffscreenRenderCanvas
+
+    from vsgl_wgpu.apps.demo import LIGHT_TURN_DEG, Demo
+    from vsgl_wgpu.frame.renderer import RenderSettings
+    from vsgl_wgpu.scene.loader import (DirectionalLight, PointLight, SpotLight, light_spec,
+                                        load_scene)
+
+    scene = load_scene(SCENES / "sun.json")
+    canvas = OffscreenRenderCanvas(size=(W, H))
+    demo = Demo(gpu, scene, canvas, RenderSettings(), method="direct", out_dir=tmp_path)
+    demo.handle_key("2")  # a second method's renderer in the cache, to catch up later
+    canvas.draw()
+    demo.handle_key("1")
+    img = canvas.draw()
+    assert "light 1/1 directional" in demo.title()
+
+    def changed(action):
+        """Run `action`, draw; the image, and whether the reference restarted and the graph is
+        the same."""
+        nonlocal img
+        demo.reference.stale = False
+        graph = demo.renderer.graph
+        action()
+        before, img = img, canvas.draw()
+        assert _diff(img[..., :3], before[..., :3])[1] > 0.05  # the image changed
+        return demo.reference.stale, demo.renderer.graph is graph
+
+    # add one light of each type: it is selected, in the title and in the renderer's scene
+    for key, kind, name in (("c", SpotLight, "spot"), ("p", PointLight, "point"),
+                            ("u", DirectionalLight, "directional")):
+        n = len(demo.scene.lights)
+        assert changed(lambda: demo.handle_key(key)) == (True, False)  # a new graph
+        assert demo.selected == n and isinstance(demo.selected_light, kind)
+        assert f"light {n + 1}/{n + 1} {name}" in demo.title()
+        assert [type(x) for x in demo.renderer.scene.lights] == [type(x) for x in
+                                                                 demo.scene.lights]
+    expected = _offscreen(gpu, scene, "direct", lights=demo.scene.lights)
+    assert _diff(img[..., :3], expected.display)[0] <= SRGB_TOL_MAX
+
+    # select: Tab wraps around, Shift + Tab goes back
+    demo.handle_key("Tab")
+    assert demo.selected == 0 and "light 1/4 directional" in demo.title()
+    demo.handle_key("Tab", ("Shift",))
+    demo.handle_key("Tab", ("Shift",))
+    assert demo.selected == 2 and "light 3/4 point" in demo.title()
+
+    # move each type: only the uniforms change (the same graph), the reference restarts
+    right, _, _ = demo.orbit.step_axes()
+    point = demo.selected_light
+    assert changed(lambda: demo.handle_key("ArrowRight")) == (True, True)
+    assert np.allclose(demo.renderer.scene.lights[2].position,
+                       point.position + demo.light_step * right)
+    demo.handle_key("Tab", ("Shift",))
+    spot = demo.selected_light
+    assert changed(lambda: demo.handle_key("ArrowLeft", ("Shift",))) == (True, True)
+    moved = demo.renderer.scene.lights[1]
+    assert np.allclose(moved.target, spot.target - demo.light_step * right)
+    assert np.array_equal(moved.position, spot.position)
+    ev = {"modifiers": ("Shift",), "buttons": (1,)}
+    demo.handle_event({"event_type": "pointer_down", "x": 80, "y": 60, "button": 1, **ev})
+    assert changed(lambda: demo.handle_event({"event_type": "pointer_up", "x": 70, "y": 60,
+                                              "button": 1, **ev})) == (True, True)
+    assert np.allclose(demo.renderer.scene.lights[1].position,
+                       demo.orbit.drag_point(spot.position, -10, 0, H))
+    demo.handle_key("Tab", ("Shift",))
+    sun = demo.selected_light
+    assert changed(lambda: demo.handle_key("ArrowDown")) == (True, True)
+    assert np.allclose(demo.renderer.scene.lights[0].direction,
+                       demo.orbit.turn(sun.direction, 0.0, math.radians(LIGHT_TURN_DEG)))
+    assert "light 1/4 directional → (" in demo.title()
+    expected = _offscreen(gpu, scene, "direct", lights=demo.scene.lights)
+    assert _diff(img[..., :3], expected.display)[0] <= SRGB_TOL_MAX
+
+    # the cached renderer of the other method catches up when it is chosen again
+    demo.handle_key("2")
+    canvas.draw()
+    assert [light_spec(x) for x in demo.renderer.scene.lights] == [light_spec(x) for x in
+                                                                   demo.scene.lights]
+    demo.handle_key("1")
+
+    # the screenshot's state holds every light as a scene file would
+    demo.handle_key("s")
+    canvas.draw()
+    state = json.loads((tmp_path / "shot-000" / "state.json").read_text())
+    assert state["lights"] == [light_spec(x) for x in demo.scene.lights]
+    assert state["selected_light"] == 0
+
+    # delete: a new graph with the others; never the last light
+    demo.handle_key("Tab", ("Shift",))
+    assert changed(lambda: demo.handle_key("Delete")) == (True, False)
+    assert demo.selected == 2 and "light 3/3 point" in demo.title()
+    assert [type(x) for x in demo.renderer.scene.lights] == [DirectionalLight, SpotLight,
+                                                             PointLight]
+    demo.handle_key("Backspace")
+    demo.handle_key("Tab")
+    demo.handle_key("Delete")
+    assert [type(x) for x in demo.scene.lights] == [SpotLight]
+    capsys.readouterr()
+    demo.handle_key("Delete")
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) == 1 and "last light cannot be deleted" in lines[0], lines
+    assert len(demo.scene.lights) == 1
+    img = canvas.draw()
+    expected = _offscreen(gpu, scene, "direct", lights=demo.scene.lights)
+    assert _diff(img[..., :3], expected.display)[0] <= SRGB_TOL_MAX
+
+    # reset: the scene's lights again
+    demo.handle_key("r")
+    canvas.draw()
+    assert [light_spec(x) for x in demo.renderer.scene.lights] == [light_spec(scene.light)]
+    assert not demo.failed
+    canvas.close()
+
+
 # --- Xvfb + glfw + xdotool -----------------------------------------------------------------------
 
 
@@ -206,11 +331,11 @@ def xvfb():
 
 
 class Session:
-    def __init__(self, display: str, out: Path, *args):
+    def __init__(self, display: str, out: Path, *args, scene: str = "cornell_box.json"):
         self.display, self.out = display, out
         self.env = _env(DISPLAY=display)
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "vsgl_wgpu", "demo", str(SCENES / "cornell_box.json"),
+            [sys.executable, "-m", "vsgl_wgpu", "demo", str(SCENES / scene),
              "--size", f"{W}x{H}", "--out", str(out), *args],
             cwd=ROOT, env=self.env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         self.window = self._wait_for_window()
@@ -236,6 +361,13 @@ class Session:
 
     def title(self) -> str:
         return self.x("getwindowname", self.window)
+
+    def wait_title(self, text: str, timeout=60.0) -> str:
+        end = time.monotonic() + timeout
+        while text not in (title := self.title()):
+            assert time.monotonic() < end and self.proc.poll() is None, (text, title)
+            time.sleep(0.1)
+        return title
 
     def move(self, x, y):
         self.x("mousemove", "--window", self.window, x, y)
@@ -312,12 +444,13 @@ def test_scripted_window_session(xvfb, gpu, tmp_path):
         assert state["window_size"] == [W, H] and state["render_size"] == [W, H]
         assert np.allclose(state["camera"]["eye"], orbit.camera().eye, atol=1e-9)
         assert np.allclose(state["camera"]["target"], orbit.pivot, atol=1e-9)
-        assert np.allclose(state["light"]["position"], light_pos, atol=1e-9)
-        assert np.allclose(state["light"]["target"], scene.light.target)
+        assert len(state["lights"]) == 1 and state["selected_light"] == 0
+        assert np.allclose(state["lights"][0]["position"], light_pos, atol=1e-9)
+        assert np.allclose(state["lights"][0]["target"], scene.light.target)
 
         cam = Camera(np.array(state["camera"]["eye"]), np.array(state["camera"]["target"]),
                      np.array(state["camera"]["up"]), state["camera"]["fov_y_deg"])
-        light = replace(scene.light, position=np.array(state["light"]["position"]))
+        light = replace(scene.light, position=np.array(state["lights"][0]["position"]))
         assert isinstance(light, SpotLight)
         ref = _offscreen(gpu, scene, method, cam, light)
         shot_png = iio.imread(shot / "screenshot.png")
@@ -361,3 +494,63 @@ def test_scripted_window_session(xvfb, gpu, tmp_path):
     assert rc == 0, err
     assert "Traceback" not in err and "error" not in err.lower(), err
     assert re.search(r"demo: \d+ frames, [\d.]+ fps; at 200x150 ", out), out
+
+
+def test_scripted_window_lights(xvfb, gpu, tmp_path):
+    """Lights through real keystrokes: add, select, move, turn, delete, refuse the last one."""
+    from vsgl_wgpu.apps.demo import LIGHT_STEP_REL
+    from vsgl_wgpu.apps.orbit import Orbit, placed_light
+    from vsgl_wgpu.scene.loader import PointLight, load_scene
+
+    scene = load_scene(SCENES / "sun.json")
+    orbit = Orbit.from_camera(scene.camera)
+    lo, hi = scene.bounds
+    step = LIGHT_STEP_REL * float(np.linalg.norm(hi - lo))
+    s = Session(xvfb, tmp_path, "--method", "direct", scene="sun.json")
+    try:
+        s.move(W // 2, H // 2)  # focus follows the pointer
+        s.wait_title("light 1/1 directional")
+        s.key("p")
+        s.wait_title("light 2/2 point")
+        s.key("Next")  # PgDn: the point light down one step
+        s.key("c")
+        s.wait_title("light 3/3 spot")
+        s.key("Tab")
+        s.wait_title("light 1/3 directional")
+        s.drag(1, [(80, 60), (86, 60), (90, 60)], keys=("shift",))  # turn the sun
+        s.key("Tab", "Tab")
+        s.wait_title("light 3/3 spot")
+        s.key("Delete")
+        s.wait_title("light 2/2 point")
+
+        state, window, shot = s.screenshot(0)
+        assert [x["type"] for x in state["lights"]] == ["directional", "point"]
+        assert state["selected_light"] == 1
+        sun = orbit.turn(scene.light.direction, 10 * orbit.rotate_rad_per_px, 0.0)
+        assert np.allclose(state["lights"][0]["direction"], sun, atol=1e-9)
+        point = placed_light(PointLight, orbit, scene.bounds, scene.light)
+        assert np.allclose(state["lights"][1]["position"], point.position - step * orbit.up)
+        doc = json.loads((SCENES / "sun.json").read_text())
+        doc["lights"] = state["lights"]  # the saved lights read back as a scene file's
+        for mesh in doc["meshes"]:
+            if "file" in mesh:
+                mesh["file"] = str(SCENES / mesh["file"])
+        (tmp_path / "sun.json").write_text(json.dumps(doc))
+        lit = _offscreen(gpu, load_scene(tmp_path / "sun.json"), "direct")
+        dmax, dmean = _diff(window, lit.display)
+        assert dmax <= SRGB_TOL_MAX and dmean <= SRGB_TOL_MEAN, (dmax, dmean)
+        assert _diff(window, _offscreen(gpu, scene, "direct").display)[1] > 1  # lights changed it
+
+        s.key("BackSpace")  # the point light
+        s.wait_title("light 1/1 directional")
+        s.key("Delete")  # refused
+    finally:
+        if s.proc.poll() is None:
+            rc, out, err = s.quit()
+        else:
+            out, err = s.proc.communicate()
+            rc = s.proc.returncode
+    print(out)
+    assert rc == 0, err
+    assert "Traceback" not in err and "error" not in err.lower(), err
+    assert out.count("demo: the last light cannot be deleted") == 1, out

@@ -1,17 +1,19 @@
 """The windowed real-time demo: `python -m vsgl_wgpu demo [SCENE]`.
 
 A rendercanvas window (glfw; Qt where it is imported; the Jupyter backend in a notebook) that
-renders continuously: orbit camera, interactive spot light, method switching (generic over
-`renderer.METHODS`), views total / direct / indirect / error against a progressive reference,
-per-pass GPU ms and fps in the title, screenshots with the float images.
+renders continuously: orbit camera, lights to add, select, move and delete, method switching
+(generic over `renderer.METHODS`), views total / direct / indirect / error against a progressive
+reference, per-pass GPU ms and fps in the title, screenshots with the float images.
 
 Frame loop (`Demo.draw`): acquire the canvas texture (a minimised / occluded window raises
 wgpu's DrawCancelled there, and rendercanvas skips the frame), render one frame of the method
 (`Renderer.frame`), maybe one pass of the reference, and blit the chosen view into the canvas
 texture (`passes/present.py`). Pipelines, bind groups and textures are built when the method,
-the window size or the reference change, never per frame; camera and light changes repack the
-renderer's uniforms once per frame at most. A resize rebuilds the renderer at the new size once
-the size has been stable for RESIZE_SETTLE_S (the blit scales the old image meanwhile).
+the window size, the reference or the number or types of lights change, never per frame; camera
+and light moves repack the renderer's uniforms once per frame at most. The cached renderers of
+other methods catch up on camera and lights (`Renderer.set_lights`) when chosen again, rather
+than on every move. A resize rebuilds the renderer at the new size once the size has been
+stable for RESIZE_SETTLE_S (the blit scales the old image meanwhile).
 
 The demo never opens a window without a display: glfw aborts the whole process then, so the
 display is checked first and the command exits with status 2 and one line.
@@ -37,7 +39,8 @@ import numpy as np
 from ..core.data import shipped_path
 from ..core.device import add_device_arguments
 from ..core.errors import UserError
-from .orbit import Orbit, move_light
+from ..scene.loader import DirectionalLight, PointLight, SpotLight, light_spec
+from .orbit import Orbit, move_light, placed_light
 
 VIEWS = ("total", "direct", "indirect", "error")
 DEFAULT_SCENE = shipped_path("scenes", "cornell_box.json")
@@ -46,6 +49,9 @@ REFERENCE_SETTLE_S = 0.25  # restart the reference once camera and light are sti
 TITLE_PERIOD_S = 0.5
 WARMUP_FRAMES = 3  # left out of the summary's fps (shader compilation, first present)
 LIGHT_STEP_REL = 0.02  # a light key moves it by this × the scene's diagonal
+LIGHT_TURN_DEG = 5.0  # an arrow key turns a directional light by this
+NEW_LIGHT_KEYS = {"c": SpotLight, "p": PointLight, "u": DirectionalLight}  # cone, point, sun
+LIGHT_NAMES = {SpotLight: "spot", PointLight: "point", DirectionalLight: "directional"}
 EXPOSURE_STEP = 2 ** 0.5
 
 HELP = """\
@@ -53,15 +59,20 @@ vsgl_wgpu demo — controls
   left drag            rotate the camera about its pivot
   right / middle drag  pan (the point under the pointer follows it)
   wheel                zoom
-  Shift + left drag    move the spot light in the image plane (it keeps aiming at its target)
-  Shift + right drag   move the spot's aim point in the image plane
-  arrows, PgUp/PgDn    move the spot light right/left, forward/back, up/down
-  Shift + arrows/PgUp  move its aim point instead
+  Shift + left drag    move the selected light in the image plane (a spot keeps aiming at its
+                       target); turn a directional light (its sky point follows the pointer)
+  Shift + right drag   move the selected spot's aim point in the image plane
+  arrows, PgUp/PgDn    move the selected light right/left, forward/back, up/down (arrows turn
+                       a directional light)
+  Shift + arrows/PgUp  move the selected spot's aim point instead
+  c / p / u            add a spot / point / directional light where the camera looks (selected)
+  Tab, Shift + Tab     select the next / previous light (shown in the title)
+  Delete, Backspace    delete the selected light (never the last one)
   1..9 / m, M          choose a method / next, previous method ({methods})
   t d i e / v          view total, direct, indirect, error vs the reference / next view
   + / -                exposure up / down (×√2)
   ] / [                error view gain up / down (×2)
-  r                    reset camera and light to the scene's
+  r                    reset camera and lights to the scene's
   s                    save a screenshot, the float images and the view state (--out)
   h, ?, F1             print this help
   q, Escape            quit"""
@@ -261,7 +272,8 @@ class Demo:
 
         self.gpu, self.canvas, self.settings = gpu, canvas, settings
         self.scene0 = scene  # as loaded: the reset state
-        self.scene = replace(scene)  # the live copy whose camera and light we move
+        self.scene = replace(scene)  # the live copy whose camera and lights we change
+        self.selected = 0  # the index in scene.lights that the light controls act on
         self.methods = tuple(METHODS)
         if method not in self.methods:
             raise UserError(f"unknown method {method!r}; choose from {', '.join(self.methods)}")
@@ -330,8 +342,13 @@ class Demo:
                          self.settings)
             self._renderers[self.method] = r
         r.set_camera(self.scene.camera)
-        r.set_light(self.scene.light)
+        r.set_lights(self.scene.lights)
         self.renderer = r
+        self._bind_renderer()
+
+    def _bind_renderer(self) -> None:
+        """The present bind groups for the renderer's images (after a new renderer or graph)."""
+        r = self.renderer
         g = r.graph
         self.presenter.bind({"total": g.textures[r.total.name],
                              "direct": g.textures[r.direct.name],
@@ -358,11 +375,55 @@ class Demo:
         self.last_change = time.perf_counter()
         self.reference.invalidate()
 
-    def _set_light(self, light) -> None:
-        self.scene.light = light
+    @property
+    def selected_light(self):
+        return self.scene.lights[self.selected]
+
+    def _set_lights(self, lights) -> None:
+        self.scene.lights = list(lights)  # a new list: the renderers' scenes hold the old one
+        self.selected = min(self.selected, len(self.scene.lights) - 1)
         self.light_dirty = True
         self.last_change = time.perf_counter()
         self.reference.invalidate()
+
+    def _set_light(self, light) -> None:
+        """Replace the selected light (a refused move returns the same light: nothing to redo)."""
+        if light is not self.selected_light:
+            lights = list(self.scene.lights)
+            lights[self.selected] = light
+            self._set_lights(lights)
+
+    def add_light(self, kind: type) -> None:
+        light = placed_light(kind, self.orbit, self.scene.bounds, self.scene0.light)
+        self._set_lights([*self.scene.lights, light])
+        self.selected = len(self.scene.lights) - 1
+        print(f"demo: added {self.light_label()}", flush=True)
+
+    def select_light(self, step: int) -> None:
+        self.selected = (self.selected + step) % len(self.scene.lights)
+        print(f"demo: selected {self.light_label()}", flush=True)
+
+    def delete_light(self) -> None:
+        if len(self.scene.lights) == 1:
+            print("demo: the last light cannot be deleted (add another first: c, p, u)", flush=True)
+            return
+        label = self.light_label()
+        self._set_lights(self.scene.lights[:self.selected] + self.scene.lights[self.selected + 1:])
+        print(f"demo: deleted {label}", flush=True)
+
+    def _turn_light(self, yaw: float, pitch: float) -> None:
+        light = self.selected_light
+        self._set_light(replace(light, direction=self.orbit.turn(light.direction, yaw, pitch)))
+
+    def light_label(self) -> str:
+        """The selected light for the title: its index, type and position (a directional light:
+        its direction)."""
+        light = self.selected_light
+        kind = LIGHT_NAMES[type(light)]
+        where = light.direction if isinstance(light, DirectionalLight) else light.position
+        xyz = ", ".join(f"{c:.2f}" for c in where)
+        arrow = "→ " if isinstance(light, DirectionalLight) else "at "
+        return f"light {self.selected + 1}/{len(self.scene.lights)} {kind} {arrow}({xyz})"
 
     def handle_event(self, event: dict) -> None:
         t = event["event_type"]
@@ -403,11 +464,14 @@ class Demo:
         elif mode == "pan":
             self.orbit = self.orbit.pan(dx, dy, h)
             self._camera_changed()
+        elif isinstance(self.selected_light, DirectionalLight):  # either light drag turns it
+            k = self.orbit.rotate_rad_per_px
+            self._turn_light(dx * k, dy * k)
         elif mode == "light":
-            light = self.scene.light
+            light = self.selected_light
             self._set_light(move_light(light, position=self.orbit.drag_point(light.position, dx, dy, h)))
-        elif mode == "aim":
-            light = self.scene.light
+        elif mode == "aim" and isinstance(self.selected_light, SpotLight):  # a point: no aim
+            light = self.selected_light
             self._set_light(move_light(light, target=self.orbit.drag_point(light.target, dx, dy, h)))
 
     def handle_key(self, key: str, modifiers=()) -> None:
@@ -435,7 +499,14 @@ class Demo:
         elif k == "r":
             self.orbit = Orbit.from_camera(self.scene0.camera)
             self._camera_changed()
-            self._set_light(self.scene0.light)
+            self.selected = 0
+            self._set_lights(self.scene0.lights)
+        elif k in NEW_LIGHT_KEYS:
+            self.add_light(NEW_LIGHT_KEYS[k])
+        elif key == "Tab":
+            self.select_light(-1 if shift else 1)
+        elif key in ("Delete", "Backspace"):
+            self.delete_light()
         elif k == "s":
             self.screenshot_requested = True
         elif k in ("h", "?") or key == "F1" or (key == "/" and shift):  # glfw: Shift+/ is "/"
@@ -443,14 +514,21 @@ class Demo:
         elif k == "q" or key == "Escape":
             self.call_soon(self.canvas.close)
         elif key in ("ArrowLeft", "ArrowRight", "ArrowUp", "ArrowDown", "PageUp", "PageDown"):
+            light = self.selected_light
+            if isinstance(light, DirectionalLight):  # as a drag would: its sky point follows
+                a = math.radians(LIGHT_TURN_DEG)
+                yaw, pitch = {"ArrowLeft": (-a, 0), "ArrowRight": (a, 0), "ArrowUp": (0, -a),
+                              "ArrowDown": (0, a)}.get(key, (0, 0))
+                if yaw or pitch:
+                    self._turn_light(yaw, pitch)
+                return
             right, fwd, up = self.orbit.step_axes()
             d = {"ArrowLeft": -right, "ArrowRight": right, "ArrowUp": fwd, "ArrowDown": -fwd,
                  "PageUp": up, "PageDown": -up}[key] * self.light_step
-            light = self.scene.light
-            if shift:
-                self._set_light(move_light(light, target=light.target + d))
-            else:
+            if not shift:
                 self._set_light(move_light(light, position=light.position + d))
+            elif isinstance(light, SpotLight):  # a point light has no aim point
+                self._set_light(move_light(light, target=light.target + d))
 
     # --- the frame -----------------------------------------------------------------------------
 
@@ -481,7 +559,10 @@ class Demo:
             self.renderer.set_camera(self.scene.camera)
             self.camera_dirty = False
         if self.light_dirty:
-            self.renderer.set_light(self.scene.light)
+            graph = self.renderer.graph
+            self.renderer.set_lights(self.scene.lights)
+            if self.renderer.graph is not graph:  # another number or type of lights
+                self._bind_renderer()
             self.light_dirty = False
         timing = self.renderer.frame()
 
@@ -537,7 +618,8 @@ class Demo:
         return float(n / max(self._dt[idx].sum(), 1e-9))
 
     def title(self) -> str:
-        parts = [f"vsgl_wgpu · {self.method} · {self.view}", f"{self.fps():.1f} fps"]
+        parts = [f"vsgl_wgpu · {self.method} · {self.view}", self.light_label(),
+                 f"{self.fps():.1f} fps"]
         t = self._timing
         if t is not None:
             passes = " ".join(f"{p.name} {p.ms:.1f}" for p in t.passes)
@@ -566,14 +648,15 @@ class Demo:
             ref = self.reference.read_total()
             if ref is not None:
                 np.save(out / "reference_total.npy", ref)
-        cam, light = self.scene.camera, self.scene.light
+        cam = self.scene.camera
         state = {
             "scene": str(self.scene.path), "method": self.method, "view": self.view,
             "exposure": self.exposure, "error_gain": self.error_gain,
             "window_size": list(size), "render_size": list(self.render_size),
             "camera": {"eye": cam.eye.tolist(), "target": cam.target.tolist(),
                        "up": cam.up.tolist(), "fov_y_deg": cam.fov_y_deg},
-            "light": {"position": light.position.tolist(), "target": light.target.tolist()},
+            "lights": [light_spec(light) for light in self.scene.lights],
+            "selected_light": self.selected,
             "reference_spp": self.reference.spp if mode == 1 else 0,
             "frame": self.frames,
         }
