@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from conftest import SCENES
 
-from vsgl_wgpu.apps.orbit import (NEW_LIGHT_MARGIN_REL, NEW_SUN_TILT_DEG, PITCH_LIMIT, Orbit,
-                                  move_light, placed_light, project)
+from vsgl_wgpu.apps.orbit import (NEW_LIGHT_MARGIN_REL, NEW_SUN_AZIMUTH_DEG, NEW_SUN_TILT_DEG,
+                                  PITCH_LIMIT, Orbit, move_light, placed_light, project)
 from vsgl_wgpu.scene.loader import Camera, DirectionalLight, PointLight, SpotLight, load_scene
 
 W, H = 320, 240
@@ -180,9 +180,12 @@ def test_placed_lights_light_what_the_camera_sees_like_the_first_light(name):
             assert 0 < light.beam_width_deg < light.cutoff_deg < 90
     sun = placed_light(DirectionalLight, o, scene.bounds, like)
     assert np.allclose(sun.irradiance, e_like)
+    assert math.isclose(np.linalg.norm(sun.direction), 1.0)
     assert math.isclose(-sun.direction[1], math.cos(math.radians(NEW_SUN_TILT_DEG)))
-    _, fwd, _ = o.step_axes()
+    right, fwd, _ = o.step_axes()
     assert np.dot(sun.direction, fwd) > 0  # away from the camera: it lights what faces it
+    assert math.isclose(math.degrees(math.atan2(np.dot(sun.direction, right),
+                                                np.dot(sun.direction, fwd))), NEW_SUN_AZIMUTH_DEG)
 
 
 def test_a_light_placed_over_a_plane_is_above_it():

@@ -33,14 +33,19 @@ import numpy as np
 from ..scene.loader import Camera, DirectionalLight, Light, PointLight, SpotLight
 
 PITCH_LIMIT = math.radians(89.0)
-# a new spot or point light: this × the scene's diagonal above where the camera looks, kept this
-# fraction of each extent inside the bounding box (a flat scene's box is first grown to
-# NEW_LIGHT_MIN_THICKNESS_REL of the diagonal, so a light over a plane is above it)
-NEW_LIGHT_HEIGHT_REL = 0.3
+# a new spot or point light: this × the scene's diagonal above where the camera looks, kept
+# NEW_LIGHT_MARGIN_REL of each extent inside the bounding box (a flat scene's box is first grown
+# to NEW_LIGHT_MIN_THICKNESS_REL of the diagonal, so a light over a plane is above it). A point
+# light sits lower than a spot: it also lights the ceiling, which right under it would burn out.
+NEW_SPOT_HEIGHT_REL = 0.3
+NEW_POINT_HEIGHT_REL = 0.1
 NEW_LIGHT_MARGIN_REL = 0.1
 NEW_LIGHT_MIN_THICKNESS_REL = 0.2
 NEW_SPOT_CUTOFF_DEG, NEW_SPOT_BEAM_DEG = 45.0, 35.0
-NEW_SUN_TILT_DEG = 30.0  # a new directional light: this far off vertical, away from the camera
+# a new directional light: this far off vertical, travelling away from the camera and this far
+# to its right, so that one side lights up and the shadows fall sideways where they show
+NEW_SUN_TILT_DEG = 35.0
+NEW_SUN_AZIMUTH_DEG = 30.0
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
@@ -197,23 +202,26 @@ def placed_light(kind: type, orbit: Orbit, bounds, like: Light) -> Light:
     camera looks at about as brightly as `like` lights its own surface (`_irradiance`), so the
     image stays exposed.
 
-    A spot or point light sits NEW_LIGHT_HEIGHT_REL of the diagonal above the point of the view
-    axis nearest the scene's centre, kept inside the bounding box; a spot aims straight down at
-    the floor. A directional light comes from above, NEW_SUN_TILT_DEG off vertical, travelling
-    away from the camera so that the surfaces the camera sees face it."""
+    A spot or point light sits NEW_SPOT_HEIGHT_REL or NEW_POINT_HEIGHT_REL of the diagonal above
+    the point of the view axis nearest the scene's centre, kept inside the bounding box; a spot
+    aims straight down at the floor. A directional light comes from above, NEW_SUN_TILT_DEG off
+    vertical, travelling away from the camera (so that the surfaces the camera sees face it) and
+    NEW_SUN_AZIMUTH_DEG to its right."""
     lo, hi = (np.asarray(b, np.float64) for b in bounds)
-    _, fwd, up = orbit.step_axes()
+    right, fwd, up = orbit.step_axes()
     irradiance = _irradiance(like, (lo, hi), up)
     if kind is DirectionalLight:
-        t = math.radians(NEW_SUN_TILT_DEG)
-        return DirectionalLight(direction=_unit(-math.cos(t) * up + math.sin(t) * fwd),
+        t, a = math.radians(NEW_SUN_TILT_DEG), math.radians(NEW_SUN_AZIMUTH_DEG)
+        across = math.cos(a) * fwd + math.sin(a) * right
+        return DirectionalLight(direction=-math.cos(t) * up + math.sin(t) * across,
                                 irradiance=irradiance.copy())
     diag = float(np.linalg.norm(hi - lo))
     centre, half = (lo + hi) / 2, np.maximum((hi - lo) / 2, NEW_LIGHT_MIN_THICKNESS_REL * diag / 2)
     _, _, f = orbit.basis()
     anchor = orbit.pivot + f * np.dot(centre - orbit.pivot, f)
     inner = half * (1 - 2 * NEW_LIGHT_MARGIN_REL)
-    position = np.clip(anchor + NEW_LIGHT_HEIGHT_REL * diag * up, centre - inner, centre + inner)
+    lift = NEW_POINT_HEIGHT_REL if kind is PointLight else NEW_SPOT_HEIGHT_REL
+    position = np.clip(anchor + lift * diag * up, centre - inner, centre + inner)
     height = max(_height_above_floor(position, (lo, hi), up), 1e-3 * diag)
     intensity = irradiance * height ** 2
     if kind is PointLight:
