@@ -40,8 +40,9 @@ def direct_error(gpu, scene, ref, **shadow):
 
 @pytest.mark.parametrize("name", ["cornell_box", "two_lights", "sun"])
 def test_default_shadows_match_the_reference_for_every_light_type(gpu, reference, name):
-    """Measured (tools/bench_shadows.py, 96²): 6e-4 to 7e-4 relMSE at the defaults for a
-    spot, a spot + point light and the sun, 1e-4 to 2e-4 of it the reference's noise."""
+    """Measured (docs/shadows.md, 128², 256 spp): 3.9e-4, 3.9e-4 and 2.7e-4 relMSE at the
+    defaults for a spot, a spot + point light and the sun, 2e-5 to 4e-5 of it the reference's
+    noise; here at 96², where edge pixels are a larger share of the image."""
     from vsgl_wgpu.scene.loader import load_scene
 
     scene = load_scene(SCENES / f"{name}.json")

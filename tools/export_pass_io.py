@@ -402,7 +402,7 @@ def export(out_dir: Path, scene_path: Path = DEFAULT_SCENE, size=DEFAULT_SIZE,
     gpu = get_gpu()
     device = gpu.device
     # the portable path: no optional features (the graph then times the frame on the host)
-    portable = dataclasses.replace(gpu, features=frozenset())
+    portable = dataclasses.replace(gpu, features=frozenset(), pipelines={})  # all recorded
     scene = load_scene(scene_path)
     rec = Recorder()
     device = gpu.device

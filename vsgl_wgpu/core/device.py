@@ -103,6 +103,9 @@ class Gpu:
     features: frozenset[str]
     limits_name: str
     description: str = field(default="")
+    # built pipelines and their layouts, by what determines them (core/passes.py): a frame graph
+    # rebuilt for new lights or shadow-map sizes reuses them instead of recompiling
+    pipelines: dict = field(default_factory=dict, repr=False, compare=False)
 
     @property
     def has_timestamps(self) -> bool:

@@ -156,6 +156,16 @@ def _resource(graph: FrameGraph, value: Bindable):
     return {"buffer": value}
 
 
+def cached_pipeline(graph: FrameGraph, key: tuple, make):
+    """(layouts, pipeline) for `key` from the device's cache, made once by `make()`. The key
+    holds what fixes them: the shader, its entry point, the bindings used (their declarations
+    follow from the shader) and, for a raster, the target formats."""
+    cache = graph.gpu.pipelines
+    if key not in cache:
+        cache[key] = make()
+    return cache[key]
+
+
 def add_compute(graph: FrameGraph, name: str, shader: str, bindings: dict[str, Bindable], *,
                 entry_point: str = "main", size: tuple[int, int] | None = None,
                 block: tuple[int, int] = (1, 1), invocations: int | None = None,
@@ -200,13 +210,18 @@ class ComputePass(Pass):
 
     def build(self, graph: FrameGraph) -> None:
         device = graph.device
-        module = device.create_shader_module(label=self.shader, code=load_shader(self.shader))
-        layouts = self.bindings.layouts(device, wgpu.ShaderStage.COMPUTE)
-        self.pipeline = device.create_compute_pipeline(
-            label=self.name,
-            layout=device.create_pipeline_layout(bind_group_layouts=layouts),
-            compute={"module": module, "entry_point": self.entry_point},
-        )
+
+        def make():
+            module = device.create_shader_module(label=self.shader, code=load_shader(self.shader))
+            layouts = self.bindings.layouts(device, wgpu.ShaderStage.COMPUTE)
+            return layouts, device.create_compute_pipeline(
+                label=self.name,
+                layout=device.create_pipeline_layout(bind_group_layouts=layouts),
+                compute={"module": module, "entry_point": self.entry_point},
+            )
+
+        layouts, self.pipeline = cached_pipeline(
+            graph, ("compute", self.shader, self.entry_point, tuple(self.bindings.decls)), make)
         self.groups = self.bindings.bind_groups(graph, layouts)
         self.clear_buffers = [graph.gpu_buffer(b) for b in self.clear]
         self.indirect_buffer = graph.gpu_buffer(self.indirect) if self.indirect else None
@@ -264,10 +279,17 @@ class SceneRasterPass(Pass):
 
     def build(self, graph: FrameGraph) -> None:
         device = graph.device
+        key = ("render", self.shader, tuple(self.bindings.decls),
+               tuple(t.format for t in self.targets), self.depth.format)
+        layouts, self.pipeline = cached_pipeline(graph, key, lambda: self._make_pipeline(device))
+        self.groups = self.bindings.bind_groups(graph, layouts)
+        self._describe(graph)
+
+    def _make_pipeline(self, device):
         module = device.create_shader_module(label=self.shader, code=load_shader(self.shader))
         layouts = self.bindings.layouts(
             device, wgpu.ShaderStage.VERTEX | wgpu.ShaderStage.FRAGMENT)
-        self.pipeline = device.create_render_pipeline(
+        return layouts, device.create_render_pipeline(
             label=self.name,
             layout=device.create_pipeline_layout(bind_group_layouts=layouts),
             vertex={"module": module, "entry_point": "vs_main", "buffers": [VERTEX_LAYOUT]},
@@ -283,8 +305,9 @@ class SceneRasterPass(Pass):
                 "targets": [{"format": t.format} for t in self.targets],
             },
         )
-        self.groups = self.bindings.bind_groups(graph, layouts)
-        # the pass descriptor, built once: a frame only adds its timestamp writes
+
+    def _describe(self, graph: FrameGraph) -> None:
+        """The pass descriptor, built once: a frame only adds its timestamp writes."""
         self.descriptor = {
             "label": self.name,
             "color_attachments": [

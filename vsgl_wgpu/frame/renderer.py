@@ -69,6 +69,7 @@ class Renderer:
         self.gpu, self.scene, self.method, self.settings = gpu, scene, method, settings
         self.width, self.height = width, height
         self.gpu_scene = GpuScene.upload(gpu.device, scene)
+        self._receivers = receiver_samples(scene)  # where shadow maps are sized for
         self._build()
 
     def _build(self) -> None:
@@ -90,8 +91,7 @@ class Renderer:
         m = REGISTRY[self.method]
         self.gbuffer = gbuffer_pass(g, self.frames[0], self.gpu_scene, size)
         # shadow maps sized for this camera once, when the graph is built (not per frame)
-        receivers = receiver_samples(self.scene)
-        self.shadow_sizes = [shadow_size(self.scene, view, *size, s.shadow, receivers)
+        self.shadow_sizes = [shadow_size(self.scene, view, *size, s.shadow, self._receivers)
                              for view in self.views]
         self.shadows, self.rsms, direct, indirect = [], [], None, None
         for view, frame, side in zip(self.views, self.frames, self.shadow_sizes):
@@ -143,8 +143,15 @@ class Renderer:
         self.set_lights([light, *self.scene.lights[1:]])
 
     def set_camera(self, camera) -> None:
+        """Move the camera: uniforms only, unless its view needs other shadow-map sizes (a power
+        of two apart), when the graph is rebuilt from the device's cached pipelines."""
         self.scene.camera = camera
-        self._pack_uniforms()
+        sizes = [shadow_size(self.scene, view, self.width, self.height, self.settings.shadow,
+                             self._receivers) for view in self.views]
+        if sizes != self.shadow_sizes:
+            self._build()
+        else:
+            self._pack_uniforms()
 
     def frame(self) -> FrameTiming:
         """Render one frame and wait for it."""

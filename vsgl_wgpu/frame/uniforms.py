@@ -36,8 +36,8 @@ class ShadowSettings:
     size: int = setting(0, "shadow: shadow map side in texels; 0 sizes each light view's map "
                         "from its receivers' footprint on screen", 0, 8192)
     texels_per_pixel: float = setting(
-        2.0, "shadow: with --shadow-size 0, shadow-map texels per screen pixel across the "
-        "receivers (90th percentile)", 0.25, 16)
+        2.0, "shadow: with --shadow-size 0, at least this many shadow-map texels per screen pixel "
+        "across the receivers (90th percentile; the side is a power of two)", 0.25, 16)
     max_size: int = setting(4096, "shadow: the largest side --shadow-size 0 chooses", 64, 8192)
     pixel_rays: int = setting(4, "shadow: the direct light's shadow test averaged over N×N "
                               "points of each pixel (its area, as the reference)", 1, 16)
@@ -132,7 +132,8 @@ def shadow_size(scene: Scene, view: LightView, width: int, height: int,
                 s: ShadowSettings, receivers: np.ndarray) -> int:
     """The side of `view`'s shadow map: given, or so that its texels are 1/texels_per_pixel of
     a screen pixel at the receivers both the camera and the view see (90th percentile over a
-    fixed set of surface points), a multiple of 64 up to max_size. A pixel at camera depth d_c
+    fixed set of surface points), rounded up to a power of two (so a camera that moves a little
+    keeps its maps), from 64 up to max_size. A pixel at camera depth d_c
     spans 2·d_c·tan(fov/2)/H; a texel 2·h·d_l/S (perspective, h = tan(half fov), d_l the depth
     along the light's axis) or 2·h/S (orthographic, h = half side)."""
     if s.size:
@@ -152,7 +153,7 @@ def shadow_size(scene: Scene, view: LightView, width: int, height: int,
     else:
         texel_at_one = 2 * view.half_extent * ((receivers[seen] - view.origin) @ view.axis)
     need = float(np.percentile(texel_at_one * s.texels_per_pixel / pixel, 90))
-    return int(min(max(64, -(-need // 64) * 64), s.max_size))
+    return int(min(max(64, 2 ** math.ceil(math.log2(max(need, 1.0)))), s.max_size))
 
 
 def camera_view_proj(scene: Scene, width: int, height: int) -> np.ndarray:

@@ -10,7 +10,7 @@ import numpy as np
 import wgpu
 
 from ...core.graph import Buffer, FrameGraph, Pass
-from ...core.passes import WORKGROUP, BufferRange, ShaderBindings
+from ...core.passes import WORKGROUP, BufferRange, ShaderBindings, cached_pipeline
 from ...core.shaders import load_shader
 from ...frame.rsm import Rsm
 
@@ -69,15 +69,19 @@ class RsmMipsPass(Pass):
 
     def build(self, graph: FrameGraph) -> None:
         device = graph.device
-        module = device.create_shader_module(label=SHADER, code=load_shader(SHADER))
         self.dispatches = []
         for entry, bindings, lvl_range in (("leaf", self.leaf, [0]),
                                            ("reduce", self.reduce, range(1, self.levels))):
-            layouts = bindings.layouts(device, wgpu.ShaderStage.COMPUTE)
-            pipeline = device.create_compute_pipeline(
-                label=f"rsm_mips.{entry}",
-                layout=device.create_pipeline_layout(bind_group_layouts=layouts),
-                compute={"module": module, "entry_point": entry})
+            def make(entry=entry, bindings=bindings):
+                module = device.create_shader_module(label=SHADER, code=load_shader(SHADER))
+                layouts = bindings.layouts(device, wgpu.ShaderStage.COMPUTE)
+                return layouts, device.create_compute_pipeline(
+                    label=f"rsm_mips.{entry}",
+                    layout=device.create_pipeline_layout(bind_group_layouts=layouts),
+                    compute={"module": module, "entry_point": entry})
+
+            layouts, pipeline = cached_pipeline(
+                graph, ("compute", SHADER, entry, tuple(bindings.decls)), make)
             for lvl in lvl_range:
                 groups = bindings.bind_groups(graph, layouts, {
                     "lvl": BufferRange(self.level_buffer, lvl * LEVEL_STRIDE, 16)})
