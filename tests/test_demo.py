@@ -410,6 +410,19 @@ class Session:
         out, err = self.proc.communicate(timeout=timeout)
         return self.proc.returncode, out, err
 
+    def stop(self):
+        """End the demo (q, or collect what it left if it already stopped): rc, stdout, stderr."""
+        if self.proc.poll() is None:
+            return self.quit()
+        out, err = self.proc.communicate()
+        return self.proc.returncode, out, err
+
+
+def assert_clean_exit(rc, out, err) -> None:
+    print(out)
+    assert rc == 0, err
+    assert "Traceback" not in err and "error" not in err.lower(), err
+
 
 def test_scripted_window_session(xvfb, gpu, tmp_path):
     import imageio.v3 as iio
@@ -485,14 +498,8 @@ def test_scripted_window_session(xvfb, gpu, tmp_path):
         assert fps > 0
         shutil.copy(shot.parent / "shot-000" / "screenshot.png", tmp_path / "total.png")
     finally:
-        if s.proc.poll() is None:
-            rc, out, err = s.quit()
-        else:
-            out, err = s.proc.communicate()
-            rc = s.proc.returncode
-    print(out)
-    assert rc == 0, err
-    assert "Traceback" not in err and "error" not in err.lower(), err
+        rc, out, err = s.stop()
+    assert_clean_exit(rc, out, err)
     assert re.search(r"demo: \d+ frames, [\d.]+ fps; at 200x150 ", out), out
 
 
@@ -545,12 +552,6 @@ def test_scripted_window_lights(xvfb, gpu, tmp_path):
         s.wait_title("light 1/1 directional")
         s.key("Delete")  # refused
     finally:
-        if s.proc.poll() is None:
-            rc, out, err = s.quit()
-        else:
-            out, err = s.proc.communicate()
-            rc = s.proc.returncode
-    print(out)
-    assert rc == 0, err
-    assert "Traceback" not in err and "error" not in err.lower(), err
+        rc, out, err = s.stop()
+    assert_clean_exit(rc, out, err)
     assert out.count("demo: the last light cannot be deleted") == 1, out
