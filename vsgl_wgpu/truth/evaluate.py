@@ -11,6 +11,7 @@ import numpy as np
 
 from ..core.data import cache_dir
 from ..core.device import Gpu
+from ..core.graph import FrameTiming
 from ..frame.renderer import Images, Renderer, RenderSettings
 from ..scene.loader import Scene
 from .metrics import energy_ratio, relmse, silhouette_mask
@@ -47,15 +48,21 @@ class Measurement:
 FOUNDATION = ("gbuffer", "rsm", "direct", "composite")
 
 
+def median_timing(runs: list[FrameTiming]) -> tuple[dict[str, float], float, float]:
+    """Medians over frames of one configuration: ms per pass, the frame's GPU time (the host's
+    without timestamps) and the host frame time."""
+    names = [p.name for p in runs[0].passes]
+    passes = {n: float(np.median([f.passes[i].ms for f in runs])) for i, n in enumerate(names)}
+    total = float(np.median([f.gpu_ms if f.gpu_ms is not None else f.host_ms for f in runs]))
+    return passes, total, float(np.median([f.host_ms for f in runs]))
+
+
 def measure(gpu: Gpu, scene: Scene, method: str, settings: RenderSettings, width: int,
             height: int, frames: int = 7, warmup: int = 2) -> Measurement:
     r = Renderer(gpu, scene, width, height, method, settings)
     for _ in range(warmup):
         r.frame()
-    runs = [r.frame() for _ in range(frames)]
-    names = [p.name for p in runs[0].passes]
-    passes = {n: float(np.median([f.passes[i].ms for f in runs])) for i, n in enumerate(names)}
-    total = float(np.median([f.gpu_ms if f.gpu_ms is not None else f.host_ms for f in runs]))
+    passes, total, _ = median_timing([r.frame() for _ in range(frames)])
     indirect = sum(ms for n, ms in passes.items() if n not in FOUNDATION)
     mask = silhouette_mask(r.graph.read_texture("gbuffer.position"),
                            r.graph.read_texture("gbuffer.normal"))
