@@ -209,7 +209,8 @@ def markdown(results, labels, args, gpu, machine, command):
     lines += ["", "## What is fixed and what grows, at 1 and 8 spots (ms)", "",
               "Fixed: G-buffer and composite, once per frame. Views: each view's RSM, direct "
               "light and the method's indirect passes. Sums: frame/add.wgsl adding a view's "
-              "direct and indirect images to the others' (none with one view).", "",
+              "direct and indirect images to the others' (none with one view). Medians per "
+              "pass, which need not add up to the median frame.", "",
               markdown_row(["method", "fixed, 1", "fixed, 8", "views, 1", "views, 8",
                             "sums, 8", "fixed share of the 1-spot frame"]),
               "|---|---|---|---|---|---|---|"]
@@ -217,9 +218,36 @@ def markdown(results, labels, args, gpu, machine, command):
         one, eight = rows[0], rows[EIGHT]
         lines.append(markdown_row([m, *(f"{r.part(k):.2f}" for k, r in (
             ("fixed", one), ("fixed", eight), ("views", one), ("views", eight),
-            ("sums", eight))), f"{100 * one.part('fixed') / one.total:.0f} %"]))
-    lines += ["", "![frame time against lights](lights_bench.png)", ""]
+            ("sums", eight))), f"{100 * one.part('fixed') / one.total:.1f} %"]))
+    lines += ["", "## Reading", "", reading(results), "",
+              "![frame time against lights](lights_bench.png)", ""]
     return "\n".join(lines)
+
+
+def reading(results) -> str:
+    """The tables' verdict in words, from the figures of this run."""
+    def span(values, fmt):
+        return f"{fmt.format(min(values))}–{fmt.format(max(values))}"
+
+    devs = {m: fit(rows)[2] for m, rows in results.items()}
+    worst = max(devs, key=devs.get)
+    ratios = [rows[EIGHT].total / rows[0].total for rows in results.values()]
+    # under 5 %: no more than the scatter of medians between runs on this shared machine
+    verdict = ("within the timing noise: the frame grows linearly with the spots"
+               if devs[worst] < 0.05 else "more than the timing noise: the growth is not linear")
+    first = next(iter(results.values()))
+    fixed = [rows[0].part("fixed") for rows in results.values()]
+    share = [100 * rows[0].part("fixed") / rows[0].total for rows in results.values()]
+    return (
+        f"Every spot count lies within {100 * devs[worst]:.1f} % ({worst}) of its method's "
+        f"least-squares line, {verdict}; t(8)/t(1) = {span(ratios, '{:.2f}')}. Only the "
+        f"G-buffer and the composite are fixed per frame ({span(fixed, '{:.1f}')} ms, "
+        f"{span(share, '{:.1f}')} % of a one-spot frame); each view's RSM, direct light and "
+        "indirect passes, and the sums that add its images to the others', come again per view. "
+        f"A point light is {first[POINT].views} views and costs "
+        f"{span([r[POINT].total / r[0].total for r in results.values()], '{:.1f}')}× a spot; "
+        f"a directional light is {first[SUN].views} view and costs "
+        f"{span([r[SUN].total / r[0].total for r in results.values()], '{:.2f}')}× a spot.")
 
 
 def main() -> None:
