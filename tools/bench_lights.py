@@ -109,12 +109,13 @@ def time_method(gpu, scene, method, configs, settings, size, frames, warmup, pro
 
 
 def fit(rows):
-    """Least squares t = intercept + slope·n over the spot counts, and the largest deviation of
-    a measurement from the line relative to it."""
+    """Least squares t = intercept + slope·n over the spot counts, and the largest residual
+    over t(8): relative to the range the line spans, since at one spot a few ms of noise would
+    read as a large fraction of the frame."""
     t = np.array([r.total for r in rows[:POINT]])
     slope, intercept = np.polyfit(SPOTS, t, 1)
-    dev = np.abs(t - (intercept + slope * np.array(SPOTS))) / t
-    return slope, intercept, float(dev.max())
+    residual = np.abs(t - (intercept + slope * np.array(SPOTS)))
+    return slope, intercept, float(residual.max() / t[EIGHT])
 
 
 def chart(results, path, machine):
@@ -184,13 +185,17 @@ def markdown(results, labels, args, gpu, machine, command):
               "the fixed part (G-buffer + composite, at 1 spot) stayed and all the rest grew 8×.",
               "",
               markdown_row(["method", "ms per spot", "intercept (ms)", "fixed part (ms)",
-                            "largest deviation from the line", "t(8)/t(1)", "ideal",
-                            "host t(8)/t(1)"]), "|---|---|---|---|---|---|---|---|"]
+                            *(f"ms per added spot, {a}→{b}" for a, b in zip(SPOTS, SPOTS[1:])),
+                            "largest residual (% of t(8))", "t(8)/t(1)", "ideal",
+                            "host t(8)/t(1)"]), "|---|" + "---|" * (6 + len(SPOTS))]
     for m, rows in results.items():
         slope, intercept, dev = fit(rows)
         one, eight = rows[0], rows[EIGHT]
         fixed = one.part("fixed")
+        steps = [(rows[i + 1].total - rows[i].total) / (b - a)
+                 for i, (a, b) in enumerate(zip(SPOTS, SPOTS[1:]))]
         lines.append(markdown_row([m, f"{slope:.2f}", f"{intercept:.2f}", f"{fixed:.2f}",
+                                   *(f"{x:.2f}" for x in steps),
                                    f"{100 * dev:.1f} %", f"{eight.total / one.total:.2f}",
                                    f"{(fixed + 8 * (one.total - fixed)) / one.total:.2f}",
                                    f"{eight.host / one.host:.2f}"]))
@@ -239,8 +244,8 @@ def reading(results) -> str:
     fixed = [rows[0].part("fixed") for rows in results.values()]
     share = [100 * rows[0].part("fixed") / rows[0].total for rows in results.values()]
     return (
-        f"Every spot count lies within {100 * devs[worst]:.1f} % ({worst}) of its method's "
-        f"least-squares line, {verdict}; t(8)/t(1) = {span(ratios, '{:.2f}')}. Only the "
+        f"No spot count lies further from its method's least-squares line than "
+        f"{100 * devs[worst]:.1f} % of that method's t(8) ({worst}), {verdict}; t(8)/t(1) = {span(ratios, '{:.2f}')}. Only the "
         f"G-buffer and the composite are fixed per frame ({span(fixed, '{:.1f}')} ms, "
         f"{span(share, '{:.1f}')} % of a one-spot frame); each view's RSM, direct light and "
         "indirect passes, and the sums that add its images to the others', come again per view. "
