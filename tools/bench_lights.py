@@ -119,7 +119,7 @@ def fit(rows):
 
 
 def chart(results, path, machine):
-    fig, (ax, rel) = plt.subplots(1, 2, figsize=(11, 4.6))
+    fig, (ax, rel) = plt.subplots(1, 2, figsize=(11, 5.4))
     n = np.array(SPOTS)
     for (method, rows), colour in zip(results.items(), plt.cm.tab10.colors):
         t = np.array([r.total for r in rows[:POINT]])
@@ -146,7 +146,8 @@ def chart(results, path, machine):
         a.set_xticks(n, [str(k) for k in n])
         a.xaxis.set_minor_locator(matplotlib.ticker.NullLocator())
         a.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8)
+    # below the axes: inside, any corner hides a line or a marker at one of the light counts
+    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2)
     rel.legend(fontsize=8)
     fig.text(0.5, 0.01, machine, ha="center", fontsize=8, color="0.3")
     fig.tight_layout(rect=(0, 0.04, 1, 1))
