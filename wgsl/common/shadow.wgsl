@@ -46,26 +46,47 @@ fn shadow_visibility(shadow_map: texture_2d<f32>, f: Frame, x: vec3<f32>, n_ligh
   return mix(mix(v00, v10, w.x), mix(v01, v11, w.x), w.y);
 }
 
+// The point where the pixel's ray through sub-pixel cell (i, j) of a grid × grid split meets the
+// plane through x of normal n (x itself for a ray nearly parallel to the plane).
+fn pixel_point(f: Frame, px: vec2<i32>, cell: vec2<i32>, grid: i32, x: vec3<f32>,
+               n: vec3<f32>) -> vec3<f32> {
+  let sub = (vec2<f32>(px) + (vec2<f32>(cell) + 0.5) / f32(grid)) * f.screen.zw;
+  let d = f.cam_forward.xyz + (2.0 * sub.x - 1.0) * f.cam_right.xyz
+        + (1.0 - 2.0 * sub.y) * f.cam_up.xyz;
+  let dn = dot(d, n);
+  if (abs(dn) <= 1e-6 * length(d)) {
+    return x;
+  }
+  return f.eye.xyz + d * (dot(x - f.eye.xyz, n) / dn);
+}
+
 // The lit fraction of pixel px, whose centre sees x on a surface of normal n (toward the
 // light): the mean of shadow_visibility over an N×N grid of the pixel's rays (N = shadow.z)
-// meeting the plane through x. A ray nearly parallel to the plane keeps the centre's point.
+// meeting the plane through x. The grid's four corner cells go first: when all four are fully
+// lit or all fully shadowed the pixel is taken to be (no edge crosses it, except one thinner
+// than the grid's spacing), so only pixels on a shadow edge pay for the whole grid.
 fn pixel_shadow(shadow_map: texture_2d<f32>, f: Frame, px: vec2<i32>, x: vec3<f32>,
                 n: vec3<f32>) -> f32 {
   let grid = max(i32(f.shadow.z), 1);
-  let eye = f.eye.xyz;
-  let plane = dot(x - eye, n);
+  if (grid == 1) {
+    return shadow_visibility(shadow_map, f, x, n);
+  }
+  let last = grid - 1;
+  var corners = 0.0;
+  var uniform_corners = true;
+  for (var k = 0; k < 4; k++) {
+    let cell = vec2<i32>((k & 1) * last, (k >> 1u) * last);
+    let v = shadow_visibility(shadow_map, f, pixel_point(f, px, cell, grid, x, n), n);
+    corners += v;
+    uniform_corners = uniform_corners && (v == 0.0 || v == 1.0);
+  }
+  if (uniform_corners && (corners == 0.0 || corners == 4.0)) {
+    return 0.25 * corners;
+  }
   var vis = 0.0;
   for (var j = 0; j < grid; j++) {
     for (var i = 0; i < grid; i++) {
-      let sub = (vec2<f32>(px) + (vec2<f32>(f32(i), f32(j)) + 0.5) / f32(grid)) * f.screen.zw;
-      let d = f.cam_forward.xyz + (2.0 * sub.x - 1.0) * f.cam_right.xyz
-            + (1.0 - 2.0 * sub.y) * f.cam_up.xyz;
-      let dn = dot(d, n);
-      var y = x;
-      if (abs(dn) > 1e-6 * length(d)) {
-        y = eye + d * (plane / dn);
-      }
-      vis += shadow_visibility(shadow_map, f, y, n);
+      vis += shadow_visibility(shadow_map, f, pixel_point(f, px, vec2<i32>(i, j), grid, x, n), n);
     }
   }
   return vis / f32(grid * grid);
