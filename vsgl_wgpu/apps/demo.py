@@ -555,15 +555,15 @@ class Demo:
         if self.renderer is None or (want != self.render_size
                                      and now - self.last_resize >= RESIZE_SETTLE_S):
             self._build(want)
+        graph = self.renderer.graph
         if self.camera_dirty:
             self.renderer.set_camera(self.scene.camera)
             self.camera_dirty = False
         if self.light_dirty:
-            graph = self.renderer.graph
             self.renderer.set_lights(self.scene.lights)
-            if self.renderer.graph is not graph:  # another number or type of lights
-                self._bind_renderer()
             self.light_dirty = False
+        if self.renderer.graph is not graph:  # rebuilt: new lights, or shadow maps resized
+            self._bind_renderer()
         timing = self.renderer.frame()
 
         mode = 0

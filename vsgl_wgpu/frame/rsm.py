@@ -1,5 +1,5 @@
-"""Reflective shadow map: the spot's raster of position, normal and reflected flux per texel
-(also the shadow map of the direct pass)."""
+"""Reflective shadow map: one light view's raster of position, normal and reflected flux per
+texel, for the indirect light (the direct light has its own shadow map, frame/shadow.py)."""
 
 from __future__ import annotations
 

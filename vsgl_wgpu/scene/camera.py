@@ -42,7 +42,7 @@ def orthographic(half: float, near: float, far: float) -> np.ndarray:
 
 
 def any_up(axis: np.ndarray) -> np.ndarray:
-    """An up vector not parallel to `axis` (for the spot light's frame)."""
+    """An up vector not parallel to `axis` (for a light view's frame)."""
     up = np.array([0.0, 1.0, 0.0])
     if abs(np.dot(axis, up)) > 0.99:
         up = np.array([0.0, 0.0, 1.0])

@@ -1,4 +1,5 @@
-// Vertex input shared by the raster passes (G-buffer from the camera, RSM from the spot):
+// Vertex input shared by the raster passes (G-buffer from the camera, RSM and shadow map from a
+// light view):
 // de-indexed triangles carrying their face normal and material (vsgl_wgpu/scene/gpu_scene.py).
 
 struct VertexIn {

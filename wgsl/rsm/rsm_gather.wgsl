@@ -33,9 +33,9 @@ fn shaded_pixel(gid: vec2<u32>) -> vec2<i32> {
 }
 
 // The centre of the pattern: where x falls in the RSM, in texel units (row 0 at the top).
-// Receivers outside the spot's frustum (e.g. the ceiling above a spot aimed down) still receive
-// indirect light: they sample around the nearest point of the map, and receivers behind the
-// spot's plane (where the projection is meaningless) around the map's centre.
+// Receivers outside the light view's frustum (e.g. the ceiling above a spot aimed down) still
+// receive indirect light: they sample around the nearest point of the map, and receivers behind
+// the light's plane (where the projection is meaningless) around the map's centre.
 fn rsm_coords(x: vec3<f32>) -> vec2<f32> {
   let clip = frame.light_view_proj * vec4<f32>(x, 1.0);
   if (clip.w <= 0.0) {
