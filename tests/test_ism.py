@@ -132,8 +132,10 @@ def test_ism_against_ray_traced_paraboloid_map(gpu, cornell):
 def test_visibility_agrees_with_exact_segments(gpu, cornell):
     """Every RSM texel a VPL (32²), T = 64, 8192 points per VPL: 12000 random (receiver pixel,
     VPL) pairs facing each other, ISM visibility (the shader's test, replayed in numpy on the
-    read-back maps) against exact segment tests. Measured: 73.9 % visible exactly, 72.1 % by the
-    ISM; wrongly occluded 2.8 %, wrongly lit 1.0 %."""
+    read-back maps) against exact segment tests. Measured: 73.9 % visible exactly, 67.8 % by the
+    ISM; wrongly occluded 6.8 %, wrongly lit 0.9 %. (With the slope-scaled depth bias that the
+    normal offset replaced, 2.8 % and 1.0 %: a tolerance that grows as tan φ also let 55 % of the
+    light through a 10 cm wall at room scale, test_room_scale_wall_does_not_leak.)"""
     s = IsmSettings(selection="texels", tile=64, points_per_vpl=8192, interleave=1)
     r = Renderer(gpu, cornell, SIZE, SIZE, "ism", RenderSettings(rsm_size=32, ism=s))
     r.frame()
@@ -150,18 +152,22 @@ def test_visibility_agrees_with_exact_segments(gpu, cornell):
     w = (x - y) / d[:, None]
     keep = (np.sum(n * w, 1) > 0) & (np.sum(nx * w, 1) < 0)
     vi, y, n, x, nx, d, w = (a[keep][:12000] for a in (vi, y, n, x, nx, d, w))
-    local = np.einsum("kij,kj->ki", np.stack([basis(k) for k in n]), x - y) / d[:, None]
+    # the lookup of ism_lookup.wgsl: x lifted along its normal (towards the VPL) by
+    # sin φ · (normal_offset · d · 4/T + normal_offset_points · r), then a biased depth test
+    cos_phi = np.abs(np.sum(nx * w, 1))
+    lift = np.sqrt(1 - cos_phi**2) * (s.normal_offset * d * (4 / t)
+                                      + s.normal_offset_points * s.point_radius(scene_area(cornell.triangles)))
+    xo = x + nx * lift[:, None]  # nx faces the VPL here (keep: nx·w < 0)
+    do = np.linalg.norm(xo - y, axis=1)
+    local = np.einsum("kij,kj->ki", np.stack([basis(k) for k in n]), xo - y) / do[:, None]
     f = (local[:, :2] / (1 + local[:, 2:3]) * 0.5 + 0.5) * t - 0.5
     q, a = np.floor(f).astype(int), f - np.floor(f)
-    cos_phi = np.abs(np.sum(nx * w, 1))
-    tan_phi = np.minimum(np.sqrt(1 - cos_phi**2) / np.maximum(cos_phi, 1e-3), 10)
-    tol = (s.bias * d + s.bias_slope * d * (4 / t) * tan_phi
-           + s.bias_points * s.point_radius(scene_area(cornell.triangles)) * (1 + tan_phi))
+    tol = s.bias * do
 
     def lit(o):
         c = np.clip(q + o, 0, t - 1)
         stored = tiles[vi, c[:, 1], c[:, 0]]
-        return ((stored == EMPTY) | (d <= stored.view(np.float32) + tol)).astype(float)
+        return ((stored == EMPTY) | (do <= stored.view(np.float32) + tol)).astype(float)
 
     vis = ((lit([0, 0]) * (1 - a[:, 0]) + lit([1, 0]) * a[:, 0]) * (1 - a[:, 1])
            + (lit([0, 1]) * (1 - a[:, 0]) + lit([1, 1]) * a[:, 0]) * a[:, 1])
@@ -170,8 +176,8 @@ def test_visibility_agrees_with_exact_segments(gpu, cornell):
     wrong_lit = np.mean((vis >= 0.5) & ~exact)
     print(f"visible: exact {exact.mean():.3f}, ISM {vis.mean():.3f}; "
           f"wrongly occluded {wrong_dark:.3f}, wrongly lit {wrong_lit:.3f}")
-    assert wrong_dark < 0.04 and wrong_lit < 0.03, (wrong_dark, wrong_lit)
-    assert abs(vis.mean() - exact.mean()) < 0.03
+    assert wrong_dark < 0.08 and wrong_lit < 0.02, (wrong_dark, wrong_lit)
+    assert abs(vis.mean() - exact.mean()) < 0.07
 
 
 def test_convergence_limit_equals_reference_with_visibility(gpu, cornell, cornell_ref):

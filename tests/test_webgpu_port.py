@@ -346,7 +346,9 @@ def test_whole_frame_in_the_browser(page, exported):
     apart move every downstream value by that fraction of its screen gradient (measured: 0.2 % on
     the top of the tall block, next to the light), and edge pixels see other surfaces. So every
     output gets the compute tolerance plus 0.1 × its local pixel step, and at most 5 % of its
-    pixels may be beyond that."""
+    pixels may be beyond that; 8 % after a blur of binary visibility tests (ISM lookups flip at
+    shadow edges where a position moved, measured 1.95 % of ism.raw, and the 4×4 blur spreads
+    each flip to its neighbours: 5.7 % of ism_blur.out)."""
     out, manifests = exported
     problems = []
     for meth, m in manifests.items():
@@ -387,7 +389,7 @@ def test_whole_frame_in_the_browser(page, exported):
                     bad[: sum(((a - b) + (b - a)).values())] = True
                 print(f"  {meth}: frame {name:<24} {bad.mean() * 100:5.2f} % beyond tolerance")
                 write_pngs(f"{meth}_frame_{name}", py, br, bad)
-                if bad.mean() > 0.05:
+                if bad.mean() > (0.08 if name.endswith("_blur.out") else 0.05):
                     problems.append(f"{meth}: {name}: {bad.mean() * 100:.1f} % differ")
     assert not problems, "\n".join(problems)
 

@@ -381,6 +381,11 @@ def _walk_refs(v, out: list):
 # builds: name -> (method, RenderSettings fields, scene or None for the default)
 VARIANTS = {
     "vsgl-fis": ("vsgl", {"vsgl": VsglSettings(placement="fis")}, None),
+    # VSGL with visibility: an ISM tile per VSGL, the per-pixel shading, the blur (fis: a fixed
+    # count and order of VSGLs, so that tile j is the same light in both runs)
+    "vsgl-visibility": ("vsgl", {"vsgl": VsglSettings(placement="fis", visibility="ism",
+                                                      visibility_tile=16, visibility_points=4096,
+                                                      visibility_points_per_light=256)}, None),
     # a spot and a point light: seven light views, their sums
     "two-lights": ("direct", None, ROOT / "scenes" / "two_lights.json"),
     # a directional light: the orthographic view through VSGL's passes

@@ -73,3 +73,30 @@ def mean_flip(test: np.ndarray, ref: np.ndarray, mask: np.ndarray | None = None)
     """Mean HDR-ꟻLIP over the (unmasked) pixels: CONVENTIONS.md's fourth metric."""
     e = flip_map(test, ref)
     return float(e[mask].mean() if mask is not None else e.mean())
+
+
+def unlit_mask(ref_indirect: np.ndarray, ref_indirect_novis: np.ndarray,
+               mask: np.ndarray | None = None) -> np.ndarray:
+    """Where one-bounce light is exactly 0 (every reference sample, at the pixel and its four
+    neighbours, so that a pixel near lit ones that its samples happened to miss is left out) but
+    would not be without y→x visibility: where any light a method puts is a leak."""
+    z = ref_indirect.max(-1) == 0
+    p = np.pad(z, 1, constant_values=True)
+    z = z & p[:-2, 1:-1] & p[2:, 1:-1] & p[1:-1, :-2] & p[1:-1, 2:]
+    z &= ref_indirect_novis.max(-1) > 0
+    return z if mask is None else z & mask
+
+
+def leak(test: np.ndarray, rsm: np.ndarray, unlit: np.ndarray) -> float:
+    """Indirect light a method puts where the reference's is 0, as a fraction of what RSM (no
+    visibility) puts there; NaN where RSM puts none (nothing to leak)."""
+    base = float(np.asarray(rsm, np.float64)[unlit].sum())
+    return float(np.asarray(test, np.float64)[unlit].sum()) / base if base > 0 else float("nan")
+
+
+def flicker_steps(frames: list[np.ndarray], mask: np.ndarray) -> np.ndarray:
+    """Per small light step k → k+1: mean |I_{k+1} − I_k| over the mask over the mean of I_k
+    (channels averaged): the relative change of the image. The true image moves by ~1e-4 per
+    step, so nearly all of it is flicker."""
+    m = np.asarray(frames, np.float64).mean(-1)[:, mask]
+    return np.abs(np.diff(m, axis=0)).mean(-1) / np.maximum(m[:-1].mean(-1), 1e-30)

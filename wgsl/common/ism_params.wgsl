@@ -17,9 +17,9 @@ struct IsmParams {
   splat_scale: f32,     // splat radius = this × the disc's projected radius ...
   splat_max: f32,       // ... at most this many texels
   pull_threshold: f32,  // pull / push: a surface slope (ism_pull_push.wgsl: δ_l)
-  bias: f32,            // visibility: occluded if d > ISM + tolerance (ism_shade.wgsl)
-  bias_points: f32,
-  bias_slope: f32,
+  bias: f32,            // visibility (ism_lookup.wgsl): depth bias × d, normal offsets
+  normal_offset_points: f32,  // ism_lookup.wgsl
+  normal_offset: f32,
   vpl_offset: f32,      // VplGuard.offset
   vpl_clamp: f32,       // VplGuard.clamp
   push_threshold: f32,  // push: replace a texel behind the interpolation by this slope (δ_l)

@@ -13,6 +13,7 @@
 #include "common/gbuffer_read.wgsl"
 #include "common/sg.wgsl"
 #include "common/vsgl.wgsl"
+#include "common/vsgl_receive.wgsl"
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<storage, read> params: VsglParams;
@@ -23,62 +24,6 @@
 @group(0) @binding(6) var<storage, read> cut: array<u32>;  // cut[0]: how many VSGLs
 @group(0) @binding(7) var indirect_out: texture_storage_2d<rgba32float, write>;
 
-// ∫ L(ω) f(ω → v) cos θ dω / albedo for an incident SG L, split by the receiver's lobes: the
-// diffuse part by the clamped cosine, the glossy part against the warped NDF SG (GGX with F = 1,
-// Smith G1 at the product's axis).
-fn receive_diffuse(g: SG, s: Surface) -> f32 {
-  return s.material.diffuse_weight / PI * sg_clamped_cosine(g, s.normal);
-}
-
-fn receive_glossy(g: SG, s: Surface, ndf: SG, n_dot_v: f32) -> f32 {
-  let prod = sg_product(g, ndf);
-  let n_dot_l = dot(s.normal, prod.axis);
-  if (n_dot_l <= 0.0) {
-    return 0.0;
-  }
-  let a2 = s.material.alpha * s.material.alpha;
-  return (1.0 - s.material.diffuse_weight) * sg_integral(prod)
-       * ggx_g1(n_dot_l, a2) * ggx_g1(n_dot_v, a2) / (4.0 * n_dot_v);
-}
-
-fn receive(g: SG, s: Surface, ndf: SG, n_dot_v: f32, glossy: bool) -> f32 {
-  var f = receive_diffuse(g, s);
-  if (glossy) {
-    f += receive_glossy(g, s, ndf, n_dot_v);
-  }
-  return f;
-}
-
-// The spatial Gaussian of VSGL l seen from s: an SG toward its centre with sharpness d²/σ².
-fn spatial_sg(l: Vsgl, s: Surface) -> SG {
-  let to = l.mean - s.position;
-  let d2 = dot(to, to);
-  return SG(to * inverseSqrt(d2), min(d2 * l.inv_variance, SG_MAX_SHARPNESS), 1.0);
-}
-
-// The seed document's 1/|ω·n| (`foreshortening`), 1 otherwise (the author's face-on Gaussian).
-fn foreshortening(l: Vsgl, wc: vec3<f32>) -> f32 {
-  if (params.foreshortening == 0u) {
-    return 1.0;
-  }
-  let n = select(l.axis, normalize(l.normal), dot(l.normal, l.normal) > 0.0);
-  return 1.0 / max(abs(dot(wc, n)), 0.05);
-}
-
-// The diffuse part of VSGL l's emission, a clamped cosine about its mean normal evaluated
-// toward the receiver, times the spatial SG: the incident light of the receiver integrals.
-fn diffuse_scale(l: Vsgl, g: SG) -> vec3<f32> {
-  return l.diffuse * (max(-dot(g.axis, l.normal), 0.0) * foreshortening(l, g.axis));
-}
-
-// The SG-lobe part: the lobe multiplies the spatial SG as a function of ω (an SG product), not
-// evaluated at ω_c only, since a sharp lobe varies across a cluster seen at a wide angle.
-fn vsgl_lobe(l: Vsgl, s: Surface, ndf: SG, n_dot_v: f32, glossy: bool) -> vec3<f32> {
-  let g = spatial_sg(l, s);
-  let lit = sg_product(g, SG(-l.axis, l.sharpness, 1.0));
-  return l.glossy * (foreshortening(l, g.axis) * receive(lit, s, ndf, n_dot_v, glossy));
-}
-
 // Each invocation shades a block of BLOCK_X × BLOCK_Y pixels, so that one load of a VSGL serves
 // BLOCK pairs: Mesa 22.3's llvmpipe loads a storage buffer lane by lane and float by float even
 // at a uniform index (gallivm's emit_load_mem), ~0.6 ns per float per pixel-VSGL pair measured,
@@ -88,22 +33,6 @@ fn vsgl_lobe(l: Vsgl, s: Surface, ndf: SG, n_dot_v: f32, glossy: bool) -> vec3<f
 const BLOCK_X: u32 = 4u;  // a row is one vec4 of pixels in the diffuse loop
 const BLOCK_Y: u32 = 8u;  // shade_diffuse, add_block and main name the eight rows
 const BLOCK: u32 = BLOCK_X * BLOCK_Y;
-
-struct Receiver {
-  s: Surface,
-  ndf: SG,  // the GGX NDF as an SG warped about the reflection direction
-  n_dot_v: f32,
-}
-
-fn receiver(px: vec2<u32>) -> Receiver {
-  let s = read_surface(gbuffer_position, gbuffer_normal, gbuffer_material, vec2<i32>(px));
-  let v = normalize(frame.eye.xyz - s.position);
-  let n_dot_v = max(dot(s.normal, v), 1e-4);
-  let a2 = max(s.material.alpha * s.material.alpha, 1e-6);
-  let ndf = SG(reflect(-v, s.normal), min((2.0 / a2) / (4.0 * n_dot_v), SG_MAX_SHARPNESS),
-               1.0 / (PI * a2));
-  return Receiver(s, ndf, n_dot_v);
-}
 
 // A row of the block, one pixel per component: the diffuse loop's receivers. Written as vec4s
 // and named rows because NIR unrolls a loop over at most 4 pixels of this body, and pixels in an
@@ -197,23 +126,6 @@ fn shade_diffuse(r: ptr<function, array<Receiver, BLOCK>>,
   finish_row(r, radiance, a5, 5u);
   finish_row(r, radiance, a6, 6u);
   finish_row(r, radiance, a7, 7u);
-}
-
-// The light loops other than the face-on diffuse one, per pixel: which pair of lobes.
-const PAIR_DIFFUSE_FORESHORTENED: u32 = 0u;  // diffuse clusters with 1/|ω·n|, any receiver
-const PAIR_GLOSSY_RECEIVER: u32 = 1u;        // diffuse clusters, the receiver's GGX lobe
-const PAIR_LOBE: u32 = 2u;                   // the clusters' SG lobes, both receiver lobes
-
-fn pair(l: Vsgl, r: Receiver, kind: u32) -> vec3<f32> {
-  let glossy = r.s.material.diffuse_weight < 1.0;
-  if (kind == PAIR_LOBE) {
-    return vsgl_lobe(l, r.s, r.ndf, r.n_dot_v, glossy);
-  }
-  let g = spatial_sg(l, r.s);
-  if (kind == PAIR_DIFFUSE_FORESHORTENED) {
-    return diffuse_scale(l, g) * receive_diffuse(g, r.s);
-  }
-  return diffuse_scale(l, g) * select(0.0, receive_glossy(g, r.s, r.ndf, r.n_dot_v), glossy);
 }
 
 // VSGL l's pairs with every pixel of the block, written out without a loop over the pixels:

@@ -13,7 +13,7 @@ def ism_shade_pass(g: FrameGraph, frame, params, gbuffer: GBuffer, vpls: Buffer,
                    ) -> Texture:
     out = g.texture("ism.raw", "rgba32float", gbuffer.size)
     add_compute(g, "ism_shade", "ism/ism_shade.wgsl", {
-        "frame": frame, "params": params, "vpls": vpls, "depth": depth,
+        "frame": frame, "ism": params, "vpls": vpls, "depth": depth,
         "gbuffer_position": gbuffer.position, "gbuffer_normal": gbuffer.normal,
         "gbuffer_material": gbuffer.material, "indirect_out": out,
     }, size=out.size)

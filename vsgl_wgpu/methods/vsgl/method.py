@@ -6,10 +6,14 @@ from __future__ import annotations
 from ...core.device import check_loop_iterations
 from ...core.graph import FrameGraph, Texture
 from ..base import FrameInputs, Method, storage
+from ..ism.ism_shade import blur_params
+from ..rsm.rsm_blur import rsm_blur_pass
 from .rsm_mips import rsm_mips_pass
 from .settings import VsglSettings
 from .vsgl_build import vsgl_build_passes
 from .vsgl_shade import vsgl_shade_pass
+from .vsgl_shade_visible import vsgl_shade_visible_pass
+from .vsgl_visibility import vsgl_visibility_passes
 
 _R = 256  # the sweep's RSM size
 
@@ -28,7 +32,15 @@ def build_vsgl(g: FrameGraph, inp: FrameInputs, s: VsglSettings) -> Texture:
     params = storage(inp.device, "vsgl.params", s.params_bytes(r, glossy))
     clusters = rsm_mips_pass(g, inp.frame, inp.rsm, sg_diffuse=s.lobes == "sg")
     vsgls = vsgl_build_passes(g, inp.frame, params, clusters, r, s.placement, s.count)
-    return vsgl_shade_pass(g, inp.frame, params, inp.gbuffer, vsgls)
+    if s.visibility == "none":
+        return vsgl_shade_pass(g, inp.frame, params, inp.gbuffer, vsgls)
+    ism = s.visibility_maps()
+    maps = vsgl_visibility_passes(g, inp, vsgls, ism, s.capacity(r))
+    out = vsgl_shade_visible_pass(g, inp.frame, params, inp.gbuffer, vsgls, maps)
+    if ism.interleave > 1:
+        blur = storage(inp.device, "vsgl.blur_params", blur_params(ism.normal_cos, ism.distance_rel))
+        out = rsm_blur_pass(g, inp.frame, blur, inp.gbuffer, out, name="vsgl_blur")
+    return out
 
 
 METHOD = Method("vsgl", "virtual spherical Gaussian lights (Tokuyoshi 2015)", build_vsgl, VsglSettings,

@@ -39,6 +39,32 @@ class VsglSettings:
         "cosine", "VSGL: diffuse VPLs emit as a clamped cosine about the cluster's mean normal "
         "('cosine', exact for coplanar VPLs) or as an SG lobe of sharpness 2.29 ('sg', the "
         "paper); glossy VPLs always as SG lobes", choices=("cosine", "sg"))
+    visibility: str = setting(
+        "none", "VSGL: y→x visibility; 'none' as the paper (light passes through walls), 'ism' "
+        "an imperfect shadow map per VSGL at its mean from the shared point cloud",
+        choices=("none", "ism"))
+    visibility_tile: int = setting(64, "VSGL visibility: paraboloid map size per VSGL, T×T "
+                                   "texels (a power of 2)", 8, 128)
+    visibility_points: int = setting(65536, "VSGL visibility: points sampled on the scene's "
+                                     "surfaces", 1024, 2_000_000)
+    visibility_points_per_light: int = setting(4096, "VSGL visibility: points splatted into each "
+                                               "VSGL's map", 64, 65536)
+    visibility_interleave: int = setting(4, "VSGL visibility: I×I interleaved sampling (each "
+                                         "pixel sums N/I² VSGLs) followed by a geometry-aware "
+                                         "blur (1: off)", choices=(1, 2, 4))
+
+    def capacity(self, rsm_size: int) -> int:
+        """VSGLs the build can emit: a cut holds about 1-3× --vsgl-count (beyond 3×, the rest
+        are shaded without visibility)."""
+        return min(3 * self.count if self.placement == "cut" else self.count, rsm_size * rsm_size)
+
+    def visibility_maps(self):
+        """The ISM settings of the per-VSGL maps (methods/ism/settings.py)."""
+        from ..ism.settings import IsmSettings
+
+        return IsmSettings(tile=self.visibility_tile, points=self.visibility_points,
+                           points_per_vpl=self.visibility_points_per_light,
+                           interleave=self.visibility_interleave)
 
     def level(self, rsm_size: int) -> int:
         if self.placement == "cut":

@@ -1,0 +1,108 @@
+"""Indirect visibility on scenes nobody tuned for (issue: VSGL with visibility, ISM that does not
+leak): the room-scale two-room leak case and fixed-seed instances of the scene family
+(tools/scene_family.py), at small sizes, against the reference with y→x visibility."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import mask_of, render_method
+
+from vsgl_wgpu.scene.loader import load_scene
+from vsgl_wgpu.truth.metrics import energy_ratio, leak, relmse, unlit_mask
+from vsgl_wgpu.truth.reference import ReferenceRenderer, ReferenceSettings
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tools"))
+import scene_family  # noqa: E402
+
+W, H, SPP = 64, 48, 96
+VIS = {"visibility": "ism"}
+
+
+def _case(gpu, tmp_path, doc, name):
+    path = tmp_path / f"{name}.json"
+    path.write_text(__import__("json").dumps(doc))
+    scene = load_scene(path)
+    ref = ReferenceRenderer(gpu, scene, W, H, ReferenceSettings(spp=SPP, seed=5)).render()
+    return scene, ref
+
+
+def _indirect(gpu, scene, method, **kw):
+    r, img = render_method(gpu, scene, method, (W, H), 256, **kw)
+    return img.indirect, mask_of(r)
+
+
+@pytest.fixture(scope="module")
+def two_rooms(gpu, tmp_path_factory):
+    return _case(gpu, tmp_path_factory.mktemp("two_rooms"), scene_family.two_rooms(), "two_rooms")
+
+
+def test_room_scale_wall_does_not_leak(gpu, two_rooms):
+    """A 10 cm wall between rooms of 3 × 4 m: where the reference's indirect light is 0, ISM and
+    VSGL with visibility put ≤ 10 % of the light that RSM puts there. Measured at 64×48: ISM
+    0.02, VSGL (ism) 0.01, VSGL (none) 0.97; with the slope-scaled bias that the normal offset
+    replaced, ISM was 0.55."""
+    scene, ref = two_rooms
+    rsm, mask = _indirect(gpu, scene, "rsm")
+    unlit = unlit_mask(ref.indirect, ref.indirect_novis, mask)
+    assert unlit.mean() > 0.05  # the camera sees room B's dark floor and walls
+    got = {}
+    for label, method, kw in (("ism", "ism", {}), ("vsgl+ism", "vsgl", VIS), ("vsgl", "vsgl", {})):
+        got[label] = leak(_indirect(gpu, scene, method, **kw)[0], rsm, unlit)
+    print("leak:", {k: round(v, 3) for k, v in got.items()})
+    assert got["ism"] <= 0.10 and got["vsgl+ism"] <= 0.10, got
+    assert got["vsgl"] > 0.5, got  # the paper's VSGL has no visibility: the case does leak
+
+
+def test_vsgl_visibility_on_the_cornell_box(gpu):
+    """VSGL with visibility against the reference WITH y→x visibility on the Cornell box: less
+    than half the relMSE of the paper's VSGL and no energy excess (VSGL without visibility is
+    ~15 % too bright wherever there is occlusion). Measured at 64×48, 96 spp: relMSE 0.0112
+    (ism) against 0.0234 (none); energy 0.935 against 1.166."""
+    scene = load_scene(Path(__file__).resolve().parent.parent / "scenes" / "cornell_box.json")
+    ref = ReferenceRenderer(gpu, scene, W, H, ReferenceSettings(spp=SPP, seed=5)).render()
+    none, mask = _indirect(gpu, scene, "vsgl")
+    vis, _ = _indirect(gpu, scene, "vsgl", **VIS)
+    e_none, e_vis = relmse(none, ref.indirect, mask), relmse(vis, ref.indirect, mask)
+    en_none = energy_ratio(none, ref.indirect, mask).mean()
+    en_vis = energy_ratio(vis, ref.indirect, mask).mean()
+    print(f"VSGL relMSE none {e_none:.4f} ism {e_vis:.4f}; energy none {en_none:.3f} ism {en_vis:.3f}")
+    assert e_vis < 0.5 * e_none, (e_vis, e_none)
+    assert en_none > 1.08 and 0.85 < en_vis < 1.02, (en_none, en_vis)
+
+
+@pytest.mark.parametrize("seed", [5, 7])
+def test_family_instances_do_not_leak(gpu, tmp_path, seed):
+    """Fixed family instances whose camera stands in a room without a light (seed 5: two rooms,
+    5.6 cm walls, a spot 2 cm from a wall; seed 7: three rooms, 2 cm walls, a spot 2 cm under the
+    ceiling and one near a wall): ISM and VSGL with visibility leak ≤ 10 % of RSM's light. tools/visibility.py runs the
+    family at full size (docs/visibility.md)."""
+    inst = scene_family.instance(seed)
+    assert not inst.features["camera_in_lit_room"]
+    scene, ref = _case(gpu, tmp_path, inst.scene, f"family{seed}")
+    rsm, mask = _indirect(gpu, scene, "rsm")
+    unlit = unlit_mask(ref.indirect, ref.indirect_novis, mask)
+    assert unlit.sum() > 20
+    ism = leak(_indirect(gpu, scene, "ism")[0], rsm, unlit)
+    vis = leak(_indirect(gpu, scene, "vsgl", **VIS)[0], rsm, unlit)
+    print(f"seed {seed}: leak ISM {ism:.3f}, VSGL+ISM {vis:.3f}")
+    assert ism <= 0.10 and vis <= 0.10, (ism, vis)
+
+
+def test_family_is_deterministic_and_varied():
+    """Same seed, same scene; different seeds, different scenes; every light type and 1-3 rooms
+    appear within 40 seeds; every mesh a non-degenerate box."""
+    a, b = scene_family.instance(11), scene_family.instance(11)
+    assert a.scene == b.scene
+    insts = [scene_family.instance(s) for s in range(40)]
+    kinds = {light["type"] for i in insts for light in i.scene["lights"]}
+    assert kinds == {"spot", "point", "directional"}
+    assert {i.features["rooms"] for i in insts} == {1, 2, 3}
+    assert any(not i.features["camera_in_lit_room"] for i in insts)
+    for i in insts:
+        for m in i.scene["meshes"]:
+            lo, hi = np.array(m["box"]["min"]), np.array(m["box"]["max"])
+            assert np.all(hi - lo > 0), m

@@ -1,0 +1,214 @@
+#!/usr/bin/env python3
+"""Indirect visibility on a family of scenes nobody tuned for: leak, error, energy and flicker of
+every method on ≥ 50 generated instances (tools/scene_family.py), against the one-bounce
+reference with and without y→x visibility; writes docs/visibility.md, docs/visibility.json and
+pictures of the worst instances.
+
+    .venv/bin/python tools/visibility.py                     # 50 instances, a local cluster
+    .venv/bin/python tools/visibility.py --quick             # 6 instances, small images
+    .venv/bin/python tools/visibility.py --scheduler tcp://host:8786   # a real dask cluster
+
+Instances are farmed out through dask.distributed (a LocalCluster of --workers processes by
+default), one task per instance: each worker opens its own GPU device, renders the reference and
+every method, and returns numbers and small pictures. Results are merged in seed order, so the
+output does not depend on which worker finished first.
+
+Per instance and method, at default settings:
+- leak: indirect light where the reference's is exactly 0 (truth/metrics.py unlit_mask) as a
+  fraction of RSM's there (RSM has no visibility: 1 by definition); only where RSM puts light
+  there (instances whose camera sees no such region have none);
+- relMSE and energy (mean ratio) against the reference WITH visibility, silhouettes masked;
+- flicker: the light moves in --steps steps of 1e-3 × the scene's diagonal (1.4 cm in a 14 m
+  atrium); per step the mean relative change of the indirect image (metrics.flicker_steps),
+  its mean over steps, and the 99th percentile over pixels and steps of |ΔI| / mean I.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "tools"))
+
+# label → (method, settings of that method) at defaults
+METHODS = {"rsm": ("rsm", {}), "vsgl": ("vsgl", {}), "vsgl+ism": ("vsgl", {"visibility": "ism"}),
+           "ism": ("ism", {})}
+
+
+def _moved(light, offset):
+    if hasattr(light, "position"):
+        kw = {"position": (light.position + offset).astype(light.position.dtype)}
+        if hasattr(light, "target"):
+            kw["target"] = (light.target + offset).astype(light.target.dtype)
+        return dataclasses.replace(light, **kw)
+    d = light.direction + offset  # a directional light turns by about the same angle
+    return dataclasses.replace(light, direction=(d / np.linalg.norm(d)).astype(light.direction.dtype))
+
+
+def evaluate(seed: int, width: int, height: int, spp: int, steps: int) -> dict:
+    """One instance on this worker: the reference, then every method's metrics and pictures."""
+    sys.path.insert(0, str(ROOT / "tools"))
+    import scene_family
+    from sweep import exposure_for, tonemap
+
+    from vsgl_wgpu.apps import budget
+    from vsgl_wgpu.core.device import get_gpu
+    from vsgl_wgpu.frame.renderer import Renderer
+    from vsgl_wgpu.scene.loader import load_scene
+    from vsgl_wgpu.truth.metrics import energy_ratio, flicker_steps, leak, relmse, silhouette_mask, unlit_mask
+    from vsgl_wgpu.truth.reference import ReferenceRenderer, ReferenceSettings
+
+    t0 = time.perf_counter()
+    gpu = get_gpu()
+    inst = scene_family.instance(seed)
+    with tempfile.TemporaryDirectory() as tmp:
+        scene = load_scene(inst.write(Path(tmp) / f"family{seed}.json"))
+    ref = ReferenceRenderer(gpu, scene, width, height, ReferenceSettings(spp=spp, seed=1)).render()
+    lo, hi = scene.bounds
+    step = 1e-3 * float(np.linalg.norm(hi - lo)) * np.random.default_rng(seed).normal(size=3)
+    step = (1e-3 * float(np.linalg.norm(hi - lo)) * step / np.linalg.norm(step)).astype(np.float32)
+    lights = list(scene.lights)
+    out = {"seed": seed, "features": inst.features, "comment": inst.scene["_comment"], "methods": {}}
+    ex = exposure_for(ref.indirect_novis)
+    pictures = {"reference": tonemap(ref.indirect, ex), "reference (no visibility)": tonemap(ref.indirect_novis, ex)}
+    unlit, rsm_img = None, None
+    for label, (method, kw) in METHODS.items():
+        r = Renderer(gpu, scene, width, height, method, budget.render_settings(method, kw))
+        r.frame()
+        ind = r.images().indirect.copy()
+        if unlit is None:
+            mask = silhouette_mask(r.graph.read_texture(r.gbuffer.position), r.graph.read_texture(r.gbuffer.normal))
+            unlit = unlit_mask(ref.indirect, ref.indirect_novis, mask)
+            rsm_img = ind
+        frames = [ind]
+        for k in range(1, steps + 1):
+            r.set_lights([_moved(light, k * step) for light in lights])
+            r.frame()
+            frames.append(r.images().indirect.copy())
+        f = flicker_steps(frames, mask)
+        m = np.asarray(frames, np.float64).mean(-1)
+        rel = np.abs(np.diff(m, axis=0))[:, mask] / np.maximum(m[:-1][:, mask].mean(-1, keepdims=True), 1e-30)
+        out["methods"][label] = {
+            "leak": leak(ind, rsm_img, unlit) if unlit.any() else float("nan"),
+            "relmse": relmse(ind, ref.indirect, mask),
+            "energy": float(energy_ratio(ind, ref.indirect, mask).mean()),
+            "relmse_novis": relmse(ind, ref.indirect_novis, mask),
+            "flicker": float(f.mean()), "flicker_p99": float(np.percentile(rel, 99)),
+        }
+        pictures[label] = tonemap(ind, ex)
+    out["unlit_fraction"] = float(unlit.mean())
+    out["pictures"] = {k: (np.clip(v, 0, 1) * 255).astype(np.uint8) for k, v in pictures.items()}
+    out["seconds"] = time.perf_counter() - t0
+    return out
+
+
+def _fmt(v, f="{:.3g}"):
+    return "—" if v is None or (isinstance(v, float) and math.isnan(v)) else f.format(v)
+
+
+def write_docs(results: list[dict], out: Path, args_line: str, machine: str) -> None:
+    import imageio.v3 as iio
+
+    out.parent.mkdir(parents=True, exist_ok=True)
+    pics = out.parent / "visibility"
+    pics.mkdir(exist_ok=True)
+    for old in pics.glob("*.png"):
+        old.unlink()
+    doc = [{k: v for k, v in r.items() if k != "pictures"} for r in results]
+    out.with_suffix(".json").write_text(json.dumps({"machine": machine, "command": args_line,
+                                                    "instances": doc}, indent=1))
+    L = ["# Indirect visibility on a scene family", "",
+         f"Written by `{args_line}` ({machine}). {len(results)} instances of "
+         "`tools/scene_family.py` (seeds in order), every method at its defaults; metrics as "
+         "defined in `tools/visibility.py`'s docstring. Leak: only instances whose camera sees "
+         "a region where the reference's one-bounce light is exactly 0 and RSM's is not.", "",
+         "## Distributions", "",
+         "| method | leak median | leak worst | relMSE median | relMSE worst | energy median | energy range | flicker median | flicker worst | flicker p99 median |",
+         "|---|---|---|---|---|---|---|---|---|---|"]
+    for label in METHODS:
+        col = {k: np.array([r["methods"][label][k] for r in results], float)
+               for k in ("leak", "relmse", "energy", "flicker", "flicker_p99")}
+        lk = col["leak"][~np.isnan(col["leak"])]
+        L.append(f"| {label} | {_fmt(np.median(lk) if lk.size else None)} | {_fmt(lk.max() if lk.size else None)} "
+                 f"({lk.size} inst.) | {_fmt(np.median(col['relmse']))} | {_fmt(col['relmse'].max())} | "
+                 f"{np.median(col['energy']):.3f} | {col['energy'].min():.3f}–{col['energy'].max():.3f} | "
+                 f"{np.median(col['flicker']):.4f} | {col['flicker'].max():.4f} | {np.median(col['flicker_p99']):.4f} |")
+    L += ["", "Goals (the issue): leak ≤ 0.10 of RSM's on every instance for ISM and VSGL with "
+          "visibility; flicker ≤ 0.005 mean for every method.", ""]
+    for label in ("ism", "vsgl+ism"):
+        worst = sorted((r for r in results if not math.isnan(r["methods"][label]["leak"])),
+                       key=lambda r: -r["methods"][label]["leak"])[:3]
+        L += [f"## Worst three by leak: {label}", "",
+              "Each strip: reference, reference without visibility, " + ", ".join(METHODS) + " (one exposure).", ""]
+        for r in worst:
+            name = f"{label.replace('+', '_')}_leak_{r['seed']}.png"
+            strip = np.concatenate(list(r["pictures"].values()), 1)
+            iio.imwrite(pics / name, strip)
+            m = r["methods"][label]
+            L += [f"- seed {r['seed']}: leak {m['leak']:.3f}, relMSE {m['relmse']:.3g}, energy "
+                  f"{m['energy']:.3f} — {r['comment']}", "", f"  ![seed {r['seed']}](visibility/{name})", ""]
+    L += ["## Per instance", "",
+          "| seed | rooms | walls cm | lights | unlit % | " + " | ".join(f"{m} leak / relMSE / energy / flicker" for m in METHODS) + " |",
+          "|---|---|---|---|---|" + "---|" * len(METHODS)]
+    for r in results:
+        f = r["features"]
+        cells = [" / ".join([_fmt(m["leak"], "{:.2f}"), _fmt(m["relmse"]), f"{m['energy']:.2f}", f"{m['flicker']:.4f}"])
+                 for m in (r["methods"][k] for k in METHODS)]
+        L.append(f"| {r['seed']} | {f['rooms']} | {f['wall_cm']} | {'; '.join(f['lights'])} | "
+                 f"{100 * r['unlit_fraction']:.1f} | " + " | ".join(cells) + " |")
+    out.write_text("\n".join(L) + "\n")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--instances", type=int, default=50)
+    ap.add_argument("--first-seed", type=int, default=0)
+    ap.add_argument("--size", default="96x72")
+    ap.add_argument("--spp", type=int, default=128, help="reference samples per pixel")
+    ap.add_argument("--steps", type=int, default=6, help="light steps for the flicker")
+    ap.add_argument("--quick", action="store_true", help="6 instances at 48×36, 48 spp, 3 steps")
+    ap.add_argument("--scheduler", help="address of a dask scheduler (default: a local cluster)")
+    ap.add_argument("--workers", type=int, default=2, help="local cluster: worker processes")
+    ap.add_argument("--out", type=Path, default=ROOT / "docs" / "visibility.md")
+    a = ap.parse_args(argv)
+    if a.quick:
+        a.instances, a.size, a.spp, a.steps = 6, "48x36", 48, 3
+    w, h = (int(v) for v in a.size.lower().split("x"))
+    from dask.distributed import Client, LocalCluster, as_completed
+
+    from sweep import Progress, machine_line
+
+    from vsgl_wgpu.core.device import get_gpu
+
+    if a.scheduler:
+        client = Client(a.scheduler)
+    else:
+        client = Client(LocalCluster(n_workers=a.workers, threads_per_worker=1, processes=True,
+                                     dashboard_address=None))
+    seeds = list(range(a.first_seed, a.first_seed + a.instances))
+    futures = [client.submit(evaluate, s, w, h, a.spp, a.steps, pure=False) for s in seeds]
+    prog = Progress(len(seeds))
+    results = []
+    for fut in as_completed(futures):
+        r = fut.result()
+        results.append(r)
+        prog.step(f"seed {r['seed']} ({r['seconds']:.0f} s)")
+    client.close()
+    results.sort(key=lambda r: r["seed"])  # deterministic whatever the completion order
+    args_line = "tools/visibility.py " + " ".join(argv if argv is not None else sys.argv[1:])
+    write_docs(results, a.out, args_line.strip(), machine_line(get_gpu()))
+    print(f"wrote {a.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,71 @@
+// VSGL shading with y → x visibility (an extension: Tokuyoshi 2015 lists the missing visibility
+// as a limitation). Every VSGL has an imperfect shadow map splatted from the scene's shared
+// point cloud at its mean, facing its mean normal (vsgl_visibility_vpls.wgsl, then the ISM
+// splat and pull-push passes); each pixel–VSGL pair is the analytic light of vsgl_receive.wgsl
+// times the ISM lookup of ism_lookup.wgsl (normal offset, 2×2 percentage-closer filter).
+// One pixel per invocation: the per-pair lookup indexes each light's own tile, so the block
+// layout of vsgl_shade.wgsl (one light load shared by 32 pixels) buys little here.
+// Interleaved sampling as in ism_shade.wgsl: pixel class c = (y mod I)·I + (x mod I) sums the
+// VSGLs j ≡ c (mod I²), weighted by N / (their count); the geometry-aware blur (rsm_blur.wgsl)
+// then averages the I² classes. On lavapipe a pair costs ~20× the block kernel's (Vsgl loads
+// lane by lane, measured: Cornell box 128², 1 187 ms against 35 ms for all pairs), hence I = 4.
+#include "common/frame.wgsl"
+#include "common/brdf.wgsl"
+#include "common/gbuffer_read.wgsl"
+#include "common/sg.wgsl"
+#include "common/vsgl.wgsl"
+#include "common/vsgl_receive.wgsl"
+#include "common/ism_params.wgsl"
+#include "common/ism_lookup.wgsl"
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(1) var<storage, read> params: VsglParams;
+@group(0) @binding(2) var gbuffer_position: texture_2d<f32>;
+@group(0) @binding(3) var gbuffer_normal: texture_2d<f32>;
+@group(0) @binding(4) var gbuffer_material: texture_2d<f32>;
+@group(0) @binding(5) var<storage, read> vsgls: array<Vsgl>;
+@group(0) @binding(6) var<storage, read> cut: array<u32>;  // cut[0]: how many VSGLs
+@group(0) @binding(7) var<storage, read> ism: IsmParams;    // the tiles: one per VSGL
+@group(0) @binding(8) var<storage, read> tiles: array<IsmVpl>;
+@group(0) @binding(9) var<storage, read> depth: array<u32>;
+@group(0) @binding(10) var indirect_out: texture_storage_2d<rgba32float, write>;
+
+@compute @workgroup_size(8, 8)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+  let size = textureDimensions(indirect_out);
+  if (any(gid.xy >= size)) {
+    return;
+  }
+  let r = receiver(gid.xy);
+  var radiance = vec3<f32>(0.0);
+  if (r.s.covered) {
+    let glossy = r.s.material.diffuse_weight < 1.0;
+    // lights past the atlas (a cut longer than its capacity) are shaded unoccluded
+    let count = cut[0];
+    let shadowed = min(count, ism.vpl_count);
+    let il = ism.interleave;
+    let stride = il * il;
+    let cls = (gid.y % il) * il + gid.x % il;
+    for (var j = cls; j < count; j += stride) {
+      let l = vsgls[j];
+      // the diffuse pair is the face-on one where foreshortening() is 1
+      var c = pair(l, r, PAIR_DIFFUSE_FORESHORTENED);
+      if (glossy) {
+        c += pair(l, r, PAIR_GLOSSY_RECEIVER);
+      }
+      if (params.glossy != 0u) {
+        c += pair(l, r, PAIR_LOBE);
+      }
+      if (j < shadowed && any(c > vec3<f32>(0.0))) {
+        let t = tiles[j];
+        c *= ism_visibility(j, t.position, t.normal, r.s.position, r.s.normal);
+      }
+      radiance += c;
+    }
+    if (cls < count) {
+      radiance *= f32(count) / f32((count - cls + stride - 1u) / stride);  // VSGLs this class summed
+    }
+  }
+  let c = select(vec3<f32>(0.0), radiance * r.s.material.albedo, r.s.covered);
+  textureStore(indirect_out, vec2<i32>(gid.xy), vec4<f32>(c, 1.0));
+}
