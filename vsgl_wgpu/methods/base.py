@@ -41,11 +41,6 @@ class Method:
     needs_rsm: bool = True  # False: no RSM is rendered, and `build` is not called
 
 
-def _storage(device, label, data) -> wgpu.GPUBuffer:
-    return device.create_buffer_with_data(label=label, data=data.tobytes(),
-                                          usage=wgpu.BufferUsage.STORAGE)
-
-
 def storage(device: wgpu.GPUDevice, label: str, data) -> wgpu.GPUBuffer:
     """A constant input of a method's passes (settings, patterns), uploaded once."""
     return device.create_buffer_with_data(label=label, data=data.tobytes(),
