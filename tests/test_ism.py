@@ -38,10 +38,10 @@ def render(gpu, scene, method="ism", size=(SIZE, SIZE), rsm_size=32, **kw):
 
 
 def ism_state(r):
-    """(VPLs (N, 12) float32, level-0 depth tiles (N, T, T) uint32) of an ISM renderer."""
+    """(VPLs (N, 16) float32, level-0 depth tiles (N, T, T) uint32) of an ISM renderer."""
     s, rsm = r.settings.ism, r.settings.rsm_size
     n, t = s.vpl_count(rsm), s.tile
-    vpls = np.frombuffer(r.graph.read_buffer("ism.vpls").tobytes(), np.float32).reshape(n, 12)
+    vpls = np.frombuffer(r.graph.read_buffer("ism.vpls").tobytes(), np.float32).reshape(n, 16)
     depth = np.frombuffer(r.graph.read_buffer("ism.depth").tobytes(), np.uint32).reshape(n, -1)
     return vpls, depth[:, : t * t].reshape(n, t, t)
 
@@ -132,8 +132,9 @@ def test_ism_against_ray_traced_paraboloid_map(gpu, cornell):
 def test_visibility_agrees_with_exact_segments(gpu, cornell):
     """Every RSM texel a VPL (32²), T = 64, 8192 points per VPL: 12000 random (receiver pixel,
     VPL) pairs facing each other, ISM visibility (the shader's test, replayed in numpy on the
-    read-back maps) against exact segment tests. Measured: 73.9 % visible exactly, 67.8 % by the
-    ISM; wrongly occluded 6.8 %, wrongly lit 0.9 %. (With the slope-scaled depth bias that the
+    read-back maps) against exact segment tests. Measured: 73.9 % visible exactly, 68.3 % by the
+    ISM; wrongly occluded 6.7 % (mostly lookups beside the blocks' silhouettes, which splats
+    widen), wrongly lit 1.1 %. (With the slope-scaled depth bias that the
     normal offset replaced, 2.8 % and 1.0 %: a tolerance that grows as tan φ also let 55 % of the
     light through a 10 cm wall at room scale, test_room_scale_wall_does_not_leak.)"""
     s = IsmSettings(selection="texels", tile=64, points_per_vpl=8192, interleave=1)
@@ -184,9 +185,9 @@ def test_convergence_limit_equals_reference_with_visibility(gpu, cornell, cornel
     """Every RSM texel (32²) a VPL, T = 64, 8192 points per VPL, no interleave, no clamp: the
     reference's indirect light WITH y → x visibility. Measured at 48², 256 spp: relMSE 2.4e-3
     of which the reference's noise 2.1e-3, energy 0.99; against the reference without
-    visibility relMSE 1.6e-2. With an infinite bias it is the RSM full gather exactly
-    (relMSE < 1e-6). Defaults (256 flux-sampled VPLs, RSM 64², T = 64, 4096 points per VPL,
-    4×4 interleave + blur): relMSE 7.6e-3, energy 0.97-0.99."""
+    visibility relMSE 1.7e-2. With an infinite bias it is the RSM full gather exactly
+    (relMSE < 1e-6). Defaults (256 flux-sampled VPLs, RSM 64², T = 64, 8192 points per VPL,
+    4×4 interleave + blur): relMSE 8.0e-3, energy 0.97-0.99."""
     opts = dict(selection="texels", tile=64, points_per_vpl=8192, interleave=1, vpl_clamp=0.0)
     r, img = render(gpu, cornell, **opts)
     m = mask_of(r)

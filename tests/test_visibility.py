@@ -43,7 +43,7 @@ def two_rooms(gpu, tmp_path_factory):
 def test_room_scale_wall_does_not_leak(gpu, two_rooms):
     """A 10 cm wall between rooms of 3 × 4 m: where the reference's indirect light is 0, ISM and
     VSGL with visibility put ≤ 10 % of the light that RSM puts there. Measured at 64×48: ISM
-    0.02, VSGL (ism) 0.01, VSGL (none) 0.97; with the slope-scaled bias that the normal offset
+    0.048, VSGL (ism) 0.049, VSGL (none) 0.92; with the slope-scaled bias that the normal offset
     replaced, ISM was 0.55."""
     scene, ref = two_rooms
     rsm, mask = _indirect(gpu, scene, "rsm")
@@ -60,8 +60,8 @@ def test_room_scale_wall_does_not_leak(gpu, two_rooms):
 def test_vsgl_visibility_on_the_cornell_box(gpu):
     """VSGL with visibility against the reference WITH y→x visibility on the Cornell box: less
     than half the relMSE of the paper's VSGL and no energy excess (VSGL without visibility is
-    ~15 % too bright wherever there is occlusion). Measured at 64×48, 96 spp: relMSE 0.0112
-    (ism) against 0.0234 (none); energy 0.935 against 1.166."""
+    ~15 % too bright wherever there is occlusion). Measured at 64×48, 96 spp: relMSE 0.0113
+    (ism) against 0.0234 (none); energy 0.937 against 1.166."""
     scene = load_scene(Path(__file__).resolve().parent.parent / "scenes" / "cornell_box.json")
     ref = ReferenceRenderer(gpu, scene, W, H, ReferenceSettings(spp=SPP, seed=5)).render()
     none, mask = _indirect(gpu, scene, "vsgl")

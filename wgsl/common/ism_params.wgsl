@@ -38,6 +38,9 @@ struct IsmVpl {
   diffuse_weight: f32,
   flux: vec3<f32>,       // reflected flux the VPL stands for [W]
   alpha: f32,
+  window: u32,           // which window of the point cloud its map is splatted from: the
+                         // same from frame to frame for the same light (no flicker)
+  _pad_a: u32, _pad_b: u32, _pad_c: u32,
 }
 
 // Orthonormal basis with n as z (Duff et al., JCGT 6(1) 2017); ism_settings.py mirrors it.

@@ -9,7 +9,8 @@ struct Vsgl {
   inv_variance: f32,     // 1/σ²
   normal: vec3<f32>,     // Σ w_d n / Σ w_d, NOT normalised: Σ Φ_i/π max(0, n_i·ω) =
                          // S_Φd/π (n̄·ω) wherever every VPL faces ω (shrinks as normals spread)
-  _pad1: f32,
+  id: u32,               // stable across frames (its cluster, or its fis sample): a VSGL's
+                         // own point window and interleave class (vsgl_shade_visible.wgsl)
   diffuse: vec3<f32>,    // S_Φd / π / (2πσ²): the clamped cosine's radiance scale, RGB
   _pad2: f32,
 }

@@ -6,8 +6,9 @@
 #include "common/sg.wgsl"
 #include "common/vsgl.wgsl"
 
-fn vsgl_from_cluster(c: Cluster, light_pos: vec3<f32>) -> Vsgl {
+fn vsgl_from_cluster(c: Cluster, light_pos: vec3<f32>, id: u32) -> Vsgl {
   var v: Vsgl;
+  v.id = id;
   v.variance = 1.0;  // an empty cluster: zero flux, finite everything else
   v.inv_variance = 1.0;
   if (c.sum_w > 0.0) {

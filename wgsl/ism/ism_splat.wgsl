@@ -1,6 +1,6 @@
 // ISM splatting (Ritschel et al. 2008) without geometry shaders: a compute dispatch over
 // (point k of VPL i's subset, VPL i). VPL i's subset is the window of M consecutive points from
-// hash(i) in the randomly ordered cloud (ism_settings.py), fixed for ever. A point p seen from the
+// hash(vpl.window) in the randomly ordered cloud (ism_settings.py), fixed for ever. A point p seen from the
 // VPL at y with frame R (z along the VPL's normal): p' = R(p − y), d = |p'|, v = p'/d; culled
 // behind the VPL and on its own plane (p'.z < r/2, r the point radius: such points can only hide
 // grazing directions, and the f16 normals of the RSM and non-planar quads would otherwise put the
@@ -44,7 +44,7 @@ fn splat(@builtin(global_invocation_id) gid: vec3<u32>) {
   if (vpl.area <= 0.0) {
     return;
   }
-  let j = (k + pcg_hash(i ^ pcg_hash(params.seed))) % params.points;
+  let j = (k + pcg_hash(vpl.window ^ pcg_hash(params.seed))) % params.points;
   let local = ism_basis(vpl.normal) * (points[2u * j].xyz - vpl.position);
   let d = length(local);
   if (d <= 0.0) {

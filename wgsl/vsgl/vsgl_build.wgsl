@@ -30,8 +30,8 @@ fn level(@builtin(global_invocation_id) gid: vec3<u32>) {
   if (gid.x >= params.count) {
     return;
   }
-  vsgls[gid.x] = vsgl_from_cluster(clusters[level_offset(u32(frame.rsm.x), params.level) + gid.x],
-                                   frame.light_pos.xyz);
+  let index = level_offset(u32(frame.rsm.x), params.level) + gid.x;
+  vsgls[gid.x] = vsgl_from_cluster(clusters[index], frame.light_pos.xyz, index);
 }
 
 // The parent of pyramid cluster `index` (NOT_IN_CUT for the root).
@@ -125,6 +125,6 @@ fn cut_build(@builtin(global_invocation_id) gid: vec3<u32>) {
   }
   let slot = cut[VSGL_CUT_HEADER + gid.x];
   if (slot != NOT_IN_CUT) {
-    vsgls[slot] = vsgl_from_cluster(clusters[gid.x], frame.light_pos.xyz);
+    vsgls[slot] = vsgl_from_cluster(clusters[gid.x], frame.light_pos.xyz, gid.x);
   }
 }

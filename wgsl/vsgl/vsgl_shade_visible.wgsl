@@ -6,10 +6,13 @@
 // One pixel per invocation: the per-pair lookup indexes each light's own tile, so the block
 // layout of vsgl_shade.wgsl (one light load shared by 32 pixels) buys little here.
 // Interleaved sampling as in ism_shade.wgsl: pixel class c = (y mod I)·I + (x mod I) sums the
-// VSGLs j ≡ c (mod I²), weighted by N / (their count); the geometry-aware blur (rsm_blur.wgsl)
-// then averages the I² classes. On lavapipe a pair costs ~20× the block kernel's (Vsgl loads
+// VSGLs whose stable id hashes to c (mod I²), weighted by N / (their count); the geometry-aware
+// blur (rsm_blur.wgsl) then averages the I² classes. By id, not by slot: a cut's slots shift as
+// the light moves, and classes by slot flickered 0.067 per 1 mm step of the Cornell box's spot
+// against 0.010 by id (metrics.flicker_steps). On lavapipe a pair costs ~20× the block kernel's (Vsgl loads
 // lane by lane, measured: Cornell box 128², 1 187 ms against 35 ms for all pairs), hence I = 4.
 #include "common/frame.wgsl"
+#include "common/random.wgsl"
 #include "common/brdf.wgsl"
 #include "common/gbuffer_read.wgsl"
 #include "common/sg.wgsl"
@@ -46,7 +49,12 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let il = ism.interleave;
     let stride = il * il;
     let cls = (gid.y % il) * il + gid.x % il;
-    for (var j = cls; j < count; j += stride) {
+    var in_class = 0u;
+    for (var j = 0u; j < count; j++) {
+      if (pcg_hash(vsgls[j].id) % stride != cls) {
+        continue;
+      }
+      in_class++;
       let l = vsgls[j];
       // the diffuse pair is the face-on one where foreshortening() is 1
       var c = pair(l, r, PAIR_DIFFUSE_FORESHORTENED);
@@ -62,9 +70,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
       }
       radiance += c;
     }
-    if (cls < count) {
-      radiance *= f32(count) / f32((count - cls + stride - 1u) / stride);  // VSGLs this class summed
-    }
+    radiance *= f32(count) / f32(max(in_class, 1u));
   }
   let c = select(vec3<f32>(0.0), radiance * r.s.material.albedo, r.s.covered);
   textureStore(indirect_out, vec2<i32>(gid.xy), vec4<f32>(c, 1.0));

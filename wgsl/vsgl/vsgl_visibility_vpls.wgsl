@@ -24,6 +24,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     t.normal = select(l.axis, normalize(l.normal), dot(l.normal, l.normal) > 1e-12);
     t.position = l.mean;
     t.area = 1.0;  // > 0: a tile in use
+    t.window = l.id;  // the same points for the same cluster whatever its slot this frame
   }
   tiles[j] = t;
 }

@@ -7,7 +7,7 @@ from ...core.graph import Buffer, FrameGraph
 from ...core.passes import add_compute
 from ...frame.rsm import Rsm
 
-VPL_BYTES = 48  # struct IsmVpl
+VPL_BYTES = 64  # struct IsmVpl
 ROW_TOTALS = 4096  # the CDF's second part: prefix sums of up to this many row totals
 
 

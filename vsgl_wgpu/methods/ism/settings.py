@@ -34,12 +34,13 @@ class IsmSettings:
                              "(stratified, stable); 'texels' makes every RSM texel a VPL (the "
                              "convergence limit: R² maps)", choices=("flux", "texels"))
     tile: int = setting(64, "ISM: paraboloid map size per VPL, T×T texels (a power of 2)", 16, 128)
-    points: int = setting(65536, "ISM: points sampled on the scene's surfaces", 1024, 2_000_000)
-    points_per_vpl: int = setting(4096, "ISM: points splatted into each VPL's map (a fixed "
+    points: int = setting(131072, "ISM: points sampled on the scene's surfaces", 1024, 2_000_000)
+    points_per_vpl: int = setting(8192, "ISM: points splatted into each VPL's map (a fixed "
                                   "subset of --ism-points)", 64, 65536)
-    splat_scale: float = setting(1.5, "ISM: splat radius as a multiple of a point's disc "
+    splat_scale: float = setting(1.25, "ISM: splat radius as a multiple of a point's disc "
                                  "projected into the map", 0.1, 10)
-    splat_max: float = setting(3.0, "ISM: largest splat radius in texels", 0.5, 16)
+    splat_max: float = setting(8.0, "ISM: largest splat radius in texels (points near a VPL "
+                               "need large splats to close its near field)", 0.5, 16)
     pull_levels: int = setting(2, "ISM: pull-push levels (0: raw splats; holes up to 2^levels "
                                "texels are filled)", 0, 7)
     pull_threshold: float = setting(2.0, "ISM pull-push: depths within this slope (tan of the "

@@ -45,7 +45,7 @@ class VsglSettings:
         choices=("none", "ism"))
     visibility_tile: int = setting(64, "VSGL visibility: paraboloid map size per VSGL, T×T "
                                    "texels (a power of 2)", 8, 128)
-    visibility_points: int = setting(65536, "VSGL visibility: points sampled on the scene's "
+    visibility_points: int = setting(131072, "VSGL visibility: points sampled on the scene's "
                                      "surfaces", 1024, 2_000_000)
     visibility_points_per_light: int = setting(4096, "VSGL visibility: points splatted into each "
                                                "VSGL's map", 64, 65536)
