@@ -110,7 +110,34 @@ def test_cli_budget(gpu, measured, tmp_path, monkeypatch, capsys):
     assert "budget: chose rsm" in text and any(x.startswith("rsm 64x64") for x in text.splitlines())
     monkeypatch.setenv("VSGL_SWEEP_DIR", str(tmp_path / "empty"))
     assert main(["render", str(path), "--size", "32x32", "--out", str(out), "--budget-error",
-                 "0.01", "--method", "vsgl"]) == 0
+                 "0.01", "--method", "vsgl", "--budget-no-calibrate"]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert lines[0].startswith("budget: no sweep measurement") and "falling back to --method vsgl" in lines[0]
     assert any(x.startswith("vsgl 32x32") for x in lines)
+
+
+def test_unseen_scene_is_calibrated_not_left_without_indirect_light(gpu, write_scene):
+    """A scene no sweep measured (the Cornell box moved by 1 cm): the candidates are measured
+    on it — each one's time at the requested size and its error against a short reference —
+    and the choice is made from those; the message says it was calibrated and what it chose.
+    Never the direct-only fallback while a candidate meets the target."""
+    import shutil
+    from pathlib import Path
+
+    scenes = Path(__file__).resolve().parent.parent / "scenes"
+    doc = json.loads((scenes / "cornell_box.json").read_text())
+    doc["camera"]["eye"][0] += 0.01
+    path = write_scene(doc, "hidden_cornell.json")
+    shutil.copytree(scenes / "cornell", path.parent / "cornell")  # its meshes beside it
+    scene = load_scene(path)
+    lines = []
+    c = budget.choose(scene, path, gpu.description, 32, 32, target_error=0.5, methods=("rsm",),
+                      sweep_dir=path.parent / "none", calibrate_on=gpu)
+    assert c.measured and c.method == "rsm", c.message
+    assert "calibration on the scene" in c.message and "no sweep measurement" in c.message
+    doc = budget.calibrate(gpu, scene, 32, 24, methods=("vsgl",), error_height=16, spp=16,
+                           frames=1, progress=lines.append)
+    assert doc["calibrated"] and [r["label"] for r in doc["rows"]] == [
+        "vsgl count=16", "vsgl count=64", "vsgl defaults", "vsgl count=1024", "vsgl visibility=ism"]
+    assert all(r["gpu_ms"] > 0 and r["indirect"]["relmse"] > 0 for r in doc["rows"])
+    assert len(lines) == 6 and "calibrating 5 configurations" in lines[0]

@@ -12,8 +12,11 @@ where time is scaled from the measured image size to the requested one by the pi
 larger image's time slightly and under-estimates a smaller one's) and error is the noise-
 corrected relMSE of the chosen `metric` (indirect image by default), silhouettes masked.
 Measurements count only for the same scene content (hash of the JSON and its triangles) and the
-same adapter description. Without one, `choose` says so in one line and keeps the settings
-given (the fallback).
+same adapter description. Without one (a scene of the user's, another adapter), the candidate
+configurations are measured on the scene itself first (`calibrate`: a few frames each and a
+short reference at a small size; the CLI's default, `--budget-no-calibrate` skips it), so an
+unseen scene gets indirect light chosen for it rather than none; without calibration `choose`
+says so in one line and keeps the settings given.
 """
 
 from __future__ import annotations
@@ -94,10 +97,42 @@ def _error(row: dict, metric: str) -> float:
     return math.inf if v is None else float(v)
 
 
+def _pick(rows, scale, budget_ms, target_error, metric):
+    """(time, error, row, why) of the cheapest row meeting the target (and the budget), or the
+    most accurate within the budget; (None, message) when none does."""
+    cand = []
+    for r in rows:
+        t = r["gpu_ms"] * scale
+        e = _error(r, metric)
+        if budget_ms is not None and t > budget_ms:
+            continue
+        if target_error is not None and not e <= target_error:
+            continue
+        cand.append((t, e, r))
+    what = " and ".join(x for x in (
+        f"≤ {budget_ms:g} ms" if budget_ms is not None else "",
+        f"{metric} relMSE ≤ {target_error:g}" if target_error is not None else "") if x)
+    if not cand:
+        best_t = min(rows, key=lambda r: r["gpu_ms"])
+        best_e = min(rows, key=lambda r: _error(r, metric))
+        return None, (f"nothing measured meets {what}: fastest {best_t['label']} "
+                      f"{best_t['gpu_ms'] * scale:.3g} ms, most accurate {best_e['label']} "
+                      f"relMSE {_error(best_e, metric):.3g}")
+    if target_error is not None:  # cheapest that meets the target (and the budget)
+        t, e, r = min(cand, key=lambda c: (c[0], c[1]))
+        return (t, e, r, f"the cheapest of {len(cand)} measured configurations with {what}"), None
+    t, e, r = min(cand, key=lambda c: (c[1], c[0]))  # most accurate within the budget
+    return (t, e, r, f"the most accurate of {len(cand)} measured configurations with {what}"), None
+
+
 def choose(scene, scene_path, adapter: str, width: int, height: int, *, budget_ms=None,
            target_error=None, metric: str = "indirect", methods=None, base=None,
-           sweep_dir: Path = SWEEP_DIR, fallback_method: str = "direct") -> Choice:
-    """The cheapest measured configuration meeting the budget and/or target (see the module)."""
+           sweep_dir: Path = SWEEP_DIR, fallback_method: str = "direct",
+           calibrate_on=None) -> Choice:
+    """The cheapest measured configuration meeting the budget and/or target (see the module).
+    Without a sweep measurement of this scene on this adapter: with `calibrate_on` (a Gpu), the
+    configurations are measured on the scene itself first (`calibrate`); without, the given
+    settings are kept and the message says so."""
     if budget_ms is None and target_error is None:
         raise ValueError("choose: give budget_ms and/or target_error")
     if metric not in METRICS:
@@ -114,45 +149,86 @@ def choose(scene, scene_path, adapter: str, width: int, height: int, *, budget_m
         return Choice(fallback_method, {}, None, f"budget: {why}; falling back to --method "
                       f"{fallback_method} with the given settings", False)
 
-    if not docs:
-        return fallback(f"no sweep measurement of scene {stem!r} (this content) in {sweep_dir}")
     if not docs_here:
-        seen = ", ".join(sorted({d.get('adapter', '?') for d in docs}))
-        return fallback(f"scene {stem!r} measured only on {seen}, not on {adapter}")
-    doc = max(docs_here, key=lambda d: d.get("date", ""))
+        why = (f"no sweep measurement of scene {stem!r} (this content) in {sweep_dir}" if not docs
+               else f"scene {stem!r} measured only on "
+               f"{', '.join(sorted({d.get('adapter', '?') for d in docs}))}, not on {adapter}")
+        if calibrate_on is None:
+            return fallback(why)
+        doc = calibrate(calibrate_on, scene, width, height, methods=methods)
+        doc["_file"] = f"a calibration on the scene ({why})"
+    else:
+        doc = max(docs_here, key=lambda d: d.get("date", ""))
     w0, h0 = doc["size"]
     scale = (width * height) / (w0 * h0)
     rows = [r for r in doc["rows"] if r["method"] in methods]
-    cand = []
-    for r in rows:
-        t = r["gpu_ms"] * scale
-        e = _error(r, metric)
-        if budget_ms is not None and t > budget_ms:
-            continue
-        if target_error is not None and not e <= target_error:
-            continue
-        cand.append((t, e, r))
-    what = " and ".join(x for x in (
-        f"≤ {budget_ms:g} ms" if budget_ms is not None else "",
-        f"{metric} relMSE ≤ {target_error:g}" if target_error is not None else "") if x)
-    src = f"{Path(doc['_file']).name} ({doc.get('date', '?')}, {w0}x{h0}, time ×{scale:.3g} for {width}x{height})"
-    if not cand:
-        best_t = min(rows, key=lambda r: r["gpu_ms"])
-        best_e = min(rows, key=lambda r: _error(r, metric))
-        return fallback(
-            f"nothing measured meets {what} in {src}: fastest {best_t['label']} "
-            f"{best_t['gpu_ms'] * scale:.3g} ms, most accurate {best_e['label']} "
-            f"relMSE {_error(best_e, metric):.3g}")
-    if target_error is not None:  # cheapest that meets the target (and the budget)
-        t, e, r = min(cand, key=lambda c: (c[0], c[1]))
-        why = f"the cheapest of {len(cand)} measured configurations with {what}"
-    else:  # most accurate within the budget
-        t, e, r = min(cand, key=lambda c: (c[1], c[0]))
-        why = f"the most accurate of {len(cand)} measured configurations with {what}"
+    src = (doc["_file"] if doc.get("calibrated") else
+           f"{Path(doc['_file']).name} ({doc.get('date', '?')}, {w0}x{h0}, time ×{scale:.3g} "
+           f"for {width}x{height})")
+    picked, failure = _pick(rows, scale, budget_ms, target_error, metric)
+    if picked is None:
+        return fallback(f"{failure} in {src}")
+    t, e, r, why = picked
     settings = render_settings(r["method"], r["config"], base)
     msg = (f"budget: chose {r['label']} ({t:.3g} ms, {metric} relMSE {e:.3g}): {why}; "
            f"from {src}")
     return Choice(r["method"], dict(r["config"]), settings, msg, True)
+
+
+# (method, config) tried by a calibration: the shipped sweeps' fronts span these
+CALIBRATION = (("rsm", {}), ("vsgl", {"count": 16}), ("vsgl", {"count": 64}), ("vsgl", {}),
+               ("vsgl", {"count": 1024}), ("vsgl", {"visibility": "ism"}), ("ism", {}))
+
+
+def calibrate(gpu, scene, width: int, height: int, *, methods=None, error_height: int = 48,
+              spp: int = 64, frames: int = 3, progress=print) -> dict:
+    """Measure CALIBRATION on the scene itself, as a sweep would: each configuration's frame
+    time at width×height (median of `frames` after one warm-up; GPU timestamps where the
+    adapter has them), and its error at a small size (error_height rows, same aspect) against
+    a short reference WITH y→x visibility (`spp` samples; its noise subtracted): the error of
+    the small image stands for the large one's. A doc like a sweep's, marked calibrated."""
+    import time
+
+    import numpy as np
+
+    from ..frame.renderer import Renderer
+    from ..truth.metrics import noise_relmse, relmse, silhouette_mask
+    from ..truth.reference import ReferenceRenderer, ReferenceSettings
+
+    t0 = time.perf_counter()
+    eh = min(error_height, height)
+    ew = max(1, round(width * eh / height))
+    cand = [(m, c) for m, c in CALIBRATION if methods is None or m in methods]
+    progress(f"budget: calibrating {len(cand)} configurations on the scene: a reference at "
+             f"{ew}x{eh}, {spp} spp, then each at {width}x{height} ({frames} frames) and {ew}x{eh}")
+    ref = ReferenceRenderer(gpu, scene, ew, eh, ReferenceSettings(spp=spp, seed=1)).render()
+    rows = []
+    for i, (m, c) in enumerate(cand):
+        s = render_settings(m, c)
+        r = Renderer(gpu, scene, width, height, m, s)
+        r.frame()
+        runs = [r.frame() for _ in range(frames)]
+        ms = float(np.median([f.gpu_ms if f.gpu_ms is not None else f.host_ms for f in runs]))
+        del r
+        small = Renderer(gpu, scene, ew, eh, m, s)
+        small.frame()
+        img = small.images()
+        mask = silhouette_mask(small.graph.read_texture(small.gbuffer.position),
+                               small.graph.read_texture(small.gbuffer.normal))
+        row = {"method": m, "config": c, "label": _label(m, c), "gpu_ms": ms}
+        for name, test, key in (("indirect", img.indirect, "indirect"), ("total", img.total, "total")):
+            e = relmse(test, getattr(ref, key), mask)
+            row[name] = {"relmse": e, "relmse_corrected": max(
+                e - noise_relmse(ref.variance[key], getattr(ref, key), mask), 0.0)}
+        rows.append(row)
+        progress(f"budget: calibration {i + 1}/{len(cand)}: {row['label']} {ms:.3g} ms, indirect "
+                 f"relMSE {row['indirect']['relmse_corrected']:.3g}")
+    return {"rows": rows, "size": [width, height], "calibrated": True,
+            "seconds": time.perf_counter() - t0}
+
+
+def _label(method: str, config: dict) -> str:
+    return " ".join([method] + [f"{k}={v}" for k, v in config.items()]) if config else f"{method} defaults"
 
 
 # ----------------------------------------------------------------------------- command line
@@ -170,6 +246,9 @@ def add_budget_arguments(parser) -> None:
                    "(with --budget-ms: the cheapest meeting both)")
     g.add_argument("--budget-metric", choices=METRICS, default="indirect",
                    help="the image whose relMSE --budget-error and the choice refer to (default indirect)")
+    g.add_argument("--budget-no-calibrate", action="store_true",
+                   help="on a scene without sweep measurements, keep --method and its settings "
+                   "instead of measuring the candidate configurations on the scene first")
 
 
 def apply_cli(args, scene, gpu, width: int, height: int, settings):
@@ -181,6 +260,7 @@ def apply_cli(args, scene, gpu, width: int, height: int, settings):
     c = choose(scene, args.scene, gpu.description, width, height, budget_ms=args.budget_ms,
                target_error=args.budget_error, metric=args.budget_metric, base=settings,
                fallback_method=args.method,
-               sweep_dir=Path(os.environ.get("VSGL_SWEEP_DIR", SWEEP_DIR)))
+               sweep_dir=Path(os.environ.get("VSGL_SWEEP_DIR", SWEEP_DIR)),
+               calibrate_on=None if args.budget_no_calibrate else gpu)
     print(c.message)
     return (c.method, c.settings) if c.measured else (args.method, settings)
