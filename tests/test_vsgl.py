@@ -200,3 +200,30 @@ def test_degenerate_clusters_are_finite_and_non_negative(gpu, write_scene, case)
             assert img.indirect.max() == 0
         if case in ("single_vpl", "glossy"):
             assert img.indirect.max() > 0
+
+
+@pytest.mark.parametrize("gap", [1e-4, 1e-3])
+def test_spot_grazing_the_ceiling(gpu, tmp_path, gap):
+    """A spot `gap` below the Cornell box's ceiling aimed along it: half its cone lights the
+    ceiling within millimetres of itself, so the clusters there are far smaller than their
+    distance to any receiver and their spatial SGs' sharpness d²/σ² passes SG_MAX_SHARPNESS.
+    Clamping the sharpness without the amplitude (vsgl_delta_scale) shaded 13× the reference's
+    mean indirect light at 0.1 mm; now 0.99 (RSM 0.98). Against the reference without
+    visibility, 48², 96 spp."""
+    import json
+    import shutil
+
+    doc = json.loads((SCENES / "cornell_box.json").read_text())
+    y = 0.5488 - gap
+    doc["light"] = {"type": "spot", "position": [0.278, y, 0.05], "target": [0.278, y, 0.5],
+                    "intensity": [1, 1, 1], "cutoff_deg": 50, "beam_width_deg": 35}
+    (tmp_path / "graze.json").write_text(json.dumps(doc))
+    shutil.copytree(SCENES / "cornell", tmp_path / "cornell")
+    scene = load_scene(tmp_path / "graze.json")
+    ref = ReferenceRenderer(gpu, scene, 48, 48, ReferenceSettings(spp=96, seed=5)).render()
+    r, img = render(gpu, scene, "vsgl", (48, 48))
+    m = mask_of(r)
+    ratio = energy_ratio(img.indirect, ref.indirect_novis, m).mean()
+    peak = img.indirect[m].max() / ref.indirect_novis[m].max()
+    print(f"grazing spot {gap * 1e3:g} mm: VSGL mean × {ratio:.3f}, max × {peak:.2f}")
+    assert 0.9 < ratio < 1.1 and peak < 1.3, (ratio, peak)

@@ -32,5 +32,17 @@ struct VsglParams {
   _pad2: u32,
 }
 
+// The amplitude of a spatial SG of sharpness λ = d²/σ² once λ is clamped to SG_MAX_SHARPNESS:
+// λ_max/λ keeps its integral 2π/λ, so that a cluster far smaller than its distance (VPLs within
+// a fraction of a millimetre of a spot that grazes a ceiling) shades as the point light it is;
+// with amplitude 1 it shaded 13× the reference's indirect light (tests/test_vsgl.py).
+fn vsgl_delta_scale(lambda: f32) -> f32 {
+  return select(1.0, SG_MAX_SHARPNESS / lambda, lambda > SG_MAX_SHARPNESS);
+}
+
+fn vsgl_delta_scale4(lambda: vec4<f32>) -> vec4<f32> {
+  return select(vec4<f32>(1.0), SG_MAX_SHARPNESS / lambda, lambda > vec4<f32>(SG_MAX_SHARPNESS));
+}
+
 // The VSGL list's header, written by the build: how many VSGLs the shading loops over.
 const VSGL_CUT_HEADER: u32 = 4u;

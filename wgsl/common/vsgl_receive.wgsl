@@ -33,7 +33,8 @@ fn receive(g: SG, s: Surface, ndf: SG, n_dot_v: f32, glossy: bool) -> f32 {
 fn spatial_sg(l: Vsgl, s: Surface) -> SG {
   let to = l.mean - s.position;
   let d2 = dot(to, to);
-  return SG(to * inverseSqrt(d2), min(d2 * l.inv_variance, SG_MAX_SHARPNESS), 1.0);
+  let lambda = d2 * l.inv_variance;
+  return SG(to * inverseSqrt(d2), min(lambda, SG_MAX_SHARPNESS), vsgl_delta_scale(lambda));
 }
 
 // The seed document's 1/|ω·n| (`foreshortening`), 1 otherwise (the author's face-on Gaussian).

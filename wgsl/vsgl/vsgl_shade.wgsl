@@ -69,7 +69,9 @@ fn add_diffuse(acc: Rgb4, l: Vsgl, q: Row) -> Rgb4 {
   let rd = inverseSqrt(d2);
   let emit = max(-(tx * l.normal.x + ty * l.normal.y + tz * l.normal.z), vec4<f32>(0.0)) * rd;
   let cos_n = (tx * q.nx + ty * q.ny + tz * q.nz) * rd;
-  let f = emit * sg_unit_clamped_cosine4(cos_n, min(d2 * l.inv_variance, vec4<f32>(SG_MAX_SHARPNESS)));
+  let lambda = d2 * l.inv_variance;
+  let f = emit * vsgl_delta_scale4(lambda)
+        * sg_unit_clamped_cosine4(cos_n, min(lambda, vec4<f32>(SG_MAX_SHARPNESS)));
   return Rgb4(acc.r + l.diffuse.r * f, acc.g + l.diffuse.g * f, acc.b + l.diffuse.b * f);
 }
 
