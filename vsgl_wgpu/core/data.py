@@ -39,3 +39,13 @@ def cache_dir(*parts: str) -> Path:
     path = Path(root, *parts)
     path.mkdir(parents=True, exist_ok=True)
     return path
+
+
+def scene_path(arg: str | os.PathLike) -> Path:
+    """A scene argument as a path: the file if it exists, else the shipped scene of that name
+    (`vsgl-wgpu render cornell_box.json` from any directory, after a wheel install)."""
+    path = Path(arg)
+    if path.exists() or path.is_absolute():
+        return path
+    candidate = shipped_path("scenes", str(path).removeprefix("scenes/"))
+    return candidate if candidate.is_file() else path
