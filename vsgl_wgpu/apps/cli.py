@@ -60,6 +60,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="render extra frames and print the median GPU time of every pass")
     add_device_arguments(r)
     settings_mod.add_arguments(r, RenderSettings)
+    from .tonemap import add_display_arguments
+    add_display_arguments(r)
     from .budget import add_budget_arguments
     add_budget_arguments(r)
     ref = r.add_argument_group("reference (--method reference): stops at the first limit reached")
@@ -88,8 +90,11 @@ def cmd_render(args: argparse.Namespace) -> int:
     for w in caught:
         print(f"warning: {w.message}", file=sys.stderr)
     width, height = args.size or (scene.width, scene.height)
+    from .tonemap import display_from_arguments
+    display = display_from_arguments(args)
     gpu = gpu_from_arguments(args)
     if args.method == "reference":
+        args.exposure, args.tonemap = display
         return render_reference(args, gpu, scene, width, height)
     settings = settings_mod.from_arguments(args, RenderSettings)
     from .budget import apply_cli
@@ -100,8 +105,9 @@ def cmd_render(args: argparse.Namespace) -> int:
     written = save_radiance(
         args.out,
         {"direct": images.direct, "indirect": images.indirect, "total": images.total},
-        images.display,
-        exposure=settings.exposure,
+        # the GPU's own picture where it is the one asked for (clamp at a fixed exposure)
+        images.display if display == (settings.exposure, "clamp") else None,
+        exposure=display[0], operator=display[1],
     )
     print(f"{args.method} {width}x{height} on {gpu.description}: wrote "
           + ", ".join(p.name for p in written) + f" to {args.out}")
@@ -170,7 +176,7 @@ def render_reference(args, gpu, scene, width: int, height: int) -> int:
         print(file=sys.stderr)
     images = {"direct": result.direct, "indirect": result.indirect,
               "indirect_novis": result.indirect_novis, "total": result.total}
-    written = save_radiance(args.out, images, None, exposure=args.exposure or 1.0)
+    written = save_radiance(args.out, images, None, exposure=args.exposure, operator=args.tonemap)
     print(f"reference {width}x{height}, {result.spp} spp in {result.seconds:.1f} s "
           f"({result.rays_per_second / 1e6:.2f} Mrays/s, est. error {result.rel_error:.4f}) on "
           f"{gpu.description}: wrote " + ", ".join(p.name for p in written) + f" to {args.out}")

@@ -41,6 +41,7 @@ from ..core.device import add_device_arguments
 from ..core.errors import UserError
 from ..scene.loader import DirectionalLight, PointLight, SpotLight, light_spec
 from .orbit import Orbit, move_light, placed_light
+from .tonemap import TONEMAPS
 
 VIEWS = ("total", "direct", "indirect", "error")
 DEFAULT_SCENE = shipped_path("scenes", "cornell_box.json")
@@ -71,6 +72,8 @@ vsgl_wgpu demo — controls
   1..9 / m, M          choose a method / next, previous method ({methods})
   t d i e / v          view total, direct, indirect, error vs the reference / next view
   + / -                exposure up / down (×√2)
+  x                    meter the exposure (log-average luminance of the view to 0.18)
+  o                    next tone map (clamp, aces, agx)
   ] / [                error view gain up / down (×2)
   r                    reset camera and lights to the scene's
   s                    save a screenshot, the float images and the view state (--out)
@@ -121,6 +124,8 @@ def add_demo_parser(subparsers) -> argparse.ArgumentParser:
                    help="error view: reference samples per pixel added each frame")
     add_device_arguments(d)
     settings_mod.add_arguments(d, RenderSettings)
+    from .tonemap import add_display_arguments
+    add_display_arguments(d)
     return d
 
 
@@ -179,6 +184,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
         scene = load_scene(args.scene)
     for w in caught:
         print(f"warning: {w.message}", file=sys.stderr)
+    from .tonemap import display_from_arguments
+    exposure, tonemap = display_from_arguments(args)
     settings = settings_mod.from_arguments(args, RenderSettings)
     gpu = gpu_from_arguments(args)
     try:
@@ -194,7 +201,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
                 render_scale=args.render_scale, out_dir=args.out, error_gain=args.error_gain,
                 reference_spp=args.reference_spp,
                 reference_spp_per_pass=args.reference_spp_per_pass,
-                max_frames=args.max_frames, call_soon=loop.call_soon)
+                max_frames=args.max_frames, call_soon=loop.call_soon, tonemap=tonemap,
+                auto_exposure=exposure == "auto")
     print(f"demo: {scene.path.name} on {gpu.description}, {type(canvas).__name__}; "
           "press h in the window for help", flush=True)
     if hasattr(canvas, "draw") and type(canvas).__name__ == "OffscreenRenderCanvas":
@@ -266,7 +274,7 @@ class Demo:
                  render_scale: float = 1.0, out_dir: Path = Path("out/demo"),
                  error_gain: float = 4.0, reference_spp: int = 1024,
                  reference_spp_per_pass: int = 1, max_frames: int | None = None,
-                 call_soon=None):
+                 call_soon=None, tonemap: str = "clamp", auto_exposure: bool = False):
         from ..frame.renderer import METHODS
         from .present import Presenter
 
@@ -279,6 +287,8 @@ class Demo:
             raise UserError(f"unknown method {method!r}; choose from {', '.join(self.methods)}")
         self.method, self.view = method, view
         self.exposure = settings.exposure
+        self.tonemap = tonemap
+        self.meter_requested = auto_exposure  # meter the first frame (--exposure auto)
         self.error_gain = error_gain
         self.render_scale = render_scale
         self.out_dir = Path(out_dir)
@@ -492,6 +502,11 @@ class Demo:
             self.exposure *= EXPOSURE_STEP
         elif key in ("-", "_"):
             self.exposure /= EXPOSURE_STEP
+        elif k == "o":
+            self.tonemap = TONEMAPS[(TONEMAPS.index(self.tonemap) + 1) % len(TONEMAPS)]
+            print(f"demo: tone map {self.tonemap}", flush=True)
+        elif k == "x":
+            self.meter_requested = True
         elif key == "]":
             self.error_gain *= 2
         elif key == "[":
@@ -565,6 +580,14 @@ class Demo:
         if self.renderer.graph is not graph:  # rebuilt: new lights, or shadow maps resized
             self._bind_renderer()
         timing = self.renderer.frame()
+        if self.meter_requested:
+            # one read-back of the shown image, on request only (not per frame)
+            from .tonemap import auto_exposure
+
+            self.meter_requested = False
+            view = "total" if self.view == "error" else self.view
+            self.exposure = auto_exposure(getattr(self.renderer.images(), view))
+            print(f"demo: exposure {self.exposure:.4g} (auto)", flush=True)
 
         mode = 0
         if self.view == "error":
@@ -579,7 +602,8 @@ class Demo:
         enc = device.create_command_encoder(label="present")
         tw, th = texture.size[0], texture.size[1]
         self.presenter.encode(enc, texture.create_view(), (tw, th), source,
-                              exposure=self.exposure, mode=mode, error_gain=self.error_gain)
+                              exposure=self.exposure, mode=mode, error_gain=self.error_gain,
+                              tonemap=self.tonemap)
         device.queue.submit([enc.finish()])
 
         if self.screenshot_requested:
@@ -640,9 +664,11 @@ class Demo:
         self.shots += 1
         images = self.renderer.images()
         save_radiance(out, {"direct": images.direct, "indirect": images.indirect,
-                            "total": images.total}, images.display, self.exposure)
+                            "total": images.total},
+                      images.display if self.tonemap == "clamp" else None, self.exposure,
+                      self.tonemap)
         shot = self.presenter.render_to_array(size, source, exposure=self.exposure, mode=mode,
-                                              error_gain=self.error_gain)
+                                              error_gain=self.error_gain, tonemap=self.tonemap)
         write_png(out / "screenshot.png", shot)
         if mode == 1:
             ref = self.reference.read_total()
@@ -651,7 +677,7 @@ class Demo:
         cam = self.scene.camera
         state = {
             "scene": str(self.scene.path), "method": self.method, "view": self.view,
-            "exposure": self.exposure, "error_gain": self.error_gain,
+            "exposure": self.exposure, "tonemap": self.tonemap, "error_gain": self.error_gain,
             "window_size": list(size), "render_size": list(self.render_size),
             "camera": {"eye": cam.eye.tolist(), "target": cam.target.tolist(),
                        "up": cam.up.tolist(), "fov_y_deg": cam.fov_y_deg},

@@ -39,17 +39,22 @@ def write_png(path: Path, rgb8: np.ndarray) -> None:
     iio.imwrite(path, np.ascontiguousarray(rgb8, dtype=np.uint8))
 
 
-def tonemap(rgb: np.ndarray, exposure: float = 1.0) -> np.ndarray:
-    """The composite pass's tone map (clamp, sRGB) in numpy, for images made off the GPU."""
-    c = np.clip(rgb * exposure, 0.0, 1.0)
-    srgb = np.where(c <= 0.0031308, 12.92 * c, 1.055 * np.power(c, 1 / 2.4) - 0.055)
-    return np.round(srgb * 255).astype(np.uint8)
+def tonemap(rgb: np.ndarray, exposure: float | str = 1.0, operator: str = "clamp") -> np.ndarray:
+    """The PNG's pixels (apps/tonemap.py): clamp is the composite pass's own tone map."""
+    from .tonemap import to_display
+
+    return to_display(rgb, exposure, operator)
 
 
 def save_radiance(out_dir: Path, images: dict[str, np.ndarray], display: np.ndarray | None,
-                  exposure: float = 1.0) -> list[Path]:
+                  exposure: float | str = 1.0, operator: str = "clamp") -> list[Path]:
     """Write NAME.npy, NAME.exr and NAME.png for each float image (total.png from `display`
-    when given: the GPU's own tone map); return the paths."""
+    when given: the GPU's own tone map); return the paths. `exposure` "auto" exposes every PNG
+    with the total's automatic exposure, so the three pictures compare."""
+    if exposure == "auto":
+        from .tonemap import auto_exposure
+
+        exposure = auto_exposure(images.get("total", next(iter(images.values()))))
     out_dir.mkdir(parents=True, exist_ok=True)
     written = []
     exr = have_exr()
@@ -64,6 +69,6 @@ def save_radiance(out_dir: Path, images: dict[str, np.ndarray], display: np.ndar
         if name == "total" and display is not None:
             write_png(png, display)
         else:
-            write_png(png, tonemap(img, exposure))
+            write_png(png, tonemap(img, exposure, operator))
         written.append(png)
     return written

@@ -1,5 +1,5 @@
 """Present: blit a linear radiance texture of the frame graph into the window's texture
-(wgsl/frame/present.wgsl), with exposure and clamp; the sRGB encoding is the target format's
+(wgsl/frame/present.wgsl), with exposure and a tone map (clamp, ACES or AgX); the sRGB encoding is the target format's
 (bgra8unorm-srgb, the usual canvas format) or the shader's for a plain unorm target, never both.
 
 Not a frame-graph pass: its target is the canvas texture, which changes every frame. Everything
@@ -17,6 +17,7 @@ import numpy as np
 import wgpu
 
 from ..core.shaders import load_shader, struct_layout
+from .tonemap import TONEMAPS
 
 SHADER = "frame/present.wgsl"
 LAYOUT = struct_layout(SHADER, "Present")
@@ -109,27 +110,29 @@ class Presenter:
 
     # --- per frame -----------------------------------------------------------------------------
 
-    def _write_params(self, source: _Source, dst_size, exposure, mode, error_gain) -> None:
+    def _write_params(self, source: _Source, dst_size, exposure, mode, error_gain,
+                      tonemap: str) -> None:
         ref = self.reference
         key = (source.size, tuple(dst_size), exposure, mode, error_gain, ref.offset, ref.width,
-               ref.height)
+               ref.height, tonemap)
         if key == self._packed_key:
             return
         LAYOUT.pack({
             "src_size": source.size, "dst_size": tuple(dst_size), "exposure": exposure,
             "error_gain": error_gain, "mode": mode, "encode_srgb": int(self.encode_srgb),
-            "ref_offset": ref.offset, "ref_width": ref.width, "ref_height": ref.height, "_pad": 0,
+            "ref_offset": ref.offset, "ref_width": ref.width, "ref_height": ref.height,
+            "tonemap": TONEMAPS.index(tonemap),
         }, out=self._bytes)
         self.device.queue.write_buffer(self.uniform, 0, self._bytes)
         self._packed_key = key
 
     def encode(self, encoder: wgpu.GPUCommandEncoder, target: wgpu.GPUTextureView,
                target_size: tuple[int, int], source: str, exposure: float = 1.0,
-               mode: int = MODE_RADIANCE, error_gain: float = 4.0) -> None:
+               mode: int = MODE_RADIANCE, error_gain: float = 4.0, tonemap: str = "clamp") -> None:
         src = self.sources[source]
         if mode == MODE_ERROR and not self.has_reference:
             mode = MODE_RADIANCE
-        self._write_params(src, target_size, float(exposure), mode, float(error_gain))
+        self._write_params(src, target_size, float(exposure), mode, float(error_gain), tonemap)
         if src.copy_from is not None:
             encoder.copy_texture_to_texture(
                 {"texture": src.copy_from}, {"texture": src.copy_to}, src.copy_from.size)

@@ -1,18 +1,13 @@
 // Composite and tone map: total = direct + indirect (linear radiance), then exposure, clamp and
 // the sRGB transfer function for the 8-bit picture people look at.
 #include "common/frame.wgsl"
+#include "common/tonemap.wgsl"
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var direct_in: texture_2d<f32>;
 @group(0) @binding(2) var indirect_in: texture_2d<f32>;
 @group(0) @binding(3) var total_out: texture_storage_2d<rgba32float, write>;
 @group(0) @binding(4) var display_out: texture_storage_2d<rgba8unorm, write>;
-
-fn srgb_encode(c: vec3<f32>) -> vec3<f32> {
-  let lo = c * 12.92;
-  let hi = 1.055 * pow(c, vec3<f32>(1.0 / 2.4)) - 0.055;
-  return select(hi, lo, c <= vec3<f32>(0.0031308));
-}
 
 @compute @workgroup_size(8, 8)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {

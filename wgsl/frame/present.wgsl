@@ -1,5 +1,6 @@
 // Present: one fullscreen triangle that blits a linear radiance image into the window's texture
-// (or an offscreen copy of it for screenshots). exposure, clamp to [0, 1]; the sRGB transfer
+// (or an offscreen copy of it for screenshots). exposure, a tone map (clamp to [0, 1], ACES or
+// AgX: common/tonemap.wgsl); the sRGB transfer
 // function is left to the target format when it is an -srgb one (the usual canvas format,
 // bgra8unorm-srgb), and applied here otherwise (encode_srgb = 1): never both.
 //
@@ -11,6 +12,8 @@
 // rgba32float needs no filtering feature that way, and a window resized a moment ago (before
 // the renderer is rebuilt at the new size) still shows the whole image.
 
+#include "common/tonemap.wgsl"
+
 struct Present {
   src_size: vec2<f32>,    // source image W, H (pixels)
   dst_size: vec2<f32>,    // target W, H (pixels)
@@ -21,7 +24,7 @@ struct Present {
   ref_offset: u32,        // first vec4 of the reference image in `reference`
   ref_width: u32,         // its row length (the reference's image width)
   ref_height: u32,
-  _pad: u32,
+  tonemap: u32,           // TONEMAP_CLAMP / _ACES / _AGX (common/tonemap.wgsl)
 }
 
 @group(0) @binding(0) var<uniform> p: Present;
@@ -33,12 +36,6 @@ fn vs_main(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
   // (-1,-1), (3,-1), (-1,3): one triangle covering the viewport
   let xy = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u)) * 2.0 - 1.0;
   return vec4<f32>(xy, 0.0, 1.0);
-}
-
-fn srgb_encode(c: vec3<f32>) -> vec3<f32> {
-  let lo = c * 12.92;
-  let hi = 1.055 * pow(c, vec3<f32>(1.0 / 2.4)) - 0.055;
-  return select(hi, lo, c <= vec3<f32>(0.0031308));
 }
 
 const LUMA = vec3<f32>(0.2126, 0.7152, 0.0722);
@@ -57,7 +54,7 @@ fn fs_main(@builtin(position) pos: vec4<f32>) -> @location(0) vec4<f32> {
     let grey = 0.25 * clamp(dot(r, LUMA), 0.0, 1.0);
     c = vec3<f32>(grey) + vec3<f32>(max(d, 0.0), 0.0, max(-d, 0.0));
   }
-  c = clamp(c, vec3<f32>(0.0), vec3<f32>(1.0));
+  c = tone_map(c, p.tonemap);
   if (p.encode_srgb == 1u) {
     c = srgb_encode(c);
   }
