@@ -64,11 +64,12 @@ class RenderResult:
         return save_radiance(Path(out_dir), images, None, exposure=exposure, operator=tonemap)
 
 
-def as_scene(scene: str | Path | Scene) -> Scene:
-    """A loaded scene: a copy of a `Scene` (renderers move its camera and lights), or the file."""
+def as_scene(scene: str | Path | Scene, camera: str | None = None) -> Scene:
+    """A loaded scene: a copy of a `Scene` (renderers move its camera and lights), or the file
+    (`camera`: a glTF camera's name)."""
     if isinstance(scene, Scene):
         return dataclasses.replace(scene, lights=list(scene.lights))
-    return load_scene(scene_path(scene))
+    return load_scene(scene_path(scene), camera=camera)
 
 
 def make_settings(base: RenderSettings | None = None, **kw) -> RenderSettings:
@@ -131,8 +132,8 @@ class Renderer(_frame.Renderer):
 
     def __init__(self, scene: str | Path | Scene, method: str = "vsgl",
                  size: tuple[int, int] | None = None, *, gpu=None, adapter: str | None = None,
-                 settings: RenderSettings | None = None, **kw):
-        scene = as_scene(scene)
+                 settings: RenderSettings | None = None, camera: str | None = None, **kw):
+        scene = as_scene(scene, camera)
         width, height = size or (scene.width, scene.height)
         super().__init__(_gpu(gpu, adapter), scene, width, height, method,
                          make_settings(settings, **kw))
@@ -155,19 +156,19 @@ class Renderer(_frame.Renderer):
 def render(scene: str | Path | Scene, method: str = "vsgl", size: tuple[int, int] | None = None,
            *, frames: int = 1, gpu=None, adapter: str | None = None,
            settings: RenderSettings | None = None, spp: int = 64, seed: int = 0,
-           **kw) -> RenderResult:
+           camera: str | None = None, **kw) -> RenderResult:
     """Render `scene` with `method` ("direct", "rsm", "vsgl", "ism" or "reference") at `size`
     (width, height; default the scene's). `frames` > 1 renders more frames and reports the
-    median pass times. The reference takes `spp` and `seed` and returns indirect_novis in
+    median pass times; `camera` names a glTF scene's camera. The reference takes `spp` and `seed` and returns indirect_novis in
     `extra`; its timings are {"reference": ms of the whole render}."""
     if method != "reference":
         return Renderer(scene, method, size, gpu=gpu, adapter=adapter, settings=settings,
-                        **kw).render(frames)
+                        camera=camera, **kw).render(frames)
     from .truth.reference import ReferenceRenderer, ReferenceSettings
 
     if kw or settings is not None:
         raise UserError("the reference takes spp and seed only, no method settings")
-    scene = as_scene(scene)
+    scene = as_scene(scene, camera)
     width, height = size or (scene.width, scene.height)
     gpu = _gpu(gpu, adapter)
     result = ReferenceRenderer(gpu, scene, width, height,

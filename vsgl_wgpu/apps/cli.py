@@ -48,8 +48,10 @@ def build_parser() -> argparse.ArgumentParser:
         description="Render SCENE (JSON, see CONVENTIONS.md) and write DIR/{direct,indirect,total}"
         ".npy and .exr (float32 H×W×3 linear radiance, row 0 at the top) and DIR/total.png.",
     )
-    r.add_argument("scene", type=Path, help="scene JSON file (or the name of a shipped scene, "
-                   "e.g. cornell_box.json)")
+    r.add_argument("scene", type=Path, help="scene file: JSON (docs/scenes.md) or glTF 2.0 "
+                   "(.gltf, .glb), or the name of a shipped scene (e.g. cornell_box.json)")
+    r.add_argument("--camera", default=None, metavar="NAME",
+                   help="glTF scenes: the camera (or camera node) of this name (default the first)")
     r.add_argument("--method", default="direct", choices=METHODS + ("reference",),
                    help="lighting method (default direct: no indirect light); 'reference' is the "
                    "progressive one-bounce ground truth, which also writes indirect_novis")
@@ -86,7 +88,7 @@ def cmd_render(args: argparse.Namespace) -> int:
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        scene = load_scene(scene_path(args.scene))
+        scene = load_scene(scene_path(args.scene), camera=args.camera)
     for w in caught:
         print(f"warning: {w.message}", file=sys.stderr)
     width, height = args.size or (scene.width, scene.height)

@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core.data import shipped_path
+from ..core.data import scene_path, shipped_path
 from ..core.device import add_device_arguments
 from ..core.errors import UserError
 from ..scene.loader import DirectionalLight, PointLight, SpotLight, light_spec
@@ -181,7 +181,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
         raise UserError(f"--max-frames must be >= 1, got {args.max_frames}")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        scene = load_scene(args.scene)
+        scene = load_scene(scene_path(args.scene))
     for w in caught:
         print(f"warning: {w.message}", file=sys.stderr)
     from .tonemap import display_from_arguments

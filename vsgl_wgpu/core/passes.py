@@ -16,7 +16,7 @@ from typing import ClassVar
 
 import wgpu
 
-from ..scene.gpu_scene import VERTEX_LAYOUT, GpuScene
+from ..scene.gpu_scene import SHADING_LAYOUT, VERTEX_LAYOUT, GpuScene
 from .graph import Buffer, FrameGraph, Handle, Pass, Texture
 from .shaders import BindingDecl, declarations, load_shader, used_bindings
 
@@ -292,7 +292,10 @@ class SceneRasterPass(Pass):
         return layouts, device.create_render_pipeline(
             label=self.name,
             layout=device.create_pipeline_layout(bind_group_layouts=layouts),
-            vertex={"module": module, "entry_point": "vs_main", "buffers": [VERTEX_LAYOUT]},
+            # geometry (also ISM's storage input) and the shading attributes (smooth normals,
+            # UVs) in two buffers: scene/gpu_scene.py
+            vertex={"module": module, "entry_point": "vs_main",
+                    "buffers": [VERTEX_LAYOUT, SHADING_LAYOUT]},
             primitive={"topology": "triangle-list", "cull_mode": "none"},  # two-sided surfaces
             depth_stencil={
                 "format": self.depth.format,
@@ -330,5 +333,6 @@ class SceneRasterPass(Pass):
         for i, group in enumerate(self.groups):
             rp.set_bind_group(i, group)
         rp.set_vertex_buffer(0, self.scene.vertices)
+        rp.set_vertex_buffer(1, self.scene.shading)
         rp.draw(self.scene.vertex_count)
         rp.end()

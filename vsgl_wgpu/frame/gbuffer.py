@@ -1,4 +1,5 @@
-"""G-buffer: the camera's raster of position, face normal (toward the eye), albedo and α."""
+"""G-buffer: the camera's raster of position, shading normal (toward the eye), albedo (textured
+where the material is) and α."""
 
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ class GBuffer:
     ×2 = 32 bytes); only ever read with textureLoad (no float32 filtering)."""
 
     position: Texture  # rgba32float: xyz, w = 1 where covered
-    normal: Texture  # rgba16float: face normal toward the eye, w = diffuse weight
+    normal: Texture  # rgba16float: shading normal toward the eye, w = diffuse weight
     material: Texture  # rgba16float: albedo, GGX α (0: Lambert)
     depth: Texture
 
@@ -29,6 +30,6 @@ def gbuffer_pass(g: FrameGraph, frame, scene, size: tuple[int, int]) -> GBuffer:
                  g.texture("gbuffer.material", "rgba16float", size),
                  g.texture("gbuffer.depth", "depth32float", size))
     add_scene_raster(g, "gbuffer", "frame/gbuffer.wgsl", scene,
-                     {"frame": frame, "materials": scene.materials},
+                     {"frame": frame, "materials": scene.materials, "surface": scene.surface},
                      targets=(gb.position, gb.normal, gb.material), depth=gb.depth)
     return gb

@@ -14,7 +14,7 @@ class Rsm:
     """Every texel a VPL (Dachsbacher & Stamminger 2005)."""
 
     position: Texture  # rgba32float: xyz, w = 1 where covered
-    normal: Texture  # rgba16float: face normal toward the light, w = diffuse weight
+    normal: Texture  # rgba16float: shading normal toward the light, w = diffuse weight
     flux: Texture  # rgba16float: albedo·Φ_in / texel area, a = GGX α
     depth: Texture
 
@@ -28,6 +28,7 @@ def rsm_pass(g: FrameGraph, frame, scene, size: int) -> Rsm:
               g.texture("rsm.normal", "rgba16float", (size, size)),
               g.texture("rsm.flux", "rgba16float", (size, size)),
               g.texture("rsm.depth", "depth32float", (size, size)))
-    add_scene_raster(g, "rsm", "frame/rsm.wgsl", scene, {"frame": frame, "materials": scene.materials},
+    add_scene_raster(g, "rsm", "frame/rsm.wgsl", scene, {"frame": frame, "materials": scene.materials,
+                                                      "surface": scene.surface},
                      targets=(rsm.position, rsm.normal, rsm.flux), depth=rsm.depth)
     return rsm

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.errors import SceneError
+from .textures import AlbedoTexture
 
 DEGENERATE_AREA_REL = 1e-12  # triangle area below this × (scene extent)² is degenerate
 
@@ -89,6 +90,7 @@ class Material:
     albedo: np.ndarray
     roughness: float | None  # None: Lambertian; else GGX α
     diffuse_weight: float  # f = w·albedo/π + (1 − w)·GGX; 1 for Lambertian
+    texture: AlbedoTexture | None = None  # albedo = self.albedo × texture(uv) (scene/textures.py)
 
     @property
     def is_glossy(self) -> bool:
@@ -106,6 +108,10 @@ class Scene:
     width: int = 256
     height: int = 256
     extra: dict = field(default_factory=dict)
+    # Smooth shading and textures (docs/scenes.md): per triangle corner, or None for none at all.
+    # vertex_normals: unit shading normals, equal to the face normal on "normals": "face" meshes.
+    vertex_normals: np.ndarray | None = None  # (T, 3, 3) float32
+    uvs: np.ndarray | None = None  # (T, 3, 2) float32, v = 0 at the image's top row
 
     @property
     def light(self) -> Light:
@@ -133,6 +139,27 @@ class Scene:
         n = np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
         return (n / np.linalg.norm(n, axis=1, keepdims=True)).astype(np.float32)
 
+    def shading_normals(self) -> np.ndarray:
+        """(T, 3, 3) per-corner shading normals: the vertex normals, else the face normals."""
+        if self.vertex_normals is not None:
+            return self.vertex_normals
+        return np.repeat(self.face_normals()[:, None], 3, axis=1)
+
+    def texcoords(self) -> np.ndarray:
+        """(T, 3, 2) per-corner UVs (zeros where the scene has none)."""
+        if self.uvs is not None:
+            return self.uvs
+        return np.zeros((len(self.triangles), 3, 2), np.float32)
+
+    @property
+    def textures(self) -> list:
+        """The distinct albedo textures of the materials, in first-use order."""
+        out = []
+        for m in self.materials:
+            if m.texture is not None and all(m.texture is not t for t in out):
+                out.append(m.texture)
+        return out
+
 
 def _normalize(v: np.ndarray) -> np.ndarray:
     return v / np.linalg.norm(v)
@@ -146,6 +173,13 @@ class _Ctx:
 
     def fail(self, key: str, what: str) -> SceneError:
         return SceneError(f"{self.path}: {key}: {what}")
+
+    def file(self, rel: str, key: str, what: str) -> Path:
+        """A file named relative to the scene file, which must exist."""
+        path = (self.path.parent / rel).resolve()
+        if not path.is_file():
+            raise self.fail(key, f"{what} not found: {path}")
+        return path
 
     def get(self, obj: dict, key: str, where: str, default=...):
         if not isinstance(obj, dict):
@@ -197,21 +231,21 @@ def _quad(ctx: _Ctx, spec, key: str) -> np.ndarray:
     return np.array([(p[0], p[1], p[2]), (p[0], p[2], p[3])])
 
 
-def _mesh_file(ctx: _Ctx, rel, key: str) -> np.ndarray:
+def mesh_file(ctx: _Ctx, rel, key: str):
+    """The trimesh mesh of a `file` entry (all of a multi-mesh file merged, transforms
+    applied)."""
     import trimesh
 
     if not isinstance(rel, str):
         raise ctx.fail(key, f"must be a file path, got {rel!r}")
-    path = (ctx.path.parent / rel).resolve()
-    if not path.is_file():
-        raise ctx.fail(key, f"mesh file not found: {path}")
+    path = ctx.file(rel, key, "mesh file")
     try:
         mesh = trimesh.load(path, force="mesh", process=False)
     except Exception as exc:
         raise ctx.fail(key, f"cannot read mesh {path}: {exc}") from None
     if not hasattr(mesh, "triangles") or len(mesh.faces) == 0:
         raise ctx.fail(key, f"mesh {path} has no triangles")
-    return np.asarray(mesh.vertices, dtype=np.float64)[np.asarray(mesh.faces)]
+    return mesh
 
 
 def _transform(ctx: _Ctx, value, key: str) -> np.ndarray:
@@ -314,20 +348,8 @@ def _lights(ctx: _Ctx, doc: dict) -> list[Light]:
     return [_light(ctx, spec, f"lights[{i}]") for i, spec in enumerate(specs)]
 
 
-def load_scene(path: str | Path) -> Scene:
-    path = Path(path)
-    ctx = _Ctx(path)
-    if not path.is_file():
-        raise SceneError(f"{path}: scene file not found")
-    try:
-        doc = json.loads(path.read_text())
-    except json.JSONDecodeError as exc:
-        raise SceneError(f"{path}: bad JSON at line {exc.lineno} column {exc.colno}: {exc.msg}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SceneError(f"{path}: cannot read: {exc}") from None
-    if not isinstance(doc, dict):
-        raise SceneError(f"{path}: the scene must be a JSON object")
-
+def scene_camera(ctx: _Ctx, doc: dict) -> Camera:
+    """The scene's `camera` object, validated."""
     cam = ctx.get(doc, "camera", "")
     camera = Camera(
         eye=ctx.vec(ctx.get(cam, "eye", "camera"), "camera.eye"),
@@ -342,39 +364,130 @@ def load_scene(path: str | Path) -> Scene:
         raise ctx.fail("camera.target", "equals camera.eye")
     if np.linalg.norm(np.cross(f, camera.up)) < 1e-9 * np.linalg.norm(f) * max(np.linalg.norm(camera.up), 1e-30):
         raise ctx.fail("camera.up", "is parallel to the view direction (or zero)")
+    return camera
 
+
+def load_scene(path: str | Path, camera: str | None = None) -> Scene:
+    """A scene from a JSON file (CONVENTIONS.md, docs/scenes.md) or a glTF 2.0 file (.gltf,
+    .glb: scene/gltf.py); `camera` names the glTF camera to use (default the first)."""
+    path = Path(path)
+    ctx = _Ctx(path)
+    if not path.is_file():
+        raise SceneError(f"{path}: scene file not found")
+    if path.suffix.lower() in (".gltf", ".glb"):
+        from .gltf import load_gltf_scene
+
+        return load_gltf_scene(path, camera=camera)
+    try:
+        doc = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise SceneError(f"{path}: bad JSON at line {exc.lineno} column {exc.colno}: {exc.msg}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise SceneError(f"{path}: cannot read: {exc}") from None
+    if not isinstance(doc, dict):
+        raise SceneError(f"{path}: the scene must be a JSON object")
+    if "gltf" in doc:
+        from .gltf import load_json_with_gltf
+
+        return load_json_with_gltf(ctx, doc, camera=camera)
+    if camera is not None:
+        raise ctx.fail("camera", f"a camera name ({camera!r}) selects a glTF camera; this "
+                       "scene has no glTF")
+
+    camera = scene_camera(ctx, doc)
     lights = _lights(ctx, doc)
 
     meshes = ctx.get(doc, "meshes", "")
     if not isinstance(meshes, list) or not meshes:
         raise ctx.fail("meshes", "empty scene: need a non-empty list of meshes")
-    materials, tris, mids = [], [], []
-    for i, spec in enumerate(meshes):
-        key = f"meshes[{i}]"
-        if not isinstance(spec, dict):
-            raise ctx.fail(key, "must be an object")
-        shapes = [k for k in ("file", "box", "quad") if k in spec]
-        if len(shapes) != 1:
-            raise ctx.fail(key, f"needs exactly one of file, box, quad (got {shapes or 'none'})")
-        kind = shapes[0]
-        if kind == "file":
-            t = _mesh_file(ctx, spec["file"], f"{key}.file")
-        elif kind == "box":
-            t = _box(ctx, spec["box"], f"{key}.box")
-        else:
-            t = _quad(ctx, spec["quad"], f"{key}.quad")
-        if "transform" in spec:
-            m = _transform(ctx, spec["transform"], f"{key}.transform")
-            t = t @ m[:3, :3].T + m[:3, 3]
-        if not np.all(np.isfinite(t)):
-            bad = int(np.sum(~np.all(np.isfinite(t), axis=(1, 2))))
-            raise ctx.fail(f"{key}.{kind}", f"{bad} triangles have NaN or infinite vertices")
-        name = spec.get("name", f"{kind}{i}")
-        materials.append(_material(ctx, spec, key, str(name)))
-        tris.append(t)
-        mids.append(np.full(len(t), i, np.uint32))
-    triangles = np.concatenate(tris)
-    material_ids = np.concatenate(mids)
+    parts = [json_mesh(ctx, spec, f"meshes[{i}]", i) for i, spec in enumerate(meshes)]
+    width, height = 256, 256
+    if "render" in doc:
+        r = doc["render"]
+        width = _size(ctx, ctx.get(r, "width", "render", 256), "render.width")
+        height = _size(ctx, ctx.get(r, "height", "render", 256), "render.height")
+    known = {"camera", "light", "lights", "meshes", "render"}
+    return assemble(ctx, camera, lights, parts, width, height,
+                    {k: v for k, v in doc.items() if k not in known})
+
+
+@dataclass
+class MeshPart:
+    """One mesh's triangles with its material, before the scene's arrays are concatenated."""
+
+    key: str  # where it came from, for messages: "meshes[2]" or "gltf node 'floor'"
+    material: Material
+    triangles: np.ndarray  # (T, 3, 3) world positions
+    normals: np.ndarray | None = None  # (T, 3, 3) unit shading normals ("normals": "vertex")
+    uvs: np.ndarray | None = None  # (T, 3, 2)
+
+
+NORMALS = ("face", "vertex")
+
+
+def json_mesh(ctx: _Ctx, spec, key: str, i: int) -> MeshPart:
+    """One entry of "meshes": its shape, transform, material, normals and texture."""
+    if not isinstance(spec, dict):
+        raise ctx.fail(key, "must be an object")
+    shapes = [k for k in ("file", "box", "quad") if k in spec]
+    if len(shapes) != 1:
+        raise ctx.fail(key, f"needs exactly one of file, box, quad (got {shapes or 'none'})")
+    kind = shapes[0]
+    normals_mode = spec.get("normals", "face")
+    if normals_mode not in NORMALS:
+        raise ctx.fail(f"{key}.normals", f"must be \"face\" or \"vertex\", got {normals_mode!r}")
+    normals = uvs = file_texture = None
+    if kind == "file":
+        from .gltf import mesh_file_attributes
+
+        t, normals, uvs, file_texture = mesh_file_attributes(ctx, spec["file"], f"{key}.file")
+    elif kind == "box":
+        t = _box(ctx, spec["box"], f"{key}.box")
+    else:
+        t = _quad(ctx, spec["quad"], f"{key}.quad")
+        # the corners p0..p3 at uv (0, 0), (1, 0), (1, 1), (0, 1): a texture fills the quad
+        uvs = np.array([[(0, 0), (1, 0), (1, 1)], [(0, 0), (1, 1), (0, 1)]], np.float64)
+    if normals_mode == "face":
+        normals = None
+    elif normals is None:  # no normals in the file (or a box / quad): area-weighted
+        from .gltf import area_weighted_normals
+
+        normals = area_weighted_normals(t)
+    if "transform" in spec:
+        m = _transform(ctx, spec["transform"], f"{key}.transform")
+        t = t @ m[:3, :3].T + m[:3, 3]
+        if normals is not None:
+            from .gltf import transform_normals
+
+            normals = transform_normals(normals, m)
+    if not np.all(np.isfinite(t)):
+        bad = int(np.sum(~np.all(np.isfinite(t), axis=(1, 2))))
+        raise ctx.fail(f"{key}.{kind}", f"{bad} triangles have NaN or infinite vertices")
+    name = spec.get("name", f"{kind}{i}")
+    material = _material(ctx, spec, key, str(name))
+    if "texture" in spec:
+        from .gltf import json_texture
+
+        material = json_texture(ctx, spec["texture"], f"{key}.texture", material, file_texture,
+                                uvs is not None)
+    return MeshPart(key, material, t, normals, uvs)
+
+
+def assemble(ctx: _Ctx, camera: Camera, lights: list[Light], parts: list[MeshPart],
+             width: int, height: int, extra: dict) -> Scene:
+    """The scene's arrays from its meshes: one material per part; degenerate triangles dropped
+    with a warning; per-corner normals and UVs only where some part has them."""
+    triangles = np.concatenate([p.triangles for p in parts])
+    material_ids = np.concatenate([np.full(len(p.triangles), i, np.uint32)
+                                   for i, p in enumerate(parts)])
+    normals = uvs = None
+    if any(p.normals is not None for p in parts):
+        normals = np.concatenate([p.normals if p.normals is not None
+                                  else np.repeat(_unit_normals(p.triangles)[:, None], 3, 1)
+                                  for p in parts])
+    if any(p.uvs is not None for p in parts):
+        uvs = np.concatenate([p.uvs if p.uvs is not None else np.zeros((len(p.triangles), 3, 2))
+                              for p in parts])
 
     extent = float(np.max(triangles.reshape(-1, 3).max(0) - triangles.reshape(-1, 3).min(0)))
     area = 0.5 * np.linalg.norm(
@@ -384,28 +497,31 @@ def load_scene(path: str | Path) -> Scene:
     if np.any(degenerate):
         for i in np.unique(material_ids[degenerate]):
             n = int(np.sum(degenerate & (material_ids == i)))
-            warnings.warn(f"{path}: meshes[{i}]: dropped {n} degenerate (zero-area) triangles")
-        triangles, material_ids = triangles[~degenerate], material_ids[~degenerate]
+            warnings.warn(f"{ctx.path}: {parts[i].key}: dropped {n} degenerate (zero-area) triangles")
+        keep = ~degenerate
+        triangles, material_ids = triangles[keep], material_ids[keep]
+        normals = None if normals is None else normals[keep]
+        uvs = None if uvs is None else uvs[keep]
     if len(triangles) == 0:
         raise ctx.fail("meshes", "empty scene: no triangle with a non-zero area")
-
-    width, height = 256, 256
-    if "render" in doc:
-        r = doc["render"]
-        width = _size(ctx, ctx.get(r, "width", "render", 256), "render.width")
-        height = _size(ctx, ctx.get(r, "height", "render", 256), "render.height")
-    known = {"camera", "light", "lights", "meshes", "render"}
     return Scene(
-        path=path,
+        path=ctx.path,
         camera=camera,
         lights=lights,
-        materials=materials,
+        materials=[p.material for p in parts],
         triangles=triangles.astype(np.float32),
         material_ids=material_ids,
         width=width,
         height=height,
-        extra={k: v for k, v in doc.items() if k not in known},
+        extra=extra,
+        vertex_normals=None if normals is None else normals.astype(np.float32),
+        uvs=None if uvs is None else uvs.astype(np.float32),
     )
+
+
+def _unit_normals(t: np.ndarray) -> np.ndarray:
+    n = np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
+    return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
 
 
 def _size(ctx: _Ctx, v, key: str) -> int:

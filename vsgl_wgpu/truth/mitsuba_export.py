@@ -19,7 +19,15 @@ The export follows CONVENTIONS.md, which was written to match these Mitsuba 3 pl
 - ``diffuse_weight`` w: ``blendbsdf`` with ``weight`` = w, ``bsdf_0`` = GGX, ``bsdf_1`` = diffuse
   (blend = (1 − w)·bsdf_0 + w·bsdf_1), the whole wrapped in ``twosided``.
 - Meshes: one ``mi.Mesh`` per scene material, built from the world-space triangles without
-  vertex normals (and with ``face_normals``), so shading uses the geometric normal.
+  vertex normals (and with ``face_normals``), so shading uses the geometric normal; a scene with
+  smooth normals (``"normals": "vertex"``) gives its per-corner normals as ``vertex_normals``
+  (``face_normals`` false: Mitsuba interpolates them, CONVENTIONS.md), and UVs as
+  ``vertex_texcoords``.
+- Textures: a textured material's reflectance (diffuse ``reflectance``, GGX
+  ``specular_reflectance``) is a ``bitmap`` of the albedo factor × the texture's level 0 in
+  linear float32 (the 8-bit sRGB texels decoded exactly as the GPU decodes them),
+  ``raw`` (no second decode), ``filter_type='bilinear'``, ``wrap_mode='repeat'``: the
+  reference's filter (texture.wgsl). Mitsuba's UV (0, 0) is the bitmap's first row, as ours.
 - Sensor: ``perspective``, ``fov_axis='y'``, ``to_world = look_at(eye, target, up)``. Mitsuba's
   look_at puts local +x on ``up × f`` (= −r) and its camera-to-sample map mirrors x, so pixel
   (x, y) from the top-left looks along f + (2x/W − 1)·tan(fov/2)·(W/H)·r + (1 − 2y/H)·tan(fov/2)·u,
@@ -158,9 +166,18 @@ def _rgb(v) -> dict:
     return {"type": "rgb", "value": [float(x) for x in v]}
 
 
+def _reflectance(mat) -> dict:
+    """The albedo as a Mitsuba texture: a constant, or the bitmap of albedo × texture."""
+    if mat.texture is None:
+        return _rgb(mat.albedo)
+    image = np.ascontiguousarray(mat.texture.linear(0) * np.asarray(mat.albedo, np.float32))
+    return {"type": "bitmap", "bitmap": mi.Bitmap(image), "raw": True,
+            "filter_type": "bilinear", "wrap_mode": "repeat"}
+
+
 def material_bsdf(mat) -> dict:
     """Mitsuba BSDF dict of a project Material (CONVENTIONS.md materials)."""
-    diffuse = {"type": "diffuse", "reflectance": _rgb(mat.albedo)}
+    diffuse = {"type": "diffuse", "reflectance": _reflectance(mat)}
     if mat.roughness is None or mat.diffuse_weight >= 1.0:
         inner = diffuse
     else:
@@ -172,7 +189,7 @@ def material_bsdf(mat) -> dict:
             # no `material`: η = 0 + 1i, Fresnel ≡ 1 exactly; colour through specular_reflectance
             "eta": 0.0,
             "k": 1.0,
-            "specular_reflectance": _rgb(mat.albedo),
+            "specular_reflectance": _reflectance(mat),
         }
         if mat.diffuse_weight <= 0.0:
             inner = ggx
@@ -181,17 +198,27 @@ def material_bsdf(mat) -> dict:
     return {"type": "twosided", "material": inner}
 
 
-def _mesh(name: str, tris: np.ndarray, bsdf: dict):
-    """A Mitsuba mesh of unshared world-space triangles with face normals only."""
+def _mesh(name: str, tris: np.ndarray, bsdf: dict, normals: np.ndarray | None = None,
+          uvs: np.ndarray | None = None):
+    """A Mitsuba mesh of unshared world-space triangles: face normals only, or per-corner
+    vertex normals; per-corner UVs where given."""
     props = mi.Properties()
     props["bsdf"] = mi.load_dict(bsdf)
-    props["face_normals"] = True
+    props["face_normals"] = normals is None
     n = len(tris)
-    mesh = mi.Mesh(name, 3 * n, n, props=props, has_vertex_normals=False, has_vertex_texcoords=False)
+    mesh = mi.Mesh(name, 3 * n, n, props=props, has_vertex_normals=normals is not None,
+                   has_vertex_texcoords=uvs is not None)
     params = mi.traverse(mesh)
-    # flat x0 y0 z0 x1 ...; the buffers' own types (dynamic arrays, in every variant)
-    params["vertex_positions"] = type(params["vertex_positions"])(np.ascontiguousarray(tris, np.float32).reshape(-1))
+
+    def flat(key, a):  # flat x0 y0 z0 x1 ...; the buffers' own types (dynamic arrays, in every variant)
+        params[key] = type(params[key])(np.ascontiguousarray(a, np.float32).reshape(-1))
+
+    flat("vertex_positions", tris)
     params["faces"] = type(params["faces"])(np.arange(3 * n, dtype=np.uint32))
+    if normals is not None:
+        flat("vertex_normals", normals)
+    if uvs is not None:
+        flat("vertex_texcoords", uvs)
     params.update()
     return mesh
 
@@ -261,7 +288,9 @@ def to_mitsuba_dict(scene: Scene, width: int, height: int, spp: int, max_depth: 
         if not np.any(sel):
             continue
         key = f"mesh_{i:03d}_" + re.sub(r"[^A-Za-z0-9_]", "_", mat.name)
-        d[key] = _mesh(key, scene.triangles[sel], material_bsdf(mat))
+        normals = None if scene.vertex_normals is None else scene.vertex_normals[sel]
+        uvs = None if scene.uvs is None or mat.texture is None else scene.uvs[sel]
+        d[key] = _mesh(key, scene.triangles[sel], material_bsdf(mat), normals, uvs)
     return d
 
 

@@ -25,7 +25,7 @@ import wgpu
 
 from ..core.device import Gpu
 from ..core.shaders import load_shader, struct_layout
-from ..scene.gpu_scene import material_table
+from ..scene.gpu_scene import material_table, surface_words
 from ..scene.lights import light_power, pack_lights
 from ..scene.loader import Scene
 from .bvh import GpuBvh
@@ -88,6 +88,8 @@ class ReferenceRenderer:
         n = width * height
         self._n = n
         self.bvh = GpuBvh.upload(device, scene.triangles, scene.material_ids)
+        # albedo texels, then per triangle its corner shading normals and UVs
+        words, self._shading_offset = surface_words(scene)
 
         self._params = device.create_buffer_with_data(
             label="reference.params",
@@ -105,9 +107,13 @@ class ReferenceRenderer:
             usage=wgpu.BufferUsage.STORAGE | wgpu.BufferUsage.COPY_DST,
         )
         stat_usage = wgpu.BufferUsage.STORAGE | wgpu.BufferUsage.COPY_SRC | wgpu.BufferUsage.COPY_DST
+        # one buffer for the running means (first) and M2s: the WebGPU default of 8 storage
+        # buffers per stage is used up, and the surface buffer (textures, smooth normals) needed one
         self._stat_bytes = len(IMAGES) * n * 16
-        self._mean = device.create_buffer(label="reference.mean", size=self._stat_bytes, usage=stat_usage)
-        self._m2 = device.create_buffer(label="reference.m2", size=self._stat_bytes, usage=stat_usage)
+        self._stats = device.create_buffer(label="reference.stats", size=2 * self._stat_bytes,
+                                           usage=stat_usage)
+        self._surface = device.create_buffer_with_data(
+            label="reference.surface", data=words.tobytes(), usage=wgpu.BufferUsage.STORAGE)
         self._rays = device.create_buffer(label="reference.rays", size=4, usage=stat_usage)
         # staging: [ray count (256 B slot) | indirect mean | indirect m2]
         self._ind_off = IMAGES.index("indirect") * n * 16
@@ -130,8 +136,8 @@ class ReferenceRenderer:
                 {"binding": 0, "resource": {"buffer": self._params}},
                 {"binding": 1, "resource": {"buffer": self._materials}},
                 {"binding": 2, "resource": {"buffer": self._pass}},
-                {"binding": 3, "resource": {"buffer": self._mean}},
-                {"binding": 4, "resource": {"buffer": self._m2}},
+                {"binding": 3, "resource": {"buffer": self._stats}},
+                {"binding": 4, "resource": {"buffer": self._surface}},
                 {"binding": 5, "resource": {"buffer": self._rays}},
                 {"binding": 6, "resource": {"buffer": self._lights}},
             ],
@@ -156,7 +162,7 @@ class ReferenceRenderer:
                 "width": self.width,
                 "height": self.height,
                 "seed": self.settings.seed & 0xFFFFFFFF,
-                "_pad": 0,
+                "shading_offset": self._shading_offset,
             }
         )
 
@@ -191,8 +197,9 @@ class ReferenceRenderer:
         enc.copy_buffer_to_buffer(self._rays, 0, self._staging, 0, 4)
         size = 256
         if want_error:
-            enc.copy_buffer_to_buffer(self._mean, self._ind_off, self._staging, 256, n * 16)
-            enc.copy_buffer_to_buffer(self._m2, self._ind_off, self._staging, 256 + n * 16, n * 16)
+            enc.copy_buffer_to_buffer(self._stats, self._ind_off, self._staging, 256, n * 16)
+            enc.copy_buffer_to_buffer(self._stats, self._stat_bytes + self._ind_off, self._staging,
+                                      256 + n * 16, n * 16)
             size += 2 * n * 16
         device.queue.submit([enc.finish()])
         self._staging.map_sync(wgpu.MapMode.READ, 0, size)  # also the wait for the GPU
@@ -215,8 +222,7 @@ class ReferenceRenderer:
     def reset(self) -> None:
         """Start a fresh accumulation."""
         enc = self.device.create_command_encoder()
-        enc.clear_buffer(self._mean)
-        enc.clear_buffer(self._m2)
+        enc.clear_buffer(self._stats)
         self.device.queue.submit([enc.finish()])
         self.spp_done = self.passes_done = 0
 
@@ -230,8 +236,8 @@ class ReferenceRenderer:
     @property
     def mean_buffer(self) -> wgpu.GPUBuffer:
         """The running means on the GPU: array<vec4<f32>>, one W×H row-major image per name of
-        IMAGES, in that order (see `image_offset`)."""
-        return self._mean
+        IMAGES, in that order (see `image_offset`), at the start of the statistics buffer."""
+        return self._stats
 
     def image_offset(self, name: str) -> int:
         """Where image `name` starts in `mean_buffer`, in vec4 elements."""
@@ -283,6 +289,6 @@ class ReferenceRenderer:
 
     def _read_stats(self) -> tuple[np.ndarray, np.ndarray]:
         q = self.device.queue
-        mean = np.frombuffer(q.read_buffer(self._mean), np.float32).reshape(-1, 4)
-        m2 = np.frombuffer(q.read_buffer(self._m2), np.float32).reshape(-1, 4)
+        stats = np.frombuffer(q.read_buffer(self._stats), np.float32).reshape(2, -1, 4)
+        mean, m2 = stats[0], stats[1]
         return mean.astype(np.float32), m2.astype(np.float32)

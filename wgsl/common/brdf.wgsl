@@ -7,9 +7,9 @@ struct Material {
   albedo: vec3<f32>,
   alpha: f32,           // GGX α; 0 for Lambertian
   diffuse_weight: f32,  // f = w·albedo/π + (1 − w)·GGX
-  _pad0: f32,
-  _pad1: f32,
-  _pad2: f32,
+  tex_offset: u32,      // albedo texture (common/texture.wgsl): first word in `surface`,
+  tex_width: u32,       // its level-0 size; 0: untextured, albedo is the constant
+  tex_height: u32,
 }
 
 fn ggx_d(n_dot_h: f32, a2: f32) -> f32 {
@@ -44,4 +44,16 @@ fn brdf_eval(m: Material, n: vec3<f32>, l: vec3<f32>, v: vec3<f32>) -> vec3<f32>
 // The face normal flipped toward direction w (two-sided shading).
 fn face_toward(n: vec3<f32>, w: vec3<f32>) -> vec3<f32> {
   return select(-n, n, dot(n, w) >= 0.0);
+}
+
+// Smooth shading (CONVENTIONS.md, "normals": "vertex"): the interpolated normal ns, normalised
+// and flipped to the side of the geometric normal ng that faces w. On flat meshes ns = ng.
+fn smooth_toward(ns: vec3<f32>, ng: vec3<f32>, w: vec3<f32>) -> vec3<f32> {
+  let g = face_toward(ng, w);
+  let len = length(ns);
+  if (!(len > 1e-6)) {  // opposite corner normals can cancel: fall back to the face
+    return g;
+  }
+  let n = ns / len;
+  return select(-n, n, dot(n, g) >= 0.0);
 }

@@ -26,6 +26,7 @@
 #include "common/random.wgsl"
 #include "common/bvh.wgsl"
 #include "common/sampling.wgsl"
+#include "common/texture.wgsl"
 
 struct RefParams {
   eye: vec4<f32>,              // .w: ray origin offset along the normal (scene units)
@@ -36,7 +37,7 @@ struct RefParams {
   width: u32,
   height: u32,
   seed: u32,
-  _pad: u32,
+  shading_offset: u32,         // first word of the per-triangle shading records in `surface`
 }
 
 // A storage buffer rather than a uniform because lavapipe bakes uniforms that drive loops into
@@ -56,8 +57,12 @@ const IMAGES: u32 = 4u;  // direct, indirect, indirect_novis, total: image k at 
 @group(0) @binding(0) var<uniform> params: RefParams;
 @group(0) @binding(1) var<storage, read> materials: array<Material>;
 @group(0) @binding(2) var<storage, read> pass_state: PassState;
-@group(0) @binding(3) var<storage, read_write> stat_mean: array<vec4<f32>>;
-@group(0) @binding(4) var<storage, read_write> stat_m2: array<vec4<f32>>;  // Σ (x − mean)²
+// running means of the four images, then their M2 = Σ (x − mean)² at IMAGES·W·H: one buffer,
+// because the WebGPU default of 8 storage buffers per stage is used up
+@group(0) @binding(3) var<storage, read_write> stats: array<vec4<f32>>;
+// albedo texels (common/texture.wgsl), then per scene triangle 16 words: its corners' shading
+// normals (3 × 3 f32) and UVs (3 × 2 f32), vsgl_wgpu/scene/gpu_scene.py surface_words
+@group(0) @binding(4) var<storage, read> surface: array<u32>;
 @group(0) @binding(5) var<storage, read_write> ray_count: atomic<u32>;     // this pass
 @group(0) @binding(6) var<storage, read> lights: array<Light>;
 
@@ -66,6 +71,52 @@ var<private> rays: u32;
 
 fn lift(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
   return p + n * params.eye.w;
+}
+
+// A ray origin at p for direction w: lifted along the geometric normal to w's side (so a smooth
+// normal's ray below the triangle leaves from below it, as in Mitsuba's spawn_ray).
+fn lift_toward(p: vec3<f32>, ng: vec3<f32>, w: vec3<f32>) -> vec3<f32> {
+  return lift(p, face_toward(ng, w));
+}
+
+// What shading needs at a hit p of triangle `tri`, seen from direction w (toward the viewer):
+// the geometric normal facing w, the shading normal (CONVENTIONS.md: interpolated, on that
+// side) and the material with its texture read at the interpolated UV (level 0).
+struct SurfaceAt {
+  ng: vec3<f32>,
+  n: vec3<f32>,
+  m: Material,
+}
+
+fn f32_at(i: u32) -> f32 {
+  return bitcast<f32>(surface[i]);
+}
+
+fn vec3_at(i: u32) -> vec3<f32> {
+  return vec3<f32>(f32_at(i), f32_at(i + 1u), f32_at(i + 2u));
+}
+
+fn surface_at(tri: BvhTri, p: vec3<f32>, w: vec3<f32>) -> SurfaceAt {
+  // barycentrics of p: p − v0 = b1 e1 + b2 e2 (normal equations of the 2×2 system)
+  let d = p - tri.v0;
+  let d11 = dot(tri.e1, tri.e1);
+  let d12 = dot(tri.e1, tri.e2);
+  let d22 = dot(tri.e2, tri.e2);
+  let r1 = dot(d, tri.e1);
+  let r2 = dot(d, tri.e2);
+  let inv = 1.0 / (d11 * d22 - d12 * d12);
+  let b1 = (d22 * r1 - d12 * r2) * inv;
+  let b2 = (d11 * r2 - d12 * r1) * inv;
+  let b0 = 1.0 - b1 - b2;
+  let base = params.shading_offset + 16u * tri.index;
+  let ns = b0 * vec3_at(base) + b1 * vec3_at(base + 3u) + b2 * vec3_at(base + 6u);
+  let uv = b0 * vec2<f32>(f32_at(base + 9u), f32_at(base + 10u))
+         + b1 * vec2<f32>(f32_at(base + 11u), f32_at(base + 12u))
+         + b2 * vec2<f32>(f32_at(base + 13u), f32_at(base + 14u));
+  let ng = tri_normal(tri);
+  var m = materials[tri.material];
+  m.albedo = albedo_at(m, uv, 0.0);
+  return SurfaceAt(face_toward(ng, w), smooth_toward(ns, ng, w), m);
 }
 
 // Light k picked for uniform u: the first whose cumulative probability exceeds u (the last
@@ -125,10 +176,12 @@ struct Lit {
   pdf_area: f32,        // P_k p_k,A(y): area density of the light strategy's term k at y
 }
 
-// Light that light k reflects at y (normal n facing w_out) toward w_out, and the light
-// strategy's density there. Zero where the light is on the other side of the two-sided surface,
-// and with `shadow_ray` where something lies between y and the light.
-fn lit(k: u32, y: vec3<f32>, n: vec3<f32>, m: Material, w_out: vec3<f32>, shadow_ray: bool) -> Lit {
+// Light that light k reflects at y (shading normal n, geometric ng, both facing w_out) toward
+// w_out, and the light strategy's density there. Zero where the light is on the other side of
+// the shading normal, and with `shadow_ray` where something lies between y and the light. The
+// shading normal gives the BSDF's cosine, the geometric one the area density (cos θ_y).
+fn lit(k: u32, y: vec3<f32>, n: vec3<f32>, ng: vec3<f32>, m: Material, w_out: vec3<f32>,
+       shadow_ray: bool) -> Lit {
   let light = lights[k];
   let at = light_at(light, y);
   let cos_l = dot(n, at.l);
@@ -138,11 +191,11 @@ fn lit(k: u32, y: vec3<f32>, n: vec3<f32>, m: Material, w_out: vec3<f32>, shadow
   }
   if (shadow_ray) {
     rays += 1u;
-    if (bvh_occluded(make_ray(lift(y, n), at.l), at.dist)) {
+    if (bvh_occluded(make_ray(lift_toward(y, ng, at.l), at.l), at.dist)) {
       return Lit(vec3<f32>(0.0), 0.0);
     }
   }
-  return Lit(radiance, pass_state.light_pick[k].y * emission_pdf(light, at) * cos_l);
+  return Lit(radiance, pass_state.light_pick[k].y * emission_pdf(light, at) * abs(dot(ng, at.l)));
 }
 
 // Balance-heuristic estimate for a y in direction w from x (see the header).
@@ -170,21 +223,21 @@ fn trace_sample(pixel: vec2<f32>, rng: ptr<function, Rng>) -> Sample {
   if (cam.tri == NO_HIT) {
     return s;  // black background
   }
-  let xt = bvh_tris[cam.tri];
   let x = params.eye.xyz + cam.t * d;
   let v = -d;
-  let n = face_toward(tri_normal(xt), v);
-  let m = materials[xt.material];
-  let xo = lift(x, n);
+  let xs = surface_at(bvh_tris[cam.tri], x, v);
+  let n = xs.n;
+  let m = xs.m;
 
   for (var k = 0u; k < pass_state.light_count; k++) {
-    s.direct += lit(k, x, n, m, v, true).radiance;
+    s.direct += lit(k, x, n, xs.ng, m, v, true).radiance;
   }
 
   // bsdf strategy: every hit along the ray for novis, the closest one for indirect
   let w = bsdf_sample(m, n, v, vec3<f32>(rand2(rng), rand1(rng)));
   if (dot(n, w) > 0.0) {
     rays += 1u;
+    let xo = lift_toward(x, xs.ng, w);
     var it = hits_begin(make_ray(xo, w), T_INF);
     var t_first = T_INF;
     var first = vec3<f32>(0.0);
@@ -193,14 +246,12 @@ fn trace_sample(pixel: vec2<f32>, rng: ptr<function, Rng>) -> Sample {
       if (h.tri == NO_HIT) {
         break;
       }
-      let yt = bvh_tris[h.tri];
       let y = xo + h.t * w;
-      let ny = face_toward(tri_normal(yt), -w);
-      let my = materials[yt.material];
-      let g = dot(ny, -w) / (h.t * h.t);
+      let ys = surface_at(bvh_tris[h.tri], y, -w);
+      let g = dot(ys.ng, -w) / (h.t * h.t);
       var c = vec3<f32>(0.0);
       for (var k = 0u; k < pass_state.light_count; k++) {
-        c += connect(n, m, v, w, g, lit(k, y, ny, my, -w, true));
+        c += connect(n, m, v, w, g, lit(k, y, ys.n, ys.ng, ys.m, -w, true));
       }
       s.novis += c;
       if (h.t < t_first) {
@@ -217,18 +268,18 @@ fn trace_sample(pixel: vec2<f32>, rng: ptr<function, Rng>) -> Sample {
   rays += 1u;
   let lh = bvh_trace(lr, T_INF, false);
   if (lh.tri != NO_HIT) {
-    let yt = bvh_tris[lh.tri];
     let y = lr.o + lh.t * lr.d;
     let to_x = x - y;
     let d2 = dot(to_x, to_x);
     let w_yx = to_x * inverseSqrt(d2);
-    let ny = face_toward(tri_normal(yt), w_yx);
-    let ly = lit(k, y, ny, materials[yt.material], w_yx, false);  // y sees the light: its first hit
-    let c = connect(n, m, v, -w_yx, dot(ny, w_yx) / d2, ly);
+    let ys = surface_at(bvh_tris[lh.tri], y, w_yx);
+    let ly = lit(k, y, ys.n, ys.ng, ys.m, w_yx, false);  // y sees the light: its first hit
+    let c = connect(n, m, v, -w_yx, dot(ys.ng, w_yx) / d2, ly);
     if (any(c > vec3<f32>(0.0))) {
       s.novis += c;
       rays += 1u;
-      if (!bvh_occluded(make_ray(xo, lift(y, ny) - xo), 1.0)) {
+      let xo = lift_toward(x, xs.ng, -w_yx);
+      if (!bvh_occluded(make_ray(xo, lift(y, ys.ng) - xo), 1.0)) {
         s.indirect += c;
       }
     }
@@ -267,10 +318,11 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>,
     let size = params.width * params.height;
     for (var j = 0u; j < IMAGES; j++) {
       let idx = j * size + pixel;
-      let old_mean = stat_mean[idx].xyz;
+      let m2_idx = IMAGES * size + idx;
+      let old_mean = stats[idx].xyz;
       let delta = mean[j] - old_mean;
-      stat_mean[idx] = vec4<f32>(old_mean + delta * (nb / n_all), 0.0);
-      stat_m2[idx] = vec4<f32>(stat_m2[idx].xyz + m2[j] + delta * delta * (na * nb / n_all), 0.0);
+      stats[idx] = vec4<f32>(old_mean + delta * (nb / n_all), 0.0);
+      stats[m2_idx] = vec4<f32>(stats[m2_idx].xyz + m2[j] + delta * delta * (na * nb / n_all), 0.0);
     }
   }
   atomicAdd(&wg_rays, rays);
