@@ -247,14 +247,14 @@ class ComputePass(Pass):
 
 def add_scene_raster(graph: FrameGraph, name: str, shader: str, scene: GpuScene,
                      bindings: dict[str, Bindable], targets: tuple[Texture, ...],
-                     depth: Texture, clear: tuple[float, float, float, float] = (0, 0, 0, 0)
-                     ) -> "SceneRasterPass":
+                     depth: Texture, clear: tuple[float, float, float, float] = (0, 0, 0, 0),
+                     constants: dict[str, float] | None = None) -> "SceneRasterPass":
     """Add a raster of the scene's triangles into colour `targets` (cleared to `clear`) and a
-    `depth` target."""
+    `depth` target; `constants` are the fragment shader's pipeline-overridable constants."""
     if depth.format not in _DEPTH_FORMATS:
         raise BindingError(f"pass {name}: the depth target {depth.name} is {depth.format}")
     p = SceneRasterPass(name, ShaderBindings(name, shader, ("vs_main", "fs_main"), bindings),
-                        scene, targets, depth, clear)
+                        scene, targets, depth, clear, dict(constants or {}))
     p.bindings.register(graph)
     for t in (*targets, depth):
         graph.use(t, wgpu.TextureUsage.RENDER_ATTACHMENT)
@@ -270,6 +270,7 @@ class SceneRasterPass(Pass):
     targets: tuple[Texture, ...]
     depth: Texture
     clear: tuple[float, float, float, float]
+    constants: dict[str, float] = field(default_factory=dict)
     kind: ClassVar[str] = "render"
 
     def __post_init__(self) -> None:
@@ -280,7 +281,8 @@ class SceneRasterPass(Pass):
     def build(self, graph: FrameGraph) -> None:
         device = graph.device
         key = ("render", self.shader, tuple(self.bindings.decls),
-               tuple(t.format for t in self.targets), self.depth.format)
+               tuple(t.format for t in self.targets), self.depth.format,
+               tuple(sorted(self.constants.items())))
         layouts, self.pipeline = cached_pipeline(graph, key, lambda: self._make_pipeline(device))
         self.groups = self.bindings.bind_groups(graph, layouts)
         self._describe(graph)
@@ -306,6 +308,7 @@ class SceneRasterPass(Pass):
                 "module": module,
                 "entry_point": "fs_main",
                 "targets": [{"format": t.format} for t in self.targets],
+                **({"constants": self.constants} if self.constants else {}),
             },
         )
 

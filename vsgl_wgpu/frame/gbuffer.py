@@ -31,5 +31,6 @@ def gbuffer_pass(g: FrameGraph, frame, scene, size: tuple[int, int]) -> GBuffer:
                  g.texture("gbuffer.depth", "depth32float", size))
     add_scene_raster(g, "gbuffer", "frame/gbuffer.wgsl", scene,
                      {"frame": frame, "materials": scene.materials, "surface": scene.surface},
-                     targets=(gb.position, gb.normal, gb.material), depth=gb.depth)
+                     targets=(gb.position, gb.normal, gb.material), depth=gb.depth,
+                     constants=scene.constants)
     return gb

@@ -30,5 +30,6 @@ def rsm_pass(g: FrameGraph, frame, scene, size: int) -> Rsm:
               g.texture("rsm.depth", "depth32float", (size, size)))
     add_scene_raster(g, "rsm", "frame/rsm.wgsl", scene, {"frame": frame, "materials": scene.materials,
                                                       "surface": scene.surface},
-                     targets=(rsm.position, rsm.normal, rsm.flux), depth=rsm.depth)
+                     targets=(rsm.position, rsm.normal, rsm.flux), depth=rsm.depth,
+                     constants=scene.constants)
     return rsm

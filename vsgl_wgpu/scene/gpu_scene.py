@@ -73,6 +73,11 @@ def surface_words(scene: Scene) -> tuple[np.ndarray, int]:
     return words, len(texels)
 
 
+def shader_constants(scene: Scene) -> dict[str, float]:
+    """`textured` of wgsl/common/texture.wgsl: false skips the texture filter's code."""
+    return {"textured": float(bool(scene.textures))}
+
+
 def vertex_array(scene: Scene) -> np.ndarray:
     n_tri = len(scene.triangles)
     verts = np.zeros(n_tri * 3, VERTEX_DTYPE)
@@ -97,6 +102,11 @@ class GpuScene:
     vertex_count: int
     shading: wgpu.GPUBuffer | None = None  # VERTEX: SHADING_DTYPE × 3 per triangle
     surface: wgpu.GPUBuffer | None = None  # STORAGE: surface_words (texels for the rasters)
+
+    @property
+    def constants(self) -> dict[str, float]:
+        """Pipeline-overridable constants of the passes that read albedo (texture.wgsl)."""
+        return shader_constants(self.scene)
 
     @classmethod
     def upload(cls, device: wgpu.GPUDevice, scene: Scene) -> "GpuScene":

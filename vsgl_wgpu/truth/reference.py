@@ -25,7 +25,7 @@ import wgpu
 
 from ..core.device import Gpu
 from ..core.shaders import load_shader, struct_layout
-from ..scene.gpu_scene import material_table, surface_words
+from ..scene.gpu_scene import material_table, shader_constants, surface_words
 from ..scene.lights import light_power, pack_lights
 from ..scene.loader import Scene
 from .bvh import GpuBvh
@@ -127,7 +127,9 @@ class ReferenceRenderer:
 
         module = device.create_shader_module(label=SHADER, code=load_shader(SHADER))
         self._pipeline = device.create_compute_pipeline(
-            label="reference", layout="auto", compute={"module": module, "entry_point": "main"}
+            label="reference", layout="auto",
+            compute={"module": module, "entry_point": "main", "constants": {
+                **shader_constants(scene), "smooth_normals": float(scene.vertex_normals is not None)}}
         )
         self._bind0 = device.create_bind_group(
             label="reference",

@@ -7,6 +7,11 @@
 // jittered samples integrate the pixel themselves, reads level 0 like Mitsuba's bitmap.
 #include "common/brdf.wgsl"
 
+// Whether the scene has any texture (set per pipeline: GpuScene.constants). llvmpipe (lavapipe)
+// runs both sides of an `if` under an execution mask, so without it an untextured scene paid for
+// the filter in every fragment (G-buffer 3×, RSM 3-4× slower, measured); false folds it away.
+override textured: bool = true;
+
 fn srgb_to_linear(c: vec3<f32>) -> vec3<f32> {
   return select(pow((c + 0.055) / 1.055, vec3<f32>(2.4)), c / 12.92, c <= vec3<f32>(0.04045));
 }
@@ -37,7 +42,7 @@ fn texture_lod(m: Material, duv_dx: vec2<f32>, duv_dy: vec2<f32>) -> f32 {
 
 // The material's albedo at uv: the constant times the texture filtered at level `lod`.
 fn albedo_at(m: Material, uv: vec2<f32>, lod: f32) -> vec3<f32> {
-  if (m.tex_width == 0u) {
+  if (!textured || m.tex_width == 0u) {
     return m.albedo;
   }
   let top = u32(floor(log2(f32(max(m.tex_width, m.tex_height)))));  // the 1×1 level

@@ -96,7 +96,17 @@ fn vec3_at(i: u32) -> vec3<f32> {
   return vec3<f32>(f32_at(i), f32_at(i + 1u), f32_at(i + 2u));
 }
 
+// Whether any mesh has smooth normals (set per pipeline, reference.py): without them and
+// without textures a hit needs no barycentrics and no shading record (as fast as before both).
+override smooth_normals: bool = true;
+
 fn surface_at(tri: BvhTri, p: vec3<f32>, w: vec3<f32>) -> SurfaceAt {
+  let ng = tri_normal(tri);
+  var m = materials[tri.material];
+  if (!smooth_normals && !textured) {
+    let g = face_toward(ng, w);
+    return SurfaceAt(g, g, m);
+  }
   // barycentrics of p: p − v0 = b1 e1 + b2 e2 (normal equations of the 2×2 system)
   let d = p - tri.v0;
   let d11 = dot(tri.e1, tri.e1);
@@ -113,8 +123,6 @@ fn surface_at(tri: BvhTri, p: vec3<f32>, w: vec3<f32>) -> SurfaceAt {
   let uv = b0 * vec2<f32>(f32_at(base + 9u), f32_at(base + 10u))
          + b1 * vec2<f32>(f32_at(base + 11u), f32_at(base + 12u))
          + b2 * vec2<f32>(f32_at(base + 13u), f32_at(base + 14u));
-  let ng = tri_normal(tri);
-  var m = materials[tri.material];
   m.albedo = albedo_at(m, uv, 0.0);
   return SurfaceAt(face_toward(ng, w), smooth_toward(ns, ng, w), m);
 }
