@@ -95,3 +95,35 @@ def test_cli_writes_the_tone_mapped_png_of_the_linear_floats(tmp_path):
                           "--out", out, "--exposure", "bright"], capture_output=True, text=True,
                          cwd=ROOT, timeout=60)
     assert bad.returncode == 2 and "exposure" in bad.stderr
+
+
+def test_demo_tone_map_keys(gpu, monkeypatch, tmp_path):
+    """The demo's o (next tone map) and x (meter the exposure) keys: what it draws is the PNG
+    formula of the renderer's total with that tone map and exposure (one or two 8-bit steps:
+    the canvas's sRGB encoding is the format's)."""
+    monkeypatch.setenv("RENDERCANVAS_FORCE_OFFSCREEN", "1")
+    from conftest import SCENES
+    from rendercanvas.offscreen import OffscreenRenderCanvas
+
+    from vsgl_wgpu.apps.demo import Demo
+    from vsgl_wgpu.frame.renderer import RenderSettings
+    from vsgl_wgpu.scene.loader import load_scene
+
+    scene = load_scene(SCENES / "gltf_demo.glb")
+    canvas = OffscreenRenderCanvas(size=(40, 30))
+    demo = Demo(gpu, scene, canvas, RenderSettings(rsm_size=64), method="direct",
+                out_dir=tmp_path, auto_exposure=True)
+    canvas.draw()  # meters the first frame (--exposure auto)
+    total = demo.renderer.images().total
+    assert demo.exposure == pytest.approx(auto_exposure(total))
+    for op in ("aces", "agx", "clamp"):
+        demo.handle_key("o")
+        assert demo.tonemap == op
+        img = np.asarray(canvas.draw())[..., :3].astype(int)
+        want = to_display(total, demo.exposure, op).astype(int)
+        assert np.abs(img - want).max() <= 2, op
+    demo.exposure = 5.0
+    demo.handle_key("x")
+    canvas.draw()
+    assert demo.exposure == pytest.approx(auto_exposure(total))
+    canvas.close()

@@ -104,7 +104,9 @@ def add_demo_parser(subparsers) -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     d.add_argument("scene", type=Path, nargs="?", default=DEFAULT_SCENE,
-                   help="scene JSON file (default scenes/cornell_box.json)")
+                   help="scene file, JSON or glTF (default scenes/cornell_box.json)")
+    d.add_argument("--camera", default=None, metavar="NAME",
+                   help="glTF scenes: the camera (or camera node) of this name (default the first)")
     d.add_argument("--method", default=METHODS[0], choices=METHODS, help="initial method")
     d.add_argument("--view", default="total", choices=VIEWS, help="initial view")
     d.add_argument("--size", type=_size, default=None,
@@ -181,7 +183,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
         raise UserError(f"--max-frames must be >= 1, got {args.max_frames}")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        scene = load_scene(scene_path(args.scene))
+        scene = load_scene(scene_path(args.scene), camera=args.camera)
     for w in caught:
         print(f"warning: {w.message}", file=sys.stderr)
     from .tonemap import display_from_arguments
