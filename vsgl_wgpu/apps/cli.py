@@ -48,7 +48,10 @@ def build_parser() -> argparse.ArgumentParser:
         description="Render SCENE (JSON, see CONVENTIONS.md) and write DIR/{direct,indirect,total}"
         ".npy and .exr (float32 H×W×3 linear radiance, row 0 at the top) and DIR/total.png.",
     )
-    r.add_argument("scene", type=Path, help="scene JSON file")
+    r.add_argument("scene", type=Path, help="scene file: JSON (docs/scenes.md) or glTF 2.0 "
+                   "(.gltf, .glb), or the name of a shipped scene (e.g. cornell_box.json)")
+    r.add_argument("--camera", default=None, metavar="NAME",
+                   help="glTF scenes: the camera (or camera node) of this name (default the first)")
     r.add_argument("--method", default="direct", choices=METHODS + ("reference",),
                    help="lighting method (default direct: no indirect light); 'reference' is the "
                    "progressive one-bounce ground truth, which also writes indirect_novis")
@@ -59,6 +62,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="render extra frames and print the median GPU time of every pass")
     add_device_arguments(r)
     settings_mod.add_arguments(r, RenderSettings)
+    from .tonemap import add_display_arguments
+    add_display_arguments(r)
     from .budget import add_budget_arguments
     add_budget_arguments(r)
     ref = r.add_argument_group("reference (--method reference): stops at the first limit reached")
@@ -75,6 +80,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def cmd_render(args: argparse.Namespace) -> int:
+    from ..core.data import scene_path
     from ..core.device import gpu_from_arguments
     from ..frame.renderer import Renderer, RenderSettings
     from ..scene.loader import load_scene
@@ -82,12 +88,15 @@ def cmd_render(args: argparse.Namespace) -> int:
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        scene = load_scene(args.scene)
+        scene = load_scene(scene_path(args.scene), camera=args.camera)
     for w in caught:
         print(f"warning: {w.message}", file=sys.stderr)
     width, height = args.size or (scene.width, scene.height)
+    from .tonemap import display_from_arguments
+    display = display_from_arguments(args)
     gpu = gpu_from_arguments(args)
     if args.method == "reference":
+        args.exposure, args.tonemap = display
         return render_reference(args, gpu, scene, width, height)
     settings = settings_mod.from_arguments(args, RenderSettings)
     from .budget import apply_cli
@@ -98,8 +107,9 @@ def cmd_render(args: argparse.Namespace) -> int:
     written = save_radiance(
         args.out,
         {"direct": images.direct, "indirect": images.indirect, "total": images.total},
-        images.display,
-        exposure=settings.exposure,
+        # the GPU's own picture where it is the one asked for (clamp at a fixed exposure)
+        images.display if display == (settings.exposure, "clamp") else None,
+        exposure=display[0], operator=display[1],
     )
     print(f"{args.method} {width}x{height} on {gpu.description}: wrote "
           + ", ".join(p.name for p in written) + f" to {args.out}")
@@ -168,7 +178,7 @@ def render_reference(args, gpu, scene, width: int, height: int) -> int:
         print(file=sys.stderr)
     images = {"direct": result.direct, "indirect": result.indirect,
               "indirect_novis": result.indirect_novis, "total": result.total}
-    written = save_radiance(args.out, images, None, exposure=args.exposure or 1.0)
+    written = save_radiance(args.out, images, None, exposure=args.exposure, operator=args.tonemap)
     print(f"reference {width}x{height}, {result.spp} spp in {result.seconds:.1f} s "
           f"({result.rays_per_second / 1e6:.2f} Mrays/s, est. error {result.rel_error:.4f}) on "
           f"{gpu.description}: wrote " + ", ".join(p.name for p in written) + f" to {args.out}")
