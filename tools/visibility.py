@@ -19,8 +19,9 @@ Per instance and method, at default settings:
   there (instances whose camera sees no such region have none);
 - relMSE and energy (mean ratio) against the reference WITH visibility, silhouettes masked;
 - flicker: the light moves in --steps steps of 1e-3 × the scene's diagonal (1.4 cm in a 14 m
-  atrium); per step the mean relative change of the indirect image (metrics.flicker_steps),
-  its mean over steps, and the 99th percentile over pixels and steps of |ΔI| / mean I.
+  atrium); per step the mean change of the indirect image relative to the reference's mean
+  (metrics.flicker_steps), its mean over steps, and the 99th percentile over pixels and steps
+  of |ΔI| / mean I_ref.
 """
 
 from __future__ import annotations
@@ -94,9 +95,10 @@ def evaluate(seed: int, width: int, height: int, spp: int, steps: int) -> dict:
             r.set_lights([_moved(light, k * step) for light in lights])
             r.frame()
             frames.append(r.images().indirect.copy())
-        f = flicker_steps(frames, mask)
+        scale = float(ref.indirect.mean(-1)[mask].mean())
+        f = flicker_steps(frames, mask, scale)
         m = np.asarray(frames, np.float64).mean(-1)
-        rel = np.abs(np.diff(m, axis=0))[:, mask] / np.maximum(m[:-1][:, mask].mean(-1, keepdims=True), 1e-30)
+        rel = np.abs(np.diff(m, axis=0))[:, mask] / max(scale, 1e-30)
         out["methods"][label] = {
             "leak": leak(ind, rsm_img, unlit) if unlit.any() else float("nan"),
             "relmse": relmse(ind, ref.indirect, mask),

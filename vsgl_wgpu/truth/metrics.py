@@ -76,15 +76,20 @@ def mean_flip(test: np.ndarray, ref: np.ndarray, mask: np.ndarray | None = None)
 
 
 def unlit_mask(ref_indirect: np.ndarray, ref_indirect_novis: np.ndarray,
-               mask: np.ndarray | None = None) -> np.ndarray:
-    """Where one-bounce light is exactly 0 (every reference sample, at the pixel and its four
-    neighbours, so that a pixel near lit ones that its samples happened to miss is left out) but
+               mask: np.ndarray | None = None, radius: int = 2) -> np.ndarray:
+    """Where one-bounce light is exactly 0 — every reference sample of every pixel within
+    `radius` (a (2r+1)² window), so that a dimly lit region whose few samples happened to miss
+    some pixels (light through a small opening, sampled as scattered dots) is left out — but
     would not be without y→x visibility: where any light a method puts is a leak."""
     z = ref_indirect.max(-1) == 0
-    p = np.pad(z, 1, constant_values=True)
-    z = z & p[:-2, 1:-1] & p[2:, 1:-1] & p[1:-1, :-2] & p[1:-1, 2:]
-    z &= ref_indirect_novis.max(-1) > 0
-    return z if mask is None else z & mask
+    h, w = z.shape
+    p = np.pad(z, radius, constant_values=True)
+    out = z.copy()
+    for dy in range(2 * radius + 1):
+        for dx in range(2 * radius + 1):
+            out &= p[dy:dy + h, dx:dx + w]
+    out &= ref_indirect_novis.max(-1) > 0
+    return out if mask is None else out & mask
 
 
 def leak(test: np.ndarray, rsm: np.ndarray, unlit: np.ndarray) -> float:
@@ -94,9 +99,11 @@ def leak(test: np.ndarray, rsm: np.ndarray, unlit: np.ndarray) -> float:
     return float(np.asarray(test, np.float64)[unlit].sum()) / base if base > 0 else float("nan")
 
 
-def flicker_steps(frames: list[np.ndarray], mask: np.ndarray) -> np.ndarray:
-    """Per small light step k → k+1: mean |I_{k+1} − I_k| over the mask over the mean of I_k
-    (channels averaged): the relative change of the image. The true image moves by ~1e-4 per
-    step, so nearly all of it is flicker."""
+def flicker_steps(frames: list[np.ndarray], mask: np.ndarray, scale: float | None = None) -> np.ndarray:
+    """Per small light step k → k+1: mean |I_{k+1} − I_k| over the mask over `scale` (the
+    reference's mean, so that a method that lights a view it should not, or hardly lights it,
+    is not judged relative to its own mean; default the mean of I_k), channels averaged. The
+    true image moves by ~1e-4 per step, so nearly all of it is flicker."""
     m = np.asarray(frames, np.float64).mean(-1)[:, mask]
-    return np.abs(np.diff(m, axis=0)).mean(-1) / np.maximum(m[:-1].mean(-1), 1e-30)
+    s = m[:-1].mean(-1) if scale is None else np.full(len(m) - 1, scale)
+    return np.abs(np.diff(m, axis=0)).mean(-1) / np.maximum(s, 1e-30)
