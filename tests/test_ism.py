@@ -214,7 +214,7 @@ def test_vpl_selection_energy_and_stability(gpu, cornell):
     vpls, _ = ism_state(r)
     flux = r.graph.read_texture("rsm.flux").astype(np.float64)
     covered = r.graph.read_texture("rsm.position")[..., 3] > 0
-    a = r.views[0].texel_area(64)  # the RSM stores flux / texel area
+    a = r.views[0].texel_flux(64)  # the RSM stores flux / texel area, in a flux unit
     total = (flux[..., :3][covered].sum(0)) * a
     # importance by Φ.r + Φ.g + Φ.b: that sum is exact, each channel an estimate (measured ±1.3 %)
     assert vpls[:, 8:11].sum() == pytest.approx(total.sum(), rel=2e-3)

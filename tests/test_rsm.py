@@ -15,7 +15,7 @@ def rsm_flux(gpu, path, rsm_size):
     r = Renderer(gpu, scene, 16, 16, "rsm", RenderSettings(rsm_size=rsm_size))
     r.frame()
     flux = r.graph.read_texture("rsm.flux")[..., :3].astype(np.float64)
-    return scene, r, flux * r.views[0].texel_area(rsm_size)
+    return scene, r, flux * r.views[0].texel_flux(rsm_size)
 
 
 def total_flux(gpu, path, rsm_size):
@@ -24,7 +24,7 @@ def total_flux(gpu, path, rsm_size):
     r = Renderer(gpu, scene, 16, 16, "rsm", RenderSettings(rsm_size=rsm_size))
     r.frame()
     return sum(r.graph.read_texture(rsm.flux)[..., :3].astype(np.float64).sum((0, 1))
-               * view.texel_area(rsm_size) for rsm, view in zip(r.rsms, r.views))
+               * view.texel_flux(rsm_size) for rsm, view in zip(r.rsms, r.views))
 
 
 def quad_power(light, y, x0, x1, z0, z1, n=2000):

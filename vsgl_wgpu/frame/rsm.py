@@ -15,7 +15,7 @@ class Rsm:
 
     position: Texture  # rgba32float: xyz, w = 1 where covered
     normal: Texture  # rgba16float: face normal toward the light, w = diffuse weight
-    flux: Texture  # rgba16float: albedo·Φ_in / texel area, a = GGX α
+    flux: Texture  # rgba16float: albedo·Φ_in / (texel area · flux unit), a = GGX α
     depth: Texture
 
     @property

@@ -68,8 +68,24 @@ class LightView:
         """Area of one RSM texel: perspective, on the image plane at unit distance (its solid
         angle is this × cos³θ); orthographic, in the world, perpendicular to the direction. The
         RSM flux texture stores flux / texel area so that its values stay well inside float16's
-        normal range."""
+        normal range (with `flux_unit`)."""
         return (2 * self.half_extent / self.rsm_size(rsm_size)) ** 2
+
+    @property
+    def flux_unit(self) -> float:
+        """The unit of the RSM flux texture's values: the light's brightest channel (W/sr, or
+        W/m² for a directional light). Flux / texel area is I·profile·cos³θ·albedo, so in this
+        unit every stored value lies in [0, 1] whatever the scene's length unit and the light's
+        intensity; in W/sr it saturated float16 above ~6e4 and lost its precision below ~6e-5
+        (a Cornell box in millimetres, intensity ×1e6, had 0.19× its indirect light)."""
+        light = self.light
+        radiometric = light.irradiance if isinstance(light, DirectionalLight) else light.intensity
+        peak = float(np.max(radiometric))
+        return peak if peak > 0 else 1.0
+
+    def texel_flux(self, rsm_size: int) -> float:
+        """Watts per unit of the RSM flux texture's values (texel area × flux unit)."""
+        return self.texel_area(rsm_size) * self.flux_unit
 
 
 def _near(scene: Scene, position: np.ndarray, far: float) -> float:
@@ -200,7 +216,7 @@ def view_values(view: LightView, rsm_size: int) -> dict:
         "light_intensity": _v4(intensity),
         "light_cone": np.array([*cone, view.half_extent, view.texel_area(rsm_size)]),
         "light_kind": np.array([KIND[type(light)], 0, 0, 0]),
-        "rsm": np.array([r, 1 / r, 0, 0]),
+        "rsm": np.array([r, 1 / r, view.flux_unit, 0]),
     }
 
 

@@ -17,7 +17,7 @@ struct Frame {
   light_cone: vec4<f32>,         // spot cutoff, beam width (rad); tan(half fov) or half side; texel area
   light_kind: vec4<u32>,         // LIGHT_SPOT, LIGHT_POINT (a cube face) or LIGHT_DIRECTIONAL
   screen: vec4<f32>,             // W, H, 1/W, 1/H
-  rsm: vec4<f32>,                // R, 1/R, 0, 0
+  rsm: vec4<f32>,                // R, 1/R, flux unit of the RSM's flux texture (rsm.wgsl), 0
   shadow: vec4<f32>,             // normal offset, depth bias (shadow-map texels), rays per pixel side, 0
   exposure: f32,
 }
@@ -61,17 +61,20 @@ fn view_owns(f: Frame, w: vec3<f32>) -> bool {
 }
 
 // The light's flux through RSM texels toward w (unit, from the light), per texel area (rsm.wgsl):
-// perspective I·profile(θ)·cos³θ (the texel's solid angle is A·cos³θ), orthographic E.
+// perspective I·profile(θ)·cos³θ (the texel's solid angle is A·cos³θ), orthographic E; in units
+// of f.rsm.z (the light's brightest channel), so that it lies in [0, 1] for any scene unit and
+// intensity (float16 storage).
 fn view_flux_density(f: Frame, w: vec3<f32>) -> vec3<f32> {
+  let unit = f.light_intensity.rgb / f.rsm.z;
   if (view_is_ortho(f)) {
-    return f.light_intensity.rgb;
+    return unit;
   }
   let c = dot(w, f.light_axis.xyz);
   var profile = 1.0;
   if (f.light_kind.x == LIGHT_SPOT) {
     profile = spot_falloff(c, f.light_cone.x, f.light_cone.y);
   }
-  return f.light_intensity.rgb * profile * c * c * c;
+  return unit * profile * c * c * c;
 }
 
 // World size at y of one texel of a map of side `size` over this view (perspective: at y's

@@ -19,7 +19,9 @@ fn read_vpl(rsm_position: texture_2d<f32>, rsm_normal: texture_2d<f32>,
   vpl.covered = p.w > 0.0;
   vpl.position = p.xyz;
   vpl.normal = normalize(n.xyz);
-  vpl.flux = flux.rgb * f.light_cone.w;  // stored as flux / texel area (rsm.wgsl)
+  // stored as flux / texel area in units of f.rsm.z (rsm.wgsl); the product first, so that
+  // tiny lights do not leave float32's normal range
+  vpl.flux = flux.rgb * (f.light_cone.w * f.rsm.z);
   vpl.shape.albedo = vec3<f32>(1.0);
   vpl.shape.alpha = flux.a;
   vpl.shape.diffuse_weight = n.w;

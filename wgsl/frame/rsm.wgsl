@@ -25,8 +25,9 @@ fn fs_main(in: VertexOut) -> RsmOut {
   let l = light_dir_at(frame, in.world);
   // Flux through the texel = I·falloff(θ)·Ω with Ω = A·cos³θ for a perspective map whose image
   // plane sits at unit distance (A = texel area there), or E·A for an orthographic one (A in the
-  // world). Stored divided by A so that float16 keeps its precision; consumers multiply by
-  // frame.light_cone.w. Summed over texels this is the power the light sends onto the surfaces,
+  // world). Stored divided by A and by the light's flux unit (frame.rsm.z) so that float16 keeps
+  // its precision in any scene unit and at any intensity; consumers multiply by
+  // frame.light_cone.w · frame.rsm.z (vpl.wgsl). Summed over texels this is the power the light sends onto the surfaces,
   // times albedo (tests/test_rsm.py checks it).
   let incident = view_flux_density(frame, -l);
   var out: RsmOut;

@@ -1,0 +1,50 @@
+"""Robustness under extreme scenes (issue #16): the image must not depend on the length unit or
+on the light's scale, and a spot touching a surface must still light it right."""
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+from conftest import SCENES, render_method
+
+from vsgl_wgpu.scene.loader import load_scene
+
+CORNELL = json.loads((SCENES / "cornell_box.json").read_text())
+
+
+def scaled_cornell(tmp_path, length: float, intensity: float):
+    """The Cornell box with every length ×`length` and the spot's intensity ×`intensity`: its
+    radiance is the original's × intensity / length²."""
+    if not (tmp_path / "cornell").exists():
+        shutil.copytree(SCENES / "cornell", tmp_path / "cornell")
+    doc = json.loads(json.dumps(CORNELL))
+    for key in ("eye", "target"):
+        doc["camera"][key] = [length * x for x in doc["camera"][key]]
+    for key in ("position", "target"):
+        doc["light"][key] = [length * x for x in doc["light"][key]]
+    doc["light"]["intensity"] = [intensity * x for x in doc["light"]["intensity"]]
+    k = length
+    for mesh in doc["meshes"]:
+        mesh["transform"] = [[k, 0, 0, 0], [0, k, 0, 0], [0, 0, k, 0], [0, 0, 0, 1]]
+    path = tmp_path / f"cornell_{length:g}_{intensity:g}.json"
+    path.write_text(json.dumps(doc))
+    return load_scene(path)
+
+
+@pytest.mark.parametrize("method", ["rsm", "vsgl", "ism"])
+def test_indirect_light_does_not_depend_on_unit_or_intensity(gpu, tmp_path, method):
+    """The RSM's flux used to be stored in W/sr straight in float16: millimetres (intensity
+    ×1e6) saturated it (indirect 0.19× the metres'), I = 1e-7 underflowed (0.22×)."""
+    base = render_method(gpu, scaled_cornell(tmp_path, 1, 1), method, (32, 24), 64)[1]
+    assert base.indirect.mean() > 0
+    for length, intensity in [(1000, 1e6), (1, 1e-6), (1, 1e-7), (1, 1e6), (1e-3, 1e-6)]:
+        img = render_method(gpu, scaled_cornell(tmp_path, length, intensity), method,
+                            (32, 24), 64)[1]
+        scale = intensity / length**2
+        for name in ("direct", "indirect"):
+            got, want = getattr(img, name) / scale, getattr(base, name)
+            assert np.isfinite(got).all()
+            assert got.mean() == pytest.approx(want.mean(), rel=2e-3), (name, length, intensity)
+            assert np.allclose(got, want, rtol=1e-2, atol=1e-3 * want.max()), (name, length,
+                                                                                intensity)
