@@ -1,5 +1,6 @@
 """Scene loading: the schema of CONVENTIONS.md, and every validation error names file and key."""
 
+import json
 import warnings
 
 import numpy as np
@@ -44,9 +45,13 @@ def test_mesh_file_through_trimesh(write_scene, tmp_path):
 
 
 def _error(write_scene, doc) -> str:
-    path = write_scene(doc)
+    return _error_at(write_scene(doc))
+
+
+def _error_at(path, **kw) -> str:
+    """The one-line SceneError of loading `path`, which names the file."""
     with pytest.raises(SceneError) as exc:
-        load_scene(path)
+        load_scene(path, **kw)
     msg = str(exc.value)
     assert str(path) in msg and "\n" not in msg
     return msg
@@ -223,3 +228,91 @@ def test_light_and_lights_or_neither(write_scene):
     neither = plane_scene()
     del neither["light"]
     assert "lights: missing" in _error(write_scene, neither)
+
+
+# --- robustness (issue #16) ---------------------------------------------------------------------
+
+def _raw_error(tmp_path, text: str) -> str:
+    path = tmp_path / "raw.json"
+    path.write_text(text)
+    return _error_at(path)
+
+
+def test_deeply_nested_json_is_a_scene_error(tmp_path):
+    """Was a RecursionError traceback."""
+    assert "nested too deeply" in _raw_error(tmp_path, "[" * 100000 + "]" * 100000)
+
+
+def test_huge_integer_literals_are_scene_errors(write_scene, tmp_path):
+    """Over 4300 digits was Python's ValueError; 10**400 an OverflowError."""
+    text = json.dumps(plane_scene())
+    huge = "1" + "0" * 5000
+    msg = _raw_error(tmp_path, text.replace('"fov_y_deg": 60', f'"fov_y_deg": {huge}'))
+    assert "camera.fov_y_deg" in msg and "finite" in msg
+    msg = _raw_error(tmp_path, text.replace('"eye": [0.0, 2.5, 1.8]', f'"eye": [{10**400}, 2, 1]'))
+    assert "camera.eye" in msg and "finite" in msg
+
+
+def test_transform_that_overflows(write_scene):
+    doc = plane_scene()
+    doc["meshes"][0]["transform"] = [[10**400, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]
+    assert "meshes[0].transform: must be finite" in _error(write_scene, doc)
+    k = 1e150  # finite in float64, inf in float32 (was a black image, exit 0)
+    doc["meshes"][0]["transform"] = [[k, 0, 0, 0], [0, k, 0, 0], [0, 0, k, 0], [0, 0, 0, 1]]
+    msg = _error(write_scene, doc)
+    assert "meshes[0].transform" in msg and "within ±1e+07" in msg
+
+
+@pytest.mark.parametrize("intensity", [1e300, 1e13, 1e-13, 3.5e38])
+def test_intensity_outside_float32_rendering(write_scene, intensity):
+    """1e300 gave NaN pixels, exit 0."""
+    doc = plane_scene()
+    doc["light"]["intensity"] = [intensity, 1, 1]
+    msg = _error(write_scene, doc)
+    assert "light.intensity" in msg and ("[1e-12, 1e+12]" in msg or "float32" in msg), msg
+
+
+def test_geometry_far_from_the_origin_is_refused(write_scene):
+    """A unit box at 1e8 has no two distinct float32 vertices: it rendered black, silently."""
+    doc = plane_scene(size=1.0)
+    off = 1e5
+    doc["meshes"][0]["transform"] = [[1, 0, 0, off], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]
+    msg = _error(write_scene, doc)
+    assert "meshes[0]" in msg and "within 1000× its size" in msg, msg
+    doc["meshes"][0]["transform"][0][3] = 100.0  # 100× its size: fine
+    load_scene(write_scene(doc))
+
+
+@pytest.mark.parametrize("value", [["1", "2", "3"], [True, 0, 1], [[1], [2], [3]], "123"])
+def test_vectors_take_numbers_only(write_scene, value):
+    """Strings and booleans passed as vector components (numpy converted them)."""
+    doc = plane_scene()
+    doc["light"]["position"] = value
+    assert "light.position: must be a list of 3 numbers" in _error(write_scene, doc)
+
+
+def test_degenerate_cut_off_is_per_triangle(write_scene):
+    """The cut-off scaled with the whole scene: a ±1e6 ground quad dropped every triangle of a
+    0.1-wide box."""
+    doc = plane_scene(size=2e6, extra_meshes=[
+        {"box": {"min": [0, 0, 0], "max": [0.1, 0.1, 0.1]}, "albedo": [1, 1, 1], "roughness": None}])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        s = load_scene(write_scene(doc))
+    assert (s.material_ids == 1).sum() == 12
+
+
+def test_mesh_files_outside_the_scene_folder(tmp_path):
+    """A scene file could make the renderer read any mesh-like file on the machine."""
+    inside = tmp_path / "scene"
+    inside.mkdir()
+    (tmp_path / "outside.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    for rel in ("../outside.obj", str(tmp_path / "outside.obj")):
+        doc = plane_scene(extra_meshes=[{"file": rel, "albedo": [1, 1, 1], "roughness": None}])
+        path = inside / "s.json"
+        path.write_text(json.dumps(doc))
+        msg = _error_at(path)
+        assert "meshes[1].file" in msg and "outside the scene's folder" in msg
+        assert "--allow-external-meshes" in msg
+        s = load_scene(path, allow_external_meshes=True)
+        assert (s.material_ids == 1).sum() == 1

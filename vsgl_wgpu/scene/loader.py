@@ -6,7 +6,6 @@ with a warning rather than failing the load.
 
 from __future__ import annotations
 
-import json
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -15,8 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.errors import SceneError
-
-DEGENERATE_AREA_REL = 1e-12  # triangle area below this × (scene extent)² is degenerate
+from . import validate
 
 
 @dataclass(frozen=True)
@@ -141,8 +139,9 @@ def _normalize(v: np.ndarray) -> np.ndarray:
 class _Ctx:
     """Where we are in the file, so errors can say `scene.json: meshes[2].albedo: ...`."""
 
-    def __init__(self, path: Path):
+    def __init__(self, path: Path, allow_external_meshes: bool = False):
         self.path = path
+        self.allow_external_meshes = allow_external_meshes
 
     def fail(self, key: str, what: str) -> SceneError:
         return SceneError(f"{self.path}: {key}: {what}")
@@ -157,22 +156,10 @@ class _Ctx:
         return obj[key]
 
     def vec(self, value, key: str, n: int = 3) -> np.ndarray:
-        try:
-            arr = np.asarray(value, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise self.fail(key, f"must be a list of {n} numbers, got {value!r}") from None
-        if arr.shape != (n,):
-            raise self.fail(key, f"must be a list of {n} numbers, got {value!r}")
-        if not np.all(np.isfinite(arr)):
-            raise self.fail(key, f"must be finite, got {value!r}")
-        return arr
+        return validate.vector(value, key, self.fail, n)
 
     def number(self, value, key: str) -> float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise self.fail(key, f"must be a number, got {value!r}")
-        if not math.isfinite(value):
-            raise self.fail(key, f"must be finite, got {value!r}")
-        return float(value)
+        return validate.number(value, key, self.fail)
 
 
 def _box(ctx: _Ctx, spec, key: str) -> np.ndarray:
@@ -200,9 +187,7 @@ def _quad(ctx: _Ctx, spec, key: str) -> np.ndarray:
 def _mesh_file(ctx: _Ctx, rel, key: str) -> np.ndarray:
     import trimesh
 
-    if not isinstance(rel, str):
-        raise ctx.fail(key, f"must be a file path, got {rel!r}")
-    path = (ctx.path.parent / rel).resolve()
+    path = validate.mesh_path(ctx.path, rel, key, ctx.fail, ctx.allow_external_meshes)
     if not path.is_file():
         raise ctx.fail(key, f"mesh file not found: {path}")
     try:
@@ -212,18 +197,6 @@ def _mesh_file(ctx: _Ctx, rel, key: str) -> np.ndarray:
     if not hasattr(mesh, "triangles") or len(mesh.faces) == 0:
         raise ctx.fail(key, f"mesh {path} has no triangles")
     return np.asarray(mesh.vertices, dtype=np.float64)[np.asarray(mesh.faces)]
-
-
-def _transform(ctx: _Ctx, value, key: str) -> np.ndarray:
-    try:
-        m = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        m = None
-    if m is None or m.shape != (4, 4):
-        raise ctx.fail(key, "must be a 4×4 row-major matrix (list of 4 rows of 4 numbers)")
-    if not np.all(np.isfinite(m)):
-        raise ctx.fail(key, "must be finite")
-    return m
 
 
 def _material(ctx: _Ctx, spec: dict, key: str, name: str) -> Material:
@@ -247,42 +220,29 @@ def _material(ctx: _Ctx, spec: dict, key: str, name: str) -> Material:
     return Material(name, albedo.astype(np.float32), rough, float(weight))
 
 
-def _nonnegative(ctx: _Ctx, spec: dict, name: str, key: str) -> np.ndarray:
-    v = ctx.vec(ctx.get(spec, name, key), f"{key}.{name}")
-    if np.any(v < 0):
-        raise ctx.fail(f"{key}.{name}", f"must be ≥ 0, got {v.tolist()}")
-    return v
+def _vec_of(ctx: _Ctx, spec: dict, name: str, key: str) -> np.ndarray:
+    return ctx.vec(ctx.get(spec, name, key), f"{key}.{name}")
 
 
 def _light(ctx: _Ctx, spec, key: str) -> Light:
     ltype = ctx.get(spec, "type", key)
     if ltype == "point":
-        return PointLight(position=ctx.vec(ctx.get(spec, "position", key), f"{key}.position"),
-                          intensity=_nonnegative(ctx, spec, "intensity", key))
-    if ltype == "directional":
-        direction = ctx.vec(ctx.get(spec, "direction", key), f"{key}.direction")
-        if np.linalg.norm(direction) == 0:
-            raise ctx.fail(f"{key}.direction", "must be non-zero (the way the light travels)")
-        return DirectionalLight(direction=_normalize(direction),
-                                irradiance=_nonnegative(ctx, spec, "irradiance", key))
-    if ltype != "spot":
-        raise ctx.fail(f"{key}.type", f"must be \"spot\", \"point\" or \"directional\", got {ltype!r}")
-    light = SpotLight(
-        position=ctx.vec(ctx.get(spec, "position", key), f"{key}.position"),
-        target=ctx.vec(ctx.get(spec, "target", key), f"{key}.target"),
-        intensity=_nonnegative(ctx, spec, "intensity", key),
-        cutoff_deg=ctx.number(ctx.get(spec, "cutoff_deg", key), f"{key}.cutoff_deg"),
-        beam_width_deg=ctx.number(ctx.get(spec, "beam_width_deg", key), f"{key}.beam_width_deg"),
-    )
-    if not 0 < light.beam_width_deg < light.cutoff_deg < 90:
-        raise ctx.fail(
-            f"{key}.cutoff_deg",
-            f"cone angles out of order: need 0 < beam_width_deg < cutoff_deg < 90, got "
-            f"beam_width_deg={light.beam_width_deg}, cutoff_deg={light.cutoff_deg}",
+        light = PointLight(position=_vec_of(ctx, spec, "position", key),
+                           intensity=_vec_of(ctx, spec, "intensity", key))
+    elif ltype == "directional":
+        light = DirectionalLight(direction=_vec_of(ctx, spec, "direction", key),
+                                 irradiance=_vec_of(ctx, spec, "irradiance", key))
+    elif ltype == "spot":
+        light = SpotLight(
+            position=_vec_of(ctx, spec, "position", key),
+            target=_vec_of(ctx, spec, "target", key),
+            intensity=_vec_of(ctx, spec, "intensity", key),
+            cutoff_deg=ctx.number(ctx.get(spec, "cutoff_deg", key), f"{key}.cutoff_deg"),
+            beam_width_deg=ctx.number(ctx.get(spec, "beam_width_deg", key), f"{key}.beam_width_deg"),
         )
-    if np.linalg.norm(light.target - light.position) == 0:
-        raise ctx.fail(f"{key}.target", f"equals {key}.position")
-    return light
+    else:
+        raise ctx.fail(f"{key}.type", f"must be \"spot\", \"point\" or \"directional\", got {ltype!r}")
+    return validate.light(light, ctx.fail, key)  # ranges and consistency, as the Python API's
 
 
 def light_spec(light: Light) -> dict:
@@ -314,34 +274,24 @@ def _lights(ctx: _Ctx, doc: dict) -> list[Light]:
     return [_light(ctx, spec, f"lights[{i}]") for i, spec in enumerate(specs)]
 
 
-def load_scene(path: str | Path) -> Scene:
+def load_scene(path: str | Path, *, allow_external_meshes: bool = False) -> Scene:
+    """Read and validate a scene file. Mesh files must lie inside the scene's folder unless
+    `allow_external_meshes` (scenes from elsewhere must not read any file on the machine)."""
     path = Path(path)
-    ctx = _Ctx(path)
+    ctx = _Ctx(path, allow_external_meshes)
     if not path.is_file():
         raise SceneError(f"{path}: scene file not found")
-    try:
-        doc = json.loads(path.read_text())
-    except json.JSONDecodeError as exc:
-        raise SceneError(f"{path}: bad JSON at line {exc.lineno} column {exc.colno}: {exc.msg}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SceneError(f"{path}: cannot read: {exc}") from None
+    doc = validate.read_json(path)
     if not isinstance(doc, dict):
         raise SceneError(f"{path}: the scene must be a JSON object")
 
     cam = ctx.get(doc, "camera", "")
-    camera = Camera(
+    camera = validate.camera(Camera(
         eye=ctx.vec(ctx.get(cam, "eye", "camera"), "camera.eye"),
         target=ctx.vec(ctx.get(cam, "target", "camera"), "camera.target"),
         up=ctx.vec(ctx.get(cam, "up", "camera"), "camera.up"),
         fov_y_deg=ctx.number(ctx.get(cam, "fov_y_deg", "camera"), "camera.fov_y_deg"),
-    )
-    if not 0 < camera.fov_y_deg < 180:
-        raise ctx.fail("camera.fov_y_deg", f"must be in (0, 180), got {camera.fov_y_deg}")
-    f = camera.target - camera.eye
-    if np.linalg.norm(f) == 0:
-        raise ctx.fail("camera.target", "equals camera.eye")
-    if np.linalg.norm(np.cross(f, camera.up)) < 1e-9 * np.linalg.norm(f) * max(np.linalg.norm(camera.up), 1e-30):
-        raise ctx.fail("camera.up", "is parallel to the view direction (or zero)")
+    ), ctx.fail)
 
     lights = _lights(ctx, doc)
 
@@ -363,12 +313,13 @@ def load_scene(path: str | Path) -> Scene:
             t = _box(ctx, spec["box"], f"{key}.box")
         else:
             t = _quad(ctx, spec["quad"], f"{key}.quad")
+        where = f"{key}.{kind}"
         if "transform" in spec:
-            m = _transform(ctx, spec["transform"], f"{key}.transform")
-            t = t @ m[:3, :3].T + m[:3, 3]
-        if not np.all(np.isfinite(t)):
-            bad = int(np.sum(~np.all(np.isfinite(t), axis=(1, 2))))
-            raise ctx.fail(f"{key}.{kind}", f"{bad} triangles have NaN or infinite vertices")
+            where = f"{key}.transform"
+            m = validate.matrix(spec["transform"], where, ctx.fail)
+            with np.errstate(over="ignore", invalid="ignore"):  # validate.vertices says so
+                t = t @ m[:3, :3].T + m[:3, 3]
+        validate.vertices(t, where, ctx.fail)
         name = spec.get("name", f"{kind}{i}")
         materials.append(_material(ctx, spec, key, str(name)))
         tris.append(t)
@@ -376,11 +327,7 @@ def load_scene(path: str | Path) -> Scene:
     triangles = np.concatenate(tris)
     material_ids = np.concatenate(mids)
 
-    extent = float(np.max(triangles.reshape(-1, 3).max(0) - triangles.reshape(-1, 3).min(0)))
-    area = 0.5 * np.linalg.norm(
-        np.cross(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0]), axis=1
-    )
-    degenerate = area <= DEGENERATE_AREA_REL * max(extent, 1e-30) ** 2
+    degenerate = validate.degenerate(triangles)
     if np.any(degenerate):
         for i in np.unique(material_ids[degenerate]):
             n = int(np.sum(degenerate & (material_ids == i)))
@@ -388,6 +335,7 @@ def load_scene(path: str | Path) -> Scene:
         triangles, material_ids = triangles[~degenerate], material_ids[~degenerate]
     if len(triangles) == 0:
         raise ctx.fail("meshes", "empty scene: no triangle with a non-zero area")
+    validate.geometry_offset(triangles, material_ids, ctx.fail)
 
     width, height = 256, 256
     if "render" in doc:
