@@ -97,3 +97,58 @@ def test_bad_inputs_exit_nonzero_with_one_line(tmp_path):
     for args, needle in cases:
         line = _one_line_error(run(*args))
         assert needle in line, line
+
+
+def test_non_finite_float_flags_are_refused(tmp_path):
+    """NaN passed every range check: --target-error / --time-limit nan ran the reference
+    forever, --exposure nan wrote black PNGs, --budget-ms nan chose the slowest setting."""
+    for flag in ("--exposure", "--target-error", "--time-limit", "--budget-ms",
+                 "--shadow-normal-offset", "--rsm-radius"):
+        for value in ("nan", "inf"):
+            p = run("render", SCENES / "cornell_box.json", "--method", "reference", "--out",
+                    tmp_path, "--size", "8x8", flag, value)
+            line = _one_line_error(p)
+            assert p.returncode == 2 and flag in line and "finite" in line, line
+
+
+def test_warnings_are_printed_when_the_load_then_fails(tmp_path):
+    """They were recorded and lost when the scene failed to load afterwards."""
+    import json
+
+    from conftest import plane_scene
+
+    (tmp_path / "d.obj").write_text("v 0 0 0\nv 1 0 0\nv 2 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 4\n")
+    doc = plane_scene(extra_meshes=[{"file": "d.obj", "albedo": [1, 1, 1], "roughness": None}])
+    doc["render"] = {"width": 0, "height": 8}
+    (tmp_path / "s.json").write_text(json.dumps(doc))
+    p = run("render", tmp_path / "s.json", "--out", tmp_path / "o")
+    assert p.returncode == 2
+    lines = p.stderr.splitlines()
+    assert "dropped 1 degenerate" in lines[0] and "render.width" in lines[-1], p.stderr
+
+
+def test_external_meshes_need_the_flag(tmp_path):
+    import json
+
+    from conftest import plane_scene
+
+    (tmp_path / "tri.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    (tmp_path / "scene").mkdir()
+    doc = plane_scene(extra_meshes=[{"file": "../tri.obj", "albedo": [1, 1, 1], "roughness": None}])
+    (tmp_path / "scene" / "s.json").write_text(json.dumps(doc))
+    args = ("render", tmp_path / "scene" / "s.json", "--out", tmp_path / "o", "--size", "8x8")
+    line = _one_line_error(run(*args))
+    assert "outside the scene's folder" in line and "--allow-external-meshes" in line
+    p = run(*args, "--allow-external-meshes")
+    assert p.returncode == 0, p.stderr
+
+
+def test_bad_out_is_refused_before_rendering(tmp_path):
+    """An unusable --out was found only when writing, after the whole render (the
+    reference's progress lines came first)."""
+    (tmp_path / "file").write_text("")
+    for out in (tmp_path / "file", tmp_path / "file" / "sub"):
+        p = run("render", SCENES / "cornell_box.json", "--method", "reference", "--spp",
+                "16", "--size", "16x16", "--out", out)
+        line = _one_line_error(p)
+        assert "--out" in line and "not a directory" in line, line

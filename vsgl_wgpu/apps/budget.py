@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..core.data import shipped_path
+from ..core.settings import finite_float
 
 SWEEP_DIR = shipped_path("sweep", "")  # the measurements the package ships
 METRICS = ("indirect", "total")  # which image's relMSE the error refers to
@@ -163,9 +164,9 @@ def add_budget_arguments(parser) -> None:
     g = parser.add_argument_group(
         "budget: choose the method and setting from the measured fronts (docs/sweep/*.json, "
         "tools/sweep.py) for this scene and adapter; overrides --method and its settings")
-    g.add_argument("--budget-ms", type=float, default=None, metavar="T",
+    g.add_argument("--budget-ms", type=finite_float, default=None, metavar="T",
                    help="the most accurate measured configuration within T ms per frame")
-    g.add_argument("--budget-error", type=float, default=None, metavar="E",
+    g.add_argument("--budget-error", type=finite_float, default=None, metavar="E",
                    help="the cheapest measured configuration with noise-corrected relMSE ≤ E "
                    "(with --budget-ms: the cheapest meeting both)")
     g.add_argument("--budget-metric", choices=METRICS, default="indirect",

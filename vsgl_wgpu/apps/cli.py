@@ -6,7 +6,6 @@ import argparse
 import os
 import re
 import sys
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -14,6 +13,7 @@ import numpy as np
 from ..core import settings as settings_mod
 from ..core.errors import UserError
 from .demo import add_demo_parser, cmd_demo
+from .scene_arg import add_scene_arguments, load_scene_arg
 
 SIZE = re.compile(r"^(\d+)x(\d+)$")
 
@@ -49,6 +49,7 @@ def build_parser() -> argparse.ArgumentParser:
         ".npy and .exr (float32 H×W×3 linear radiance, row 0 at the top) and DIR/total.png.",
     )
     r.add_argument("scene", type=Path, help="scene JSON file")
+    add_scene_arguments(r)
     r.add_argument("--method", default="direct", choices=METHODS + ("reference",),
                    help="lighting method (default direct: no indirect light); 'reference' is the "
                    "progressive one-bounce ground truth, which also writes indirect_novis")
@@ -64,9 +65,9 @@ def build_parser() -> argparse.ArgumentParser:
     ref = r.add_argument_group("reference (--method reference): stops at the first limit reached")
     ref.add_argument("--spp", type=int, default=None,
                      help="samples per pixel (default 256 unless --time-limit/--target-error)")
-    ref.add_argument("--time-limit", type=float, default=None, metavar="S",
+    ref.add_argument("--time-limit", type=settings_mod.finite_float, default=None, metavar="S",
                      help="stop after S seconds")
-    ref.add_argument("--target-error", type=float, default=None, metavar="E",
+    ref.add_argument("--target-error", type=settings_mod.finite_float, default=None, metavar="E",
                      help="stop when the indirect image's estimated relative error is below E "
                      "(sqrt of its expected relMSE)")
     ref.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
@@ -77,14 +78,10 @@ def build_parser() -> argparse.ArgumentParser:
 def cmd_render(args: argparse.Namespace) -> int:
     from ..core.device import gpu_from_arguments
     from ..frame.renderer import Renderer, RenderSettings
-    from ..scene.loader import load_scene
     from .images import save_radiance
 
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        scene = load_scene(args.scene)
-    for w in caught:
-        print(f"warning: {w.message}", file=sys.stderr)
+    check_out(args.out)
+    scene = load_scene_arg(args)
     width, height = args.size or (scene.width, scene.height)
     gpu = gpu_from_arguments(args)
     if args.method == "reference":
@@ -119,6 +116,20 @@ def cmd_render(args: argparse.Namespace) -> int:
     return 0
 
 
+def check_out(out: Path) -> None:
+    """Refuse an --out that cannot become a writable folder before rendering, not after (the
+    nearest existing folder above it must be writable; nothing is created yet)."""
+    if out.exists() and not out.is_dir():
+        raise UserError(f"--out {out}: exists and is not a directory")
+    above = out
+    while not above.exists():
+        above = above.parent
+    if not above.is_dir():
+        raise UserError(f"--out {out}: {above} is not a directory")
+    if not os.access(above, os.W_OK | os.X_OK):
+        raise UserError(f"--out {out}: {above} is not writable")
+
+
 def report_refined(renderer, out: Path) -> None:
     """RSM with screen-space interpolation: the pixels evaluated fully (the paper's figure 5)
     as DIR/rsm_refined.png, and their fraction."""
@@ -145,7 +156,7 @@ def render_reference(args, gpu, scene, width: int, height: int) -> int:
         spp = 256
     for name, value in (("--spp", spp), ("--time-limit", args.time_limit),
                         ("--target-error", args.target_error)):
-        if value is not None and value <= 0:
+        if value is not None and not value > 0:  # NaN too (the flags refuse it already)
             raise UserError(f"{name} must be > 0, got {value}")
     settings = ReferenceSettings(spp=spp, time_limit_s=args.time_limit,
                                  target_rel_error=args.target_error, seed=args.seed)

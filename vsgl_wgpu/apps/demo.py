@@ -30,7 +30,6 @@ import socket
 import sys
 import time
 import traceback
-import warnings
 from dataclasses import replace
 from pathlib import Path
 
@@ -40,7 +39,9 @@ from ..core.data import shipped_path
 from ..core.device import add_device_arguments
 from ..core.errors import UserError
 from ..scene.loader import DirectionalLight, PointLight, SpotLight, light_spec
+from ..core.settings import finite_float
 from .orbit import Orbit, move_light, placed_light
+from .scene_arg import add_scene_arguments, load_scene_arg
 
 VIEWS = ("total", "direct", "indirect", "error")
 DEFAULT_SCENE = shipped_path("scenes", "cornell_box.json")
@@ -102,18 +103,19 @@ def add_demo_parser(subparsers) -> argparse.ArgumentParser:
     )
     d.add_argument("scene", type=Path, nargs="?", default=DEFAULT_SCENE,
                    help="scene JSON file (default scenes/cornell_box.json)")
+    add_scene_arguments(d)
     d.add_argument("--method", default=METHODS[0], choices=METHODS, help="initial method")
     d.add_argument("--view", default="total", choices=VIEWS, help="initial view")
     d.add_argument("--size", type=_size, default=None,
                    help="window size WxH (default: the scene's render size, else 256x256)")
-    d.add_argument("--render-scale", type=float, default=1.0,
+    d.add_argument("--render-scale", type=finite_float, default=1.0,
                    help="render at this fraction of the window's pixels, blit upscaled (0.1..1)")
     d.add_argument("--out", type=Path, default=Path("out/demo"),
                    help="directory for screenshots and float images (key s)")
-    d.add_argument("--max-fps", type=float, default=60.0, help="frame rate cap (default 60)")
+    d.add_argument("--max-fps", type=finite_float, default=60.0, help="frame rate cap (default 60)")
     d.add_argument("--max-frames", type=int, default=None,
                    help="quit after this many frames and print the frame statistics")
-    d.add_argument("--error-gain", type=float, default=4.0,
+    d.add_argument("--error-gain", type=finite_float, default=4.0,
                    help="error view: |Δ luminance| × exposure × gain (default 4)")
     d.add_argument("--reference-spp", type=int, default=1024,
                    help="error view: the progressive reference stops at this many samples/pixel")
@@ -164,7 +166,6 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from ..core import settings as settings_mod
     from ..core.device import gpu_from_arguments
     from ..frame.renderer import RenderSettings
-    from ..scene.loader import load_scene
 
     problem = display_problem()
     if problem:
@@ -174,11 +175,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
         raise UserError(f"--render-scale must be in [0.1, 1], got {args.render_scale}")
     if args.max_frames is not None and args.max_frames < 1:
         raise UserError(f"--max-frames must be >= 1, got {args.max_frames}")
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        scene = load_scene(args.scene)
-    for w in caught:
-        print(f"warning: {w.message}", file=sys.stderr)
+    scene = load_scene_arg(args)
     settings = settings_mod.from_arguments(args, RenderSettings)
     gpu = gpu_from_arguments(args)
     try:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 from dataclasses import field
 from typing import Any
 
@@ -14,6 +15,18 @@ from .errors import UserError
 def setting(default: Any, help: str, lo: float | None = None, hi: float | None = None,
             choices: tuple | None = None):
     return field(default=default, metadata={"help": help, "lo": lo, "hi": hi, "choices": choices})
+
+
+def finite_float(text: str) -> float:
+    """argparse type of every float flag: NaN passes any range check (every comparison is
+    false) and inf is no setting either (`--time-limit nan` ran the reference forever)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
+    return value
 
 
 def _flag(prefix: str, name: str) -> str:
@@ -35,7 +48,7 @@ def add_arguments(parser: argparse.ArgumentParser, cls, prefix: str = "") -> Non
         parser.add_argument(
             _flag(prefix, f.name),
             dest=prefix + f.name,
-            type=type(f.default),
+            type=finite_float if isinstance(f.default, float) else type(f.default),
             default=None,
             choices=meta["choices"],
             help=f"{meta['help']}{rng} (default {f.default})",
