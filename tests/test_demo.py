@@ -543,7 +543,8 @@ def test_scripted_window_lights(xvfb, gpu, tmp_path):
             if "file" in mesh:
                 mesh["file"] = str(SCENES / mesh["file"])
         (tmp_path / "sun.json").write_text(json.dumps(doc))
-        lit = _offscreen(gpu, load_scene(tmp_path / "sun.json"), "direct")
+        lit = _offscreen(gpu, load_scene(tmp_path / "sun.json", allow_external_meshes=True),
+                         "direct")
         dmax, dmean = _diff(window, lit.display)
         assert dmax <= SRGB_TOL_MAX and dmean <= SRGB_TOL_MEAN, (dmax, dmean)
         assert _diff(window, _offscreen(gpu, scene, "direct").display)[1] > 1  # lights changed it

@@ -40,7 +40,7 @@ def _cornell_with(tmp_path, lights):
     path.write_text(json.dumps(doc))
     from vsgl_wgpu.scene.loader import load_scene
 
-    return load_scene(path)
+    return load_scene(path, allow_external_meshes=True)  # the shipped meshes, by absolute path
 
 
 POINT = {"type": "point", "position": [0.278, 0.45, 0.28], "intensity": [0.3, 0.25, 0.2]}
@@ -109,7 +109,6 @@ def test_lights_add(gpu, tmp_path, method):
 
 def test_moving_a_light_updates_and_a_new_light_rebuilds(gpu, tmp_path):
     from vsgl_wgpu.frame.renderer import Renderer, RenderSettings
-    from vsgl_wgpu.scene.loader import load_scene
 
     scene = _cornell_with(tmp_path, [SPOT])
     r = Renderer(gpu, scene, *SIZE, "vsgl", RenderSettings(rsm_size=64))
@@ -124,7 +123,7 @@ def test_moving_a_light_updates_and_a_new_light_rebuilds(gpu, tmp_path):
     fresh.set_light(moved)
     fresh.frame()
     assert np.array_equal(r.images().total, fresh.images().total)
-    point = load_scene(_cornell_with(tmp_path, [POINT]).path).lights[0]
+    point = _cornell_with(tmp_path, [POINT]).lights[0]
     r.set_lights([moved, point])
     r.frame()
     assert r.graph is not graph and len(r.views) == 7
