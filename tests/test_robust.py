@@ -48,3 +48,22 @@ def test_indirect_light_does_not_depend_on_unit_or_intensity(gpu, tmp_path, meth
             assert got.mean() == pytest.approx(want.mean(), rel=2e-3), (name, length, intensity)
             assert np.allclose(got, want, rtol=1e-2, atol=1e-3 * want.max()), (name, length,
                                                                                 intensity)
+
+
+@pytest.mark.parametrize("method,kw", [("rsm", {"pattern": "fixed"}), ("rsm", {}),
+                                       ("vsgl", {}), ("ism", {})])
+def test_spot_on_a_walls_plane_gives_finite_images(gpu, method, kw):
+    """The green wall's plane (x = 0) through the spot: its edge-on fragments at the light had
+    a direction to the light of normalize(0), NaN flux in the RSM, and 264 NaN pixels in the
+    fixed-pattern gather (756 rotated), exit 0."""
+    from dataclasses import replace
+
+    scene = load_scene(SCENES / "cornell_box.json")
+    scene.light = replace(scene.light, position=np.array([0.0, 0.5, 0.1]),
+                          target=np.array([0.2, 0.0, 0.4]))
+    r, img = render_method(gpu, scene, method, (64, 64), 512, **kw)
+    assert np.isfinite(r.graph.read_texture("rsm.flux")).all()
+    for name in ("direct", "indirect", "total"):
+        a = getattr(img, name)
+        assert np.isfinite(a).all() and (a >= 0).all(), name
+    assert img.indirect.mean() > 0

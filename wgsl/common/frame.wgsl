@@ -41,6 +41,14 @@ fn light_dir_at(f: Frame, y: vec3<f32>) -> vec3<f32> {
   return normalize(f.light_pos.xyz - y);
 }
 
+// Whether y may receive this view's light: a perspective view lights only what lies in front of
+// the light. A surface whose plane holds the light is rasterised edge-on, and its fragments'
+// interpolated positions fall on both sides of the light and on it: there the direction to the
+// light was NaN and the VPL's area negative, which made the RSM gather NaN.
+fn view_lights(f: Frame, y: vec3<f32>) -> bool {
+  return view_is_ortho(f) || dot(y - f.light_pos.xyz, f.light_axis.xyz) > 0.0;
+}
+
 // Distance from the light along its ray through y (orthographic: depth from the near plane):
 // what a shadow map compares.
 fn light_distance(f: Frame, y: vec3<f32>) -> f32 {

@@ -16,7 +16,7 @@ fn read_vpl(rsm_position: texture_2d<f32>, rsm_normal: texture_2d<f32>,
   let p = textureLoad(rsm_position, texel, 0);
   let n = textureLoad(rsm_normal, texel, 0);
   let flux = textureLoad(rsm_flux, texel, 0);
-  vpl.covered = p.w > 0.0;
+  vpl.covered = p.w > 0.0 && view_lights(f, p.xyz);  // not an edge-on fragment behind the light
   vpl.position = p.xyz;
   vpl.normal = normalize(n.xyz);
   // stored as flux / texel area in units of f.rsm.z (rsm.wgsl); the product first, so that

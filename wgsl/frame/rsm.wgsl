@@ -27,9 +27,10 @@ fn fs_main(in: VertexOut) -> RsmOut {
   // plane sits at unit distance (A = texel area there), or E·A for an orthographic one (A in the
   // world). Stored divided by A and by the light's flux unit (frame.rsm.z) so that float16 keeps
   // its precision in any scene unit and at any intensity; consumers multiply by
-  // frame.light_cone.w · frame.rsm.z (vpl.wgsl). Summed over texels this is the power the light sends onto the surfaces,
-  // times albedo (tests/test_rsm.py checks it).
-  let incident = view_flux_density(frame, -l);
+  // frame.light_cone.w · frame.rsm.z (vpl.wgsl). Summed over texels this is the power the light
+  // sends onto the surfaces, times albedo (tests/test_rsm.py checks it). Fragments behind the
+  // light (view_lights) receive nothing.
+  let incident = select(vec3<f32>(0.0), view_flux_density(frame, -l), view_lights(frame, in.world));
   var out: RsmOut;
   out.position = vec4<f32>(in.world, 1.0);
   out.normal = vec4<f32>(face_toward(in.normal, l), m.diffuse_weight);
