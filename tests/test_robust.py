@@ -67,3 +67,37 @@ def test_spot_on_a_walls_plane_gives_finite_images(gpu, method, kw):
         a = getattr(img, name)
         assert np.isfinite(a).all() and (a >= 0).all(), name
     assert img.indirect.mean() > 0
+
+
+def test_renderer_api_validates_lights_and_camera(gpu):
+    """`set_light(s)` and `set_camera` took anything: a NaN intensity, a spot aimed at itself,
+    a camera of 0° all rendered (NaN or black) without a word."""
+    from dataclasses import replace
+
+    from vsgl_wgpu.core.errors import SceneError
+    from vsgl_wgpu.frame.renderer import Renderer, RenderSettings
+
+    scene = load_scene(SCENES / "cornell_box.json")
+    r = Renderer(gpu, scene, 16, 16, "direct", RenderSettings(rsm_size=16))
+    spot, cam = scene.light, scene.camera
+    bad = [
+        (lambda: r.set_light(replace(spot, intensity=np.array([np.nan, 1, 1]))),
+         "set_lights: lights[0].intensity: must be finite"),
+        (lambda: r.set_light(replace(spot, target=spot.position)),
+         "lights[0].target: equals lights[0].position"),
+        (lambda: r.set_light(replace(spot, cutoff_deg=20.0)), "lights[0].cutoff_deg"),
+        (lambda: r.set_lights([]), "set_lights: lights: must be a non-empty list"),
+        (lambda: r.set_lights([spot, "sun"]), "lights[1]: must be a SpotLight"),
+        (lambda: r.set_camera(replace(cam, fov_y_deg=0.0)), "set_camera: camera.fov_y_deg"),
+        (lambda: r.set_camera(replace(cam, eye=np.array([1e9, 0, 0]))), "camera.eye"),
+        (lambda: r.set_camera((0, 0, 1)), "set_camera: camera: must be a Camera"),
+    ]
+    for call, needle in bad:
+        with pytest.raises(SceneError) as exc:
+            call()
+        assert needle in str(exc.value) and "\n" not in str(exc.value), str(exc.value)
+    assert scene.light is spot and scene.camera is cam  # a refused value changes nothing
+    r.set_light(replace(spot, position=[0.278, 0.5, 0.1]))  # lists are fine, stored as arrays
+    assert isinstance(scene.light.position, np.ndarray)
+    r.frame()
+    assert np.isfinite(r.images().total).all()

@@ -13,6 +13,7 @@ from ..core.graph import FrameGraph, FrameTiming
 from ..core.settings import setting
 from ..methods.registry import METHODS, REGISTRY, FrameInputs
 from ..scene.gpu_scene import GpuScene
+from ..scene import validate
 from ..scene.loader import Scene
 from .add import add_pass
 from .composite import composite_pass
@@ -130,8 +131,13 @@ class Renderer:
 
     def set_lights(self, lights) -> None:
         """New lights, taking effect at the next frame: moved lights only update the uniforms;
-        another number or type of lights rebuilds the frame graph."""
-        self.scene.lights = list(lights)
+        another number or type of lights rebuilds the frame graph. Validated as the loader
+        validates a scene file's (a SceneError naming the light and field, nothing changed)."""
+        fail = validate.api_fail("set_lights")
+        if not isinstance(lights, (list, tuple)) or not lights:
+            raise fail("lights", f"must be a non-empty list of lights, got {lights!r}")
+        self.scene.lights = [validate.light(light, fail, f"lights[{i}]")
+                             for i, light in enumerate(lights)]
         if _light_layout(self.scene) == self._layout:
             self.views = light_views(self.scene)
             self._pack_uniforms()
@@ -144,8 +150,9 @@ class Renderer:
 
     def set_camera(self, camera) -> None:
         """Move the camera: uniforms only, unless its view needs other shadow-map sizes (a power
-        of two apart), when the graph is rebuilt from the device's cached pipelines."""
-        self.scene.camera = camera
+        of two apart), when the graph is rebuilt from the device's cached pipelines. Validated
+        as the loader validates a scene file's camera."""
+        self.scene.camera = validate.camera(camera, validate.api_fail("set_camera"))
         sizes = [shadow_size(self.scene, view, self.width, self.height, self.settings.shadow,
                              self._receivers) for view in self.views]
         if sizes != self.shadow_sizes:

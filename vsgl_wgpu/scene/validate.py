@@ -176,6 +176,10 @@ def mesh_path(scene_path: Path, rel, key: str, fail: Fail, allow_external: bool)
 
 def camera(cam, fail: Fail, key: str = "camera"):
     """A validated copy of a Camera (float64 vectors)."""
+    from .loader import Camera
+
+    if not isinstance(cam, Camera):
+        raise fail(key, f"must be a Camera, got {cam!r}")
     eye = position(vector(cam.eye, f"{key}.eye", fail), f"{key}.eye", fail)
     target = position(vector(cam.target, f"{key}.target", fail), f"{key}.target", fail)
     up = vector(cam.up, f"{key}.up", fail)
