@@ -101,3 +101,42 @@ def test_renderer_api_validates_lights_and_camera(gpu):
     assert isinstance(scene.light.position, np.ndarray)
     r.frame()
     assert np.isfinite(r.images().total).all()
+
+
+@pytest.mark.parametrize("kind", ["spot", "point"])
+def test_direct_flux_of_a_light_near_a_surface(gpu, write_scene, kind):
+    """A light d above a plane sends it a flux that does not depend on d (a spot aimed at it: its
+    whole cone, Φ = 2πI[1 + (sin β − sin γ)/(γ − β)]; a point light: I·Ω of the seen square),
+    but as d shrinks below a pixel's footprint (0.19 here) its irradiance peak narrows to a
+    point that pixel centres miss or hit: summed over the image, point-sampled shading gave
+    0/0/0/2.28/1.00 of the spot's flux at d = 0.1 mm/1 mm/1 cm/10 cm/1 m (point light:
+    0.005/0.053/0.51/1.057/1.000). Footprint-integrated: 0.992/0.979/0.972/0.984/1.000 (spot;
+    its profile is sampled per patch), the point light's within 0.2 %."""
+    from conftest import plane_scene
+
+    from vsgl_wgpu.scene.loader import load_scene as load
+
+    W, half_view = 32, 3.0  # camera 3 above the plane, 90°: it sees [-3, 3]², pixels 0.1875 wide
+    camera = {"eye": [0.0, half_view, 0.0], "target": [0.0, 0.0, 0.0], "up": [0, 0, -1],
+              "fov_y_deg": 90}
+    got = []
+    for d in (1e-4, 1e-3, 1e-2, 1e-1, 1.0):
+        x, z = 0.05, 0.07  # off the pixels' centres and corners
+        if kind == "spot":
+            light = {"type": "spot", "position": [x, d, z], "target": [x, 0.0, z],
+                     "intensity": [1.0, 1.0, 1.0], "cutoff_deg": 40, "beam_width_deg": 25}
+            b, g = np.radians(25), np.radians(40)
+            want = 2 * np.pi * (1 + (np.sin(b) - np.sin(g)) / (g - b))
+        else:
+            light = {"type": "point", "position": [x, d, z], "intensity": [1.0, 1.0, 1.0]}
+            # I·Ω of the seen square [-3, 3]² (four rectangles with a corner under the light)
+            want = sum(np.arctan(a * c / (d * np.sqrt(a * a + c * c + d * d)))
+                       for a in (half_view - x, half_view + x) for c in (half_view - z, half_view + z))
+        doc = plane_scene(size=8.0, albedo=(0.5, 0.5, 0.5), camera=camera)
+        doc.pop("light")
+        doc["lights"] = [light]
+        img = render_method(gpu, load(write_scene(doc)), "direct", (W, W), 64)[1]
+        pixel_area = (2 * half_view / W) ** 2
+        flux = float(img.direct[..., 0].astype(np.float64).sum()) * np.pi / 0.5 * pixel_area
+        got.append(flux / want)
+    assert np.allclose(got, 1.0, atol=0.03 if kind == "spot" else 0.002), got

@@ -12,6 +12,8 @@
 // those points, each a bilinear PCF of the 2×2 texels around it. As the map's texels and the grid
 // shrink below the pixel, this converges to the pixel's exact lit fraction.
 
+#include "common/footprint.wgsl"
+
 fn shadow_test_at(shadow_map: texture_2d<f32>, texel: vec2<i32>, receiver_dist: f32,
                   bias: f32) -> f32 {
   let size = vec2<i32>(textureDimensions(shadow_map));
@@ -50,14 +52,9 @@ fn shadow_visibility(shadow_map: texture_2d<f32>, f: Frame, x: vec3<f32>, n_ligh
 // plane through x of normal n (x itself for a ray nearly parallel to the plane).
 fn pixel_point(f: Frame, px: vec2<i32>, cell: vec2<i32>, grid: i32, x: vec3<f32>,
                n: vec3<f32>) -> vec3<f32> {
-  let sub = (vec2<f32>(px) + (vec2<f32>(cell) + 0.5) / f32(grid)) * f.screen.zw;
-  let d = f.cam_forward.xyz + (2.0 * sub.x - 1.0) * f.cam_right.xyz
-        + (1.0 - 2.0 * sub.y) * f.cam_up.xyz;
-  let dn = dot(d, n);
-  if (abs(dn) <= 1e-6 * length(d)) {
-    return x;
-  }
-  return f.eye.xyz + d * (dot(x - f.eye.xyz, n) / dn);
+  let sub = vec2<f32>(px) + (vec2<f32>(cell) + 0.5) / f32(grid);
+  let p = screen_plane_point(f, sub, x, n);
+  return select(x, p.xyz, p.w > 0.0);
 }
 
 // The lit fraction of pixel px, whose centre sees x on a surface of normal n (toward the
