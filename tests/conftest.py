@@ -8,6 +8,20 @@ os.environ.setdefault("XDG_RUNTIME_DIR", f"/tmp/runtime-{os.getuid()}")
 Path(os.environ["XDG_RUNTIME_DIR"]).mkdir(mode=0o700, exist_ok=True)
 
 ROOT = Path(__file__).resolve().parent.parent
+
+# Property tests (test_properties.py): the same examples on every run (derandomized), no
+# example database in the tree, no per-example deadline (a first render compiles shaders);
+# HYPOTHESIS_PROFILE=explore searches at random, longer.
+from hypothesis import settings as _hypothesis_settings  # noqa: E402
+
+# CI does not shrink a failure (minutes per render-heavy example): it reports the example found.
+from hypothesis import Phase  # noqa: E402
+
+_hypothesis_settings.register_profile("ci", derandomize=True, database=None, deadline=None,
+                                      print_blob=True,
+                                      phases=[Phase.explicit, Phase.reuse, Phase.generate])
+_hypothesis_settings.register_profile("explore", database=None, deadline=None, max_examples=200)
+_hypothesis_settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 SCENES = ROOT / "scenes"
 
 
