@@ -204,7 +204,9 @@ def light(lt, fail: Fail, key: str = "light"):
         norm = np.linalg.norm(direction)
         if norm == 0:
             raise fail(f"{key}.direction", "must be non-zero (the way the light travels)")
-        return DirectionalLight(direction=direction / norm, irradiance=radiometric(
+        if abs(norm - 1.0) > 1e-12:  # a unit vector kept as it is: dividing moves its last bits
+            direction = direction / norm
+        return DirectionalLight(direction=direction, irradiance=radiometric(
             vector(lt.irradiance, f"{key}.irradiance", fail), f"{key}.irradiance", fail))
     if not isinstance(lt, (SpotLight, PointLight)):
         raise fail(key, f"must be a SpotLight, PointLight or DirectionalLight, got {lt!r}")
