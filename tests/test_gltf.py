@@ -4,6 +4,7 @@ through the export on the textured scene, and vertex normals against the referen
 
 import json
 import math
+import shutil
 import subprocess
 import sys
 
@@ -98,7 +99,8 @@ def test_camera_by_name_and_json_overrides(tmp_path, demo):
     assert np.allclose(top.camera.eye, [0, 4, 0.01]) and top.camera.fov_y_deg == pytest.approx(60)
     with pytest.raises(SceneError, match="main, top"):
         load_scene(GLB, camera="nope")
-    doc = {"$schema": "scene.schema.json", "gltf": str(GLB), "camera": "top",
+    shutil.copy(GLB, tmp_path)  # a scene's files lie in its folder (validate.mesh_path)
+    doc = {"$schema": "scene.schema.json", "gltf": GLB.name, "camera": "top",
            "add_lights": [{"type": "point", "position": [0, 1, 0], "intensity": [1, 1, 1]}],
            "meshes": [{"box": {"min": [1, 0, 1], "max": [1.2, 0.2, 1.2]}, "albedo": [0.5, 0.5, 0.5]}],
            "render": {"width": 64, "height": 48}}
@@ -175,7 +177,8 @@ def test_gbuffer_albedo_is_the_filtered_texture(gpu, tmp_path, demo):
                                        # 0.9 m per pixel, 3.6 of the 4 m floor: ~30 texels (lod 4.9)
                                        ([0.0, 40.0, 0.0], [0.0, 0.0, 0.0], [0, 0, -1], 5.157, (4, 4))):
         p = tmp_path / "close.json"
-        p.write_text(json.dumps({"gltf": str(GLB), "camera": {"eye": eye, "target": target, "up": up,
+        shutil.copy(GLB, tmp_path)
+        p.write_text(json.dumps({"gltf": GLB.name, "camera": {"eye": eye, "target": target, "up": up,
                                                               "fov_y_deg": fov}}))
         s = load_scene(p)
         r, _ = render_method(gpu, s, "direct", size, 64)

@@ -100,14 +100,12 @@ def add_display_arguments(parser) -> None:
 
 
 def _exposure(text: str) -> float | str:
+    """'auto' or a finite number (NaN would write black pictures; settings.finite_float)."""
     if text == "auto":
         return text
-    try:
-        return float(text)
-    except ValueError:
-        import argparse
+    from ..core.settings import finite_float
 
-        raise argparse.ArgumentTypeError(f"exposure must be a number or 'auto', got {text!r}") from None
+    return finite_float(text)
 
 
 def display_from_arguments(args) -> tuple[float | str, str]:

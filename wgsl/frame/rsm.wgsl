@@ -31,13 +31,15 @@ fn fs_main(in: VertexOut) -> RsmOut {
   let l = light_dir_at(frame, in.world);
   // Flux through the texel = I·falloff(θ)·Ω with Ω = A·cos³θ for a perspective map whose image
   // plane sits at unit distance (A = texel area there), or E·A for an orthographic one (A in the
-  // world). Stored divided by A so that float16 keeps its precision; consumers multiply by
-  // frame.light_cone.w. Summed over texels this is the power the light sends onto the surfaces,
-  // times albedo (tests/test_rsm.py checks it).
+  // world). Stored divided by A and by the light's flux unit (frame.rsm.z) so that float16 keeps
+  // its precision in any scene unit and at any intensity; consumers multiply by
+  // frame.light_cone.w · frame.rsm.z (vpl.wgsl). Summed over texels this is the power the light
+  // sends onto the surfaces, times albedo (tests/test_rsm.py checks it). Fragments behind the
+  // light (view_lights) receive nothing.
   // Smooth shading: the flux lands on the geometric surface but is reflected as lit at the
   // shading normal's angle (as the reference and Mitsuba shade): × cos θ_s / cos θ_g (1 on flat
   // meshes).
-  let incident = view_flux_density(frame, -l);
+  let incident = select(vec3<f32>(0.0), view_flux_density(frame, -l), view_lights(frame, in.world));
   let n = smooth_toward(in.shading_normal, in.normal, l);
   let tilt = max(dot(n, l), 0.0) / max(dot(face_toward(in.normal, l), l), 1e-4);
   let albedo = albedo_at(m, in.uv, texture_lod(m, duv_dx, duv_dy));
