@@ -28,10 +28,10 @@ from vsgl_wgpu.truth.reference import ReferenceRenderer, ReferenceSettings  # no
 
 PASSES = ("ism_points", "ism_vpls", "ism_clear", "ism_splat", "ism_pull", "ism_push",
           "ism_shade", "ism_blur")
-BASE = dict(vpls=256, tile=64, points_per_vpl=4096)
+BASE = dict(vpls=256, tile=64, points_per_vpl=8192)
 SWEEPS = [("vpls", (64, 256, 1024)), ("tile", (16, 32, 64, 128)),
-          ("points_per_vpl", (1024, 4096, 16384)), ("interleave", (1, 4)),
-          ("pull_levels", (0, 2)), ("bias_slope", (0.25, 1.0, 3.0))]
+          ("points_per_vpl", (2048, 8192, 32768)), ("interleave", (1, 4)),
+          ("pull_levels", (0, 2)), ("normal_offset", (0.5, 1.0, 2.0))]
 
 
 def run(gpu, scene, size, frames, rsm, **kw):
