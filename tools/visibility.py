@@ -75,7 +75,7 @@ def evaluate(seed: int, width: int, height: int, spp: int, steps: int) -> dict:
         scene = load_scene(inst.write(Path(tmp) / f"family{seed}.json"))
     ref = ReferenceRenderer(gpu, scene, width, height, ReferenceSettings(spp=spp, seed=1)).render()
     lo, hi = scene.bounds
-    step = 1e-3 * float(np.linalg.norm(hi - lo)) * np.random.default_rng(seed).normal(size=3)
+    step = np.random.default_rng(seed).normal(size=3)  # a fixed direction per instance
     step = (1e-3 * float(np.linalg.norm(hi - lo)) * step / np.linalg.norm(step)).astype(np.float32)
     lights = list(scene.lights)
     out = {"seed": seed, "features": inst.features, "comment": inst.scene["_comment"], "methods": {}}

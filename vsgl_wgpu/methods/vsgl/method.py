@@ -23,7 +23,7 @@ def build_vsgl(g: FrameGraph, inp: FrameInputs, s: VsglSettings) -> Texture:
     # the shading's light loops: diffuse, glossy receivers, SG lobes (glossy reflectors or
     # lobes = sg); a cut holds up to about 3× --vsgl-count lights
     loops = 1 + glossy + (glossy or s.lobes == "sg")
-    per_count = 3 if s.placement == "cut" else 1  # lights per --vsgl-count
+    per_count = s.lights_per_count()
     check_loop_iterations(inp.loop_cap, loops * per_count * s.count,
                           f"VSGL shading of up to {per_count * s.count} lights in {loops} light "
                           "loop(s)",

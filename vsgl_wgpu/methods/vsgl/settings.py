@@ -53,10 +53,14 @@ class VsglSettings:
                                          "pixel sums N/I² VSGLs) followed by a geometry-aware "
                                          "blur (1: off)", choices=(1, 2, 4))
 
+    def lights_per_count(self) -> int:
+        """The most VSGLs per --vsgl-count the build emits: a cut holds about 1-3×."""
+        return 3 if self.placement == "cut" else 1
+
     def capacity(self, rsm_size: int) -> int:
-        """VSGLs the build can emit: a cut holds about 1-3× --vsgl-count (beyond 3×, the rest
-        are shaded without visibility)."""
-        return min(3 * self.count if self.placement == "cut" else self.count, rsm_size * rsm_size)
+        """VSGLs the visibility maps are made for (a cut beyond it: the rest are shaded
+        without visibility)."""
+        return min(self.lights_per_count() * self.count, rsm_size * rsm_size)
 
     def visibility_maps(self):
         """The ISM settings of the per-VSGL maps (methods/ism/settings.py)."""
