@@ -93,3 +93,17 @@ fn pair(l: Vsgl, r: Receiver, kind: u32) -> vec3<f32> {
   return diffuse_scale(l, g) * select(0.0, receive_glossy(g, r.s, r.ndf, r.n_dot_v), glossy);
 }
 
+// Every pair of lobes of VSGL l at one receiver: the light loops of the one-pixel kernels
+// (vsgl_shade.wgsl shade_pixels, vsgl_shade_visible.wgsl). The diffuse pair is the face-on one
+// where foreshortening() is 1.
+fn vsgl_light(l: Vsgl, r: Receiver) -> vec3<f32> {
+  var c = pair(l, r, PAIR_DIFFUSE_FORESHORTENED);
+  if (r.s.material.diffuse_weight < 1.0) {
+    c += pair(l, r, PAIR_GLOSSY_RECEIVER);
+  }
+  if (params.glossy != 0u) {
+    c += pair(l, r, PAIR_LOBE);
+  }
+  return c;
+}
+

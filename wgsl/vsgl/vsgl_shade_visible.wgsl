@@ -42,7 +42,6 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
   let r = receiver(gid.xy);
   var radiance = vec3<f32>(0.0);
   if (r.s.covered) {
-    let glossy = r.s.material.diffuse_weight < 1.0;
     // lights past the atlas (a cut longer than its capacity) are shaded unoccluded
     let count = cut[0];
     let shadowed = min(count, ism.vpl_count);
@@ -55,15 +54,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         continue;
       }
       in_class++;
-      let l = vsgls[j];
-      // the diffuse pair is the face-on one where foreshortening() is 1
-      var c = pair(l, r, PAIR_DIFFUSE_FORESHORTENED);
-      if (glossy) {
-        c += pair(l, r, PAIR_GLOSSY_RECEIVER);
-      }
-      if (params.glossy != 0u) {
-        c += pair(l, r, PAIR_LOBE);
-      }
+      var c = vsgl_light(vsgls[j], r);
       if (j < shadowed && any(c > vec3<f32>(0.0))) {
         let t = tiles[j];
         c *= ism_visibility(j, t.position, t.normal, r.s.position, r.s.normal);
