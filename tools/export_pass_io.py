@@ -390,6 +390,9 @@ VARIANTS = {
     "two-lights": ("direct", None, ROOT / "scenes" / "two_lights.json"),
     # a directional light: the orthographic view through VSGL's passes
     "sun-vsgl": ("vsgl", None, ROOT / "scenes" / "sun.json"),
+    # the VSGL shading's GPU shape (one pixel per invocation, VSGLs in workgroup memory), which
+    # a browser on a GPU adapter runs; the methods' frames are exported on lavapipe (block shape)
+    "vsgl-gpu-shape": ("vsgl", {"kernel_shape": "gpu"}, None),
 }
 
 
@@ -637,7 +640,8 @@ def _extent_name(d: dict) -> str:
     return f"`{d['extent']}` extent [{size}]" if d.get("extent") else size
 
 
-def _pass_section(m: dict, p: dict, ext: dict) -> list[str]:
+def _pass_section(m: dict, p: dict, ext: dict, other_shape: bool = False) -> list[str]:
+    """`other_shape`: the pass was described with other entry points (named in the heading)."""
     tex, buf = m["textures"], m["buffers"]
 
     def tname(t):
@@ -649,7 +653,8 @@ def _pass_section(m: dict, p: dict, ext: dict) -> list[str]:
         return f"`{buf[b]['label'] or b}` ({buf[b]['size']} B)"
 
     lines = []
-    lines.append(f"### `{p['name']}` ({p['kind']})")
+    entries = "".join(f", `{e}`" for pi in p["pipelines"] for e in pi["stages"].values())
+    lines.append(f"### `{p['name']}` ({p['kind']}{entries if other_shape else ''})")
     lines.append("")
     for pi in p["pipelines"]:
         stages = ", ".join(f"{k} `{v}`" for k, v in pi["stages"].items())
@@ -745,6 +750,11 @@ def porting_doc(manifests: dict[str, dict]) -> str:
         "- Textures are created with the usages their readers and writers need (TEXTURE_BINDING for",
         "  reads, RENDER_ATTACHMENT or STORAGE_BINDING for writes, COPY_SRC for readback); only",
         "  `textureLoad` is used, so no float32-filterable is needed.",
+        "- Kernel shapes: `vsgl_shade` has two entry points that compute the same image,",
+        "  `shade_blocks` (a 4×8 pixel block per invocation, for CPU adapters: lavapipe, SwiftShader)",
+        "  and `shade_pixels` (one pixel per invocation, batches of 64 VSGLs in 4 KiB of workgroup",
+        "  memory, for GPUs); Python picks by adapter (`--kernel-shape auto`), and a port on a GPU",
+        "  takes `shade_pixels` (the `vsgl-gpu-shape` frame below).",
         "",
         "Sizes below: W×H the screen, R×R the RSM; numbers in brackets are for the exported",
         f"example (`{m['scene']}`, W×H = {ext['screen'][0]}×{ext['screen'][1]}, R = {ext['rsm'][0]}).",
@@ -781,13 +791,15 @@ def porting_doc(manifests: dict[str, dict]) -> str:
     for method, mm in manifests.items():
         lines.append(f"- `{method}`: " + " → ".join(f"`{p['name']}`" for p in mm["passes"]))
     lines += ["", "## Passes", ""]
-    described = set()
+    described = set()  # a pass once per shape: a setting may pick another entry point
     for mm in manifests.values():
         for p in mm["passes"]:
-            if p["name"] in described:
+            shape = (p["name"], *(e for pi in p["pipelines"] for e in pi["stages"].values()))
+            if shape in described:
                 continue
-            described.add(p["name"])
-            lines += _pass_section(mm, p, ext)
+            other = any(name == p["name"] for name, *_ in described)
+            described.add(shape)
+            lines += _pass_section(mm, p, ext, other)
     lines += [
         "## Running the passes in a browser",
         "",

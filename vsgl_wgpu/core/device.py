@@ -115,6 +115,16 @@ class Gpu:
     def is_cpu(self) -> bool:
         return self.adapter.info.get("adapter_type", "") == "CPU"
 
+    def kernel_shape(self, preference: str = "auto") -> str:
+        """The shape of the kernels written both ways (VSGL shading), "cpu" or "gpu": CPU
+        adapters (lavapipe/llvmpipe, SwiftShader) run a workgroup as SIMD lanes of one thread
+        and gain from several pixels per invocation sharing each light load; GPUs from many
+        threads sharing lights through workgroup memory. `preference` "cpu" or "gpu" forces one
+        (RenderSettings.kernel_shape)."""
+        if preference == "auto":
+            return "cpu" if self.is_cpu else "gpu"
+        return preference
+
     @property
     def loop_cap(self) -> int | None:
         """The loop iterations one invocation may run, all loops together, or None if unbounded.

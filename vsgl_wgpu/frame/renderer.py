@@ -39,6 +39,13 @@ def _render_settings_cls() -> type:
                                   "R/2)", 16, 4096)),
         ("exposure", float, setting(1.0, "display: PNG = sRGB(clamp(exposure × radiance))",
                                     1e-6, 1e6)),
+        ("kernel_shape", str, setting(
+            "auto", "compute kernels written in two shapes (VSGL shading): 'cpu' shades a 4×8 "
+            "pixel block per invocation, so that one light load serves 32 pixels (llvmpipe loads "
+            "storage buffers lane by lane); 'gpu' one pixel per invocation, an 8×8 workgroup "
+            "sharing batches of 64 lights through workgroup memory; 'auto' takes cpu on CPU "
+            "adapters (lavapipe/llvmpipe, SwiftShader) and gpu on GPUs",
+            choices=("auto", "cpu", "gpu"))),
         ("shadow", ShadowSettings, field(default_factory=ShadowSettings)),
     ]
     own = [(m.name, m.settings, field(default_factory=m.settings))
@@ -105,7 +112,7 @@ class Renderer:
             rsm = rsm_pass(g, frame, self.gpu_scene, view.rsm_size(s.rsm_size))
             self.rsms.append(rsm)
             inputs = FrameInputs(device, frame, self.gpu_scene, self.gbuffer, rsm,
-                                 self.gpu.loop_cap)
+                                 self.gpu.loop_cap, self.gpu.kernel_shape(s.kernel_shape))
             ind = m.build(g, inputs, getattr(s, m.name) if m.settings else None)
             indirect = ind if indirect is None else add_pass(g, indirect, ind, "indirect")
         self.direct = direct

@@ -24,6 +24,7 @@ class FrameInputs:
     gbuffer: GBuffer
     rsm: Rsm
     loop_cap: int | None = None  # Gpu.loop_cap: lavapipe's loop iterations per invocation
+    kernel_shape: str = "gpu"  # Gpu.kernel_shape: "cpu" or "gpu", for kernels written both ways
 
 
 @dataclass(frozen=True)

@@ -8,6 +8,10 @@
 // Diffuse receivers integrate it against the clamped cosine (Hill's fit); glossy receivers
 // against the GGX NDF as an SG warped to the reflection direction (sharpness 2/α², amplitude
 // 1/(πα²); warp λ/(4 n·v)), with Smith G1 at the product's axis and F = 1.
+//
+// Two shapes of the same sums (RenderSettings.kernel_shape, Gpu.kernel_shape): `shade_blocks`
+// for CPU adapters, a block of pixels per invocation, and `shade_pixels` for GPUs, one pixel per
+// invocation with the VSGLs staged in workgroup memory.
 #include "common/frame.wgsl"
 #include "common/brdf.wgsl"
 #include "common/gbuffer_read.wgsl"
@@ -29,9 +33,10 @@
 // at a uniform index (gallivm's emit_load_mem), ~0.6 ns per float per pixel-VSGL pair measured,
 // i.e. 6 ns for the 10 floats of the diffuse loop, 7× the pair's transcendentals. Measured per
 // pair in one run (Cornell box, 128², 1024 VSGLs): 1 pixel 6.5 ns, 4×4 1.5, 4×8 1.3. GPUs
-// broadcast a uniform-index load and would want smaller blocks (more threads).
+// broadcast a uniform-index load, and 32 pixels of registers per invocation would leave them few
+// threads to hide latency with: they take shade_pixels.
 const BLOCK_X: u32 = 4u;  // a row is one vec4 of pixels in the diffuse loop
-const BLOCK_Y: u32 = 8u;  // shade_diffuse, add_block and main name the eight rows
+const BLOCK_Y: u32 = 8u;  // shade_diffuse, add_block and shade_blocks name the eight rows
 const BLOCK: u32 = BLOCK_X * BLOCK_Y;
 
 // A row of the block, one pixel per component: the diffuse loop's receivers. Written as vec4s
@@ -198,7 +203,7 @@ fn store_row(r: ptr<function, array<Receiver, BLOCK>>,
 // that NIR unrolls), so that they live in registers rather than scratch memory (glossy scene 16
 // → 13 ns per pair, measured).
 @compute @workgroup_size(8, 8)
-fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+fn shade_blocks(@builtin(global_invocation_id) gid: vec3<u32>) {
   let size = textureDimensions(indirect_out);
   let origin = gid.xy * vec2<u32>(BLOCK_X, BLOCK_Y);
   if (any(origin >= size)) {
@@ -242,4 +247,42 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
   store_row(&r, &radiance, origin, size, 5u);
   store_row(&r, &radiance, origin, size, 6u);
   store_row(&r, &radiance, origin, size, 7u);
+}
+
+// The GPU shape: one pixel per invocation; the workgroup loads BATCH VSGLs at a time into
+// workgroup memory, one per invocation, and every invocation shades its pixel against all of
+// them, so that a VSGL is read from the storage buffer once per workgroup instead of once per
+// pixel (the usual tiling of an all-pairs loop, e.g. GPU Gems 3 ch. 31's N-body tiles). One loop
+// over the VSGLs that reloads every BATCH of them, not a loop of batches around a loop over a
+// batch: lavapipe's cap of 65535 loop iterations (Gpu.loop_cap) counted the inner loop's exit
+// tests too (measured: 64 000 lights lost 0.7 %, as L + 2⌈L/64⌉ iterations predicts), and one
+// loop keeps the block shape's limit. One loop over the pairs of lobes too (vsgl_light): the
+// untaken lobes' branches are coherent per warp on GPUs.
+const BATCH: u32 = 64u;  // the workgroup's invocations; 64 VSGLs × 64 B = 4 KiB of the 16 KiB
+var<workgroup> batch: array<Vsgl, BATCH>;
+
+@compute @workgroup_size(8, 8)
+fn shade_pixels(@builtin(global_invocation_id) gid: vec3<u32>,
+                @builtin(local_invocation_index) lane: u32) {
+  let size = textureDimensions(indirect_out);
+  // invocations past the edge (clamped onto it) stay to the end: they load their share of
+  // every batch, and the barriers need the whole workgroup (uniform control flow: j and count
+  // are the same in every invocation)
+  let r = receiver(min(gid.xy, size - 1u));
+  let count = cut[0];
+  var radiance = vec3<f32>(0.0);
+  for (var j = 0u; j < count; j++) {
+    let k = j % BATCH;
+    if (k == 0u) {
+      workgroupBarrier();  // every invocation is done with the previous batch
+      if (j + lane < count) {
+        batch[lane] = vsgls[j + lane];
+      }
+      workgroupBarrier();
+    }
+    if (r.s.covered) {
+      radiance += vsgl_light(batch[k], r);
+    }
+  }
+  store(r, radiance, gid.xy, size);
 }

@@ -11,7 +11,7 @@ from ..rsm.rsm_blur import rsm_blur_pass
 from .rsm_mips import rsm_mips_pass
 from .settings import VsglSettings
 from .vsgl_build import vsgl_build_passes
-from .vsgl_shade import vsgl_shade_pass
+from .vsgl_shade import light_loops, vsgl_shade_pass
 from .vsgl_shade_visible import vsgl_shade_visible_pass
 from .vsgl_visibility import vsgl_visibility_passes
 
@@ -20,20 +20,21 @@ _R = 256  # the sweep's RSM size
 
 def build_vsgl(g: FrameGraph, inp: FrameInputs, s: VsglSettings) -> Texture:
     glossy = any(m.diffuse_weight < 1.0 for m in inp.scene.scene.materials)
-    # the shading's light loops: diffuse, glossy receivers, SG lobes (glossy reflectors or
+    # the shading's pairs of lobes: diffuse, glossy receivers, SG lobes (glossy reflectors or
     # lobes = sg); a cut holds up to about 3× --vsgl-count lights
-    loops = 1 + glossy + (glossy or s.lobes == "sg")
+    shape = inp.kernel_shape
+    loops = light_loops(shape, 1 + glossy + (glossy or s.lobes == "sg"))
     per_count = s.lights_per_count()
     check_loop_iterations(inp.loop_cap, loops * per_count * s.count,
                           f"VSGL shading of up to {per_count * s.count} lights in {loops} light "
-                          "loop(s)",
+                          f"loop(s) ({shape} kernel shape)",
                           f"use --vsgl-count {(inp.loop_cap or 0) // (loops * per_count)} or less")
     r = inp.rsm.size
     params = storage(inp.device, "vsgl.params", s.params_bytes(r, glossy))
     clusters = rsm_mips_pass(g, inp.frame, inp.rsm, sg_diffuse=s.lobes == "sg")
     vsgls = vsgl_build_passes(g, inp.frame, params, clusters, r, s.placement, s.count)
     if s.visibility == "none":
-        return vsgl_shade_pass(g, inp.frame, params, inp.gbuffer, vsgls)
+        return vsgl_shade_pass(g, inp.frame, params, inp.gbuffer, vsgls, shape)
     ism = s.visibility_maps()
     maps = vsgl_visibility_passes(g, inp, vsgls, ism, s.capacity(r))
     out = vsgl_shade_visible_pass(g, inp.frame, params, inp.gbuffer, vsgls, maps)
