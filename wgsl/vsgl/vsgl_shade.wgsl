@@ -11,7 +11,9 @@
 //
 // Two shapes of the same sums (RenderSettings.kernel_shape, Gpu.kernel_shape): `shade_blocks`
 // for CPU adapters, a block of pixels per invocation, and `shade_pixels` for GPUs, one pixel per
-// invocation with the VSGLs staged in workgroup memory.
+// invocation with the VSGLs staged in workgroup memory. On lavapipe shade_pixels took 40× the
+// time of shade_blocks (Cornell box, 256², 588 VSGLs: 11.7 s against 0.29 s) and 14× on the
+// glossy scene (all three pairs of lobes; 12.6 s against 0.90 s), measured on 2 shared cores.
 #include "common/frame.wgsl"
 #include "common/brdf.wgsl"
 #include "common/gbuffer_read.wgsl"
