@@ -53,6 +53,8 @@ def test_auto_picks_the_adapters_shape(gpu):
     if "llvmpipe" in gpu.adapter.summary.lower():
         assert gpu.is_cpu and gpu.kernel_shape("auto") == "cpu"
     assert gpu.kernel_shape("cpu") == "cpu" and gpu.kernel_shape("gpu") == "gpu"
+    with pytest.raises(UserError, match="kernel shape must be"):
+        gpu.kernel_shape("tpu")  # the API's settings keywords skip the flags' choices
     scene = load_scene(SCENES / "cornell_box.json")
     r = Renderer(gpu, scene, 8, 8, "vsgl", RenderSettings(rsm_size=16))
     (p,) = [p for p in r.graph.passes if p.name == "vsgl_shade"]

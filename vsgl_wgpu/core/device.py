@@ -121,6 +121,8 @@ class Gpu:
         and gain from several pixels per invocation sharing each light load; GPUs from many
         threads sharing lights through workgroup memory. `preference` "cpu" or "gpu" forces one
         (RenderSettings.kernel_shape)."""
+        if preference not in ("auto", "cpu", "gpu"):
+            raise UserError(f"kernel shape must be auto, cpu or gpu, not {preference!r}")
         if preference == "auto":
             return "cpu" if self.is_cpu else "gpu"
         return preference
