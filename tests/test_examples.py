@@ -12,6 +12,7 @@ from conftest import ROOT
 
 import vsgl_wgpu
 from vsgl_wgpu.apps.tonemap import to_display
+from vsgl_wgpu.core.errors import UserError
 
 EXAMPLES = ROOT / "examples"
 SIZE = (32, 24)
@@ -98,10 +99,13 @@ def test_demo_canvas_draws(gpu):
 
 
 def test_api_settings_are_checked_like_flags(gpu):
-    with pytest.raises(vsgl_wgpu.api.UserError, match="rsm-size"):
+    with pytest.raises(UserError, match="rsm-size"):
         vsgl_wgpu.render("cornell_box.json", "vsgl", size=SIZE, rsm_size=3, gpu=gpu)
-    with pytest.raises(vsgl_wgpu.api.UserError, match="unknown setting"):
+    with pytest.raises(UserError, match="unknown setting"):
         vsgl_wgpu.render("cornell_box.json", "vsgl", size=SIZE, vsgl_colour=3, gpu=gpu)
+    # a choice the flag would refuse (argparse checks choices, the keywords were not checked)
+    with pytest.raises(UserError, match="vsgl-placement must be one of"):
+        vsgl_wgpu.make_settings(vsgl_placement="magic")
     s = vsgl_wgpu.make_settings(vsgl={"count": 128}, rsm_samples=64, shadow_pixel_rays=2)
     assert (s.vsgl.count, s.rsm.samples, s.shadow.pixel_rays) == (128, 64, 2)
 

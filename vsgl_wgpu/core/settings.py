@@ -56,7 +56,8 @@ def add_arguments(parser: argparse.ArgumentParser, cls, prefix: str = "") -> Non
 
 
 def from_arguments(args: argparse.Namespace, cls, prefix: str = ""):
-    """Build `cls` from parsed flags (unset flags keep their defaults), checking ranges."""
+    """Build `cls` from parsed flags (unset flags keep their defaults), checking ranges and
+    choices."""
     kw = {}
     for f in dataclasses.fields(cls):
         factory = f.default_factory if f.default_factory is not dataclasses.MISSING else None
@@ -69,5 +70,10 @@ def from_arguments(args: argparse.Namespace, cls, prefix: str = ""):
         lo, hi = f.metadata.get("lo"), f.metadata.get("hi")
         if (lo is not None and value < lo) or (hi is not None and value > hi):
             raise UserError(f"{_flag(prefix, f.name)} must be in [{lo}, {hi}], got {value}")
+        # argparse checks choices on the command line; the API's keywords arrive here unchecked
+        choices = f.metadata.get("choices")
+        if choices is not None and value not in choices:
+            raise UserError(f"{_flag(prefix, f.name)} must be one of {', '.join(map(str, choices))}"
+                            f", got {value!r}")
         kw[f.name] = value
     return cls(**kw)
