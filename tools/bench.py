@@ -1,30 +1,65 @@
-"""Per-pass GPU time of the foundation frame (G-buffer, RSM, direct, composite) and the Python
-time per frame, for the Cornell box at 256² and 512². Prints a table, writes docs/bench.md.
+"""Per-pass GPU time of every method's frame and the Python time per frame, for the Cornell box
+at 256² and 512², and a roofline per pass: its work (tools/roofline_work.py), the bound of that
+work under the machine's measured rates (tools/roofline.py) and time / bound. Prints the tables,
+writes docs/bench.md and docs/bench_roofline.png.
 
-    .venv/bin/python tools/bench.py [--frames 30] [--warmup 5] [--method direct]
+    .venv/bin/python tools/bench.py [--methods all] [--sizes 256,512] [--frames 10]
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import datetime
 import platform
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tools"))
 
+from roofline import Rates, Work, measure_rates, rates_table, reason  # noqa: E402
+from roofline_work import Frame, pass_work  # noqa: E402
 from vsgl_wgpu.core.device import get_gpu  # noqa: E402
 from vsgl_wgpu.frame.renderer import Renderer, RenderSettings  # noqa: E402
+from vsgl_wgpu.methods.registry import METHODS  # noqa: E402
 from vsgl_wgpu.scene.loader import load_scene  # noqa: E402
 
+GOAL = 3.0  # issue #17: every pass within 3× of its bound, or the measured reason why not
 
-def bench(gpu, scene, size, method, frames, warmup):
-    r = Renderer(gpu, scene, size, size, method, RenderSettings())
+
+def variants() -> dict[str, tuple[str, RenderSettings]]:
+    """What --methods names: every registered method on its defaults, and VSGL with its ISM
+    visibility."""
+    out = {m: (m, RenderSettings()) for m in METHODS}
+    base = RenderSettings()
+    if "vsgl" in out:
+        out["vsgl+ism"] = ("vsgl", dataclasses.replace(
+            base, vsgl=dataclasses.replace(base.vsgl, visibility="ism")))
+    return out
+
+
+@dataclass
+class PassRow:
+    name: str
+    ms: float  # median over the timed frames
+    work: Work
+    raster: bool
+
+
+@dataclass
+class Run:
+    row: dict[str, float]  # the timing table's column: pass medians, then the Python rows
+    passes: list[PassRow]
+
+
+def bench(gpu, scene, size: int, method: str, settings, frames: int, warmup: int) -> Run:
+    r = Renderer(gpu, scene, size, size, method, settings)
     for _ in range(warmup):
         r.frame()
     runs = [r.frame() for _ in range(frames)]
@@ -42,38 +77,143 @@ def bench(gpu, scene, size, method, frames, warmup):
     for _ in range(frames):
         r.graph.encode_frame()
     row["encode, back to back"] = (time.perf_counter() - t) * 1e3 / frames
-    return row
+    r.frame()  # the readbacks below see a finished frame
+    frame = Frame(r)
+    # without timestamps there are no per-pass times (the frame's host time is one row)
+    passes = [PassRow(p.name, row.get(p.name, float("nan")), pass_work(frame, p),
+                      getattr(p, "kind", "") == "render") for p in r.graph.passes]
+    return Run(row, passes)
+
+
+_OP_COLUMNS = ("exp", "sin_cos", "atan2", "rsqrt", "alu", "texel_loads", "storage_loads",
+               "iterations", "atomics")
+
+
+def _m(x: float) -> str:
+    return "" if x == 0 else f"{x / 1e6:.3g}"
+
+
+def roofline_rows(runs: dict[int, Run], rates: Rates) -> list[str]:
+    head = ("| pass | size | ms | bound ms | limit | time/bound | MB read | MB written | "
+            + " | ".join(f"{c} M" for c in _OP_COLUMNS) + " | work counted as | why not within "
+            f"{GOAL:g}× |")
+    lines = [head, "|" + "---|" * (head.count("|") - 1)]
+    for size, run in runs.items():
+        for p in run.passes:
+            w = p.work
+            bound, limit = w.bound(rates)
+            ratio = p.ms / (bound * 1e3)
+            flag = " **>3×**" if ratio > GOAL else ""
+            why = reason(w, rates, p.ms / 1e3, p.raster, GOAL) if np.isfinite(p.ms) else ""
+            lines.append(
+                f"| {p.name} | {size}² | {p.ms:.3f} | {bound * 1e3:.3g} | {limit} | "
+                f"{ratio:.3g}{flag} | {w.bytes_read / 1e6:.3g} | {w.bytes_written / 1e6:.3g} | "
+                + " | ".join(_m(getattr(w.ops, k)) for k in _OP_COLUMNS)
+                + f" | {w.model or 'no op model (bytes only)'} | {why} |")
+    return lines
+
+
+def timing_rows(runs: dict[int, Run]) -> list[str]:
+    sizes = list(runs)
+    keys = list(dict.fromkeys(k for run in runs.values() for k in run.row))
+    lines = ["| ms | " + " | ".join(f"{s}²" for s in sizes) + " |",
+             "|---|" + "---|" * len(sizes)]
+    for k in keys:
+        lines.append(f"| {k} | " + " | ".join(
+            f"{runs[s].row[k]:.3f}" if k in runs[s].row else "" for s in sizes) + " |")
+    return lines
+
+
+def chart(results: dict[str, dict[int, Run]], rates: Rates, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, 6.5))
+    markers = {256: "o", 512: "s"}
+    for k, (name, runs) in enumerate(results.items()):
+        colour = f"C{k}"
+        for size, run in runs.items():
+            pts = [(p.work.bound(rates)[0] * 1e3, p.ms) for p in run.passes
+                   if p.work.model and p.work.bound(rates)[0] > 0 and p.ms > 0]
+            if pts:
+                b, t = zip(*pts)
+                ax.scatter(b, t, c=colour, marker=markers.get(size, "^"), s=22, alpha=0.8,
+                           label=f"{name} {size}²")
+    lo, hi = ax.get_xlim()[0], max(ax.get_xlim()[1], ax.get_ylim()[1])
+    xs = np.array([1e-4, 1e5])
+    ax.plot(xs, xs, "k-", lw=0.8, label="time = bound")
+    ax.plot(xs, GOAL * xs, "k--", lw=0.8, label=f"time = {GOAL:g}× bound (the goal)")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlim(max(lo, 1e-4), hi)
+    ax.set_ylim(1e-3, None)
+    ax.set_xlabel("bound from the measured rates (ms)")
+    ax.set_ylabel("measured time (ms)")
+    ax.set_title("Every modelled pass: measured time against its roofline bound")
+    ax.legend(fontsize=7, ncol=2)
+    ax.grid(True, which="both", lw=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--frames", type=int, default=30)
-    ap.add_argument("--warmup", type=int, default=5)
-    ap.add_argument("--method", default="direct")
+    ap.add_argument("--methods", default="all",
+                    help=f"comma-separated, of {', '.join(variants())}; default all")
+    ap.add_argument("--frames", type=int, default=10)
+    ap.add_argument("--warmup", type=int, default=3)
     ap.add_argument("--sizes", default="256,512")
+    ap.add_argument("--rate-scale", type=float, default=1.0,
+                    help="size of the rate microbenchmarks (1: tens of ms each on lavapipe)")
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "bench.md")
+    ap.add_argument("--chart", type=Path, default=ROOT / "docs" / "bench_roofline.png")
     args = ap.parse_args()
+    table = variants()
+    names = list(table) if args.methods == "all" else args.methods.split(",")
+    if unknown := [n for n in names if n not in table]:
+        ap.error(f"unknown method(s) {', '.join(unknown)}; choose from {', '.join(table)}")
     gpu = get_gpu()
     scene = load_scene(ROOT / "scenes" / "cornell_box.json")
     sizes = [int(s) for s in args.sizes.split(",")]
-    rows = {s: bench(gpu, scene, s, args.method, args.frames, args.warmup) for s in sizes}
-    keys = list(rows[sizes[0]])
+    rates = measure_rates(gpu, args.rate_scale)
+    results = {n: {s: bench(gpu, scene, s, *table[n], args.frames, args.warmup) for s in sizes}
+               for n in names}
     source = "GPU timestamps" if gpu.has_timestamps else "host clock (no timestamp-query)"
+    command = "`.venv/bin/python tools/bench.py " + " ".join(sys.argv[1:]) + "`"
     lines = [
-        f"# Foundation frame benchmark ({args.method})",
+        "# Frame benchmark and roofline per pass",
         "",
         f"- adapter: {gpu.description}; limits: {gpu.limits_name}",
         f"- host: {platform.node() or 'unknown'}, {platform.processor() or platform.machine()}, "
         f"Python {platform.python_version()}",
-        f"- scene: Cornell box, RSM 512²; median of {args.frames} frames after {args.warmup} "
-        f"warm-up; pass times from {source} (end-to-end differences, see vsgl_wgpu/core/graph.py)",
-        f"- date: {datetime.date.today().isoformat()}; command: `.venv/bin/python tools/bench.py`",
+        f"- scene: Cornell box, RSM {RenderSettings().rsm_size}², each method on its defaults "
+        f"(vsgl+ism: --vsgl-visibility ism); median of {args.frames} frames after "
+        f"{args.warmup} warm-up; pass times from {source} (end-to-end differences, see "
+        "vsgl_wgpu/core/graph.py)",
+        f"- date: {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC; "
+        f"command: {command}",
         "",
-        "| ms | " + " | ".join(f"{s}²" for s in sizes) + " |",
-        "|---|" + "---|" * len(sizes),
+        "## Machine rates",
+        "",
+        f"Measured by the microbenchmarks of `wgsl/bench/` (tools/roofline.py, timed by "
+        f"{rates.timer}), in the same run as the frames below.",
+        "",
+        *rates_table(rates),
+        "",
+        "## The roofline",
+        "",
+        "Work per pass: bytes are each handle the pass binds, once, at its size (what a pass "
+        "must move at least); operations are hand counts per unit of the pass's shader "
+        "(tools/roofline_work.py), scaled by its dimensions and by what the frame decided on "
+        "the GPU (covered pixels, the VSGL cut, the refined pixels). The bound is the slowest "
+        "resource's time alone at the measured rate (all others overlapped with it): time / "
+        f"bound ≥ 1 is the ideal, ≤ {GOAL:g} the goal (issue #17).",
     ]
-    for k in keys:
-        lines.append(f"| {k} | " + " | ".join(f"{rows[s][k]:.3f}" for s in sizes) + " |")
+    for n in names:
+        lines += ["", f"### {n}", "", *timing_rows(results[n]), "",
+                  *roofline_rows(results[n], rates)]
     if gpu.is_cpu:
         lines += ["", "On lavapipe these are CPU milliseconds on this machine's cores: compare "
                   "ratios and scaling, not absolute GPU times. The submit call includes driver "
@@ -82,6 +222,7 @@ def main() -> None:
     print(text)
     args.out.parent.mkdir(exist_ok=True)
     args.out.write_text(text)
+    chart(results, rates, args.chart)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,78 @@
+"""The roofline tool (tools/roofline.py, tools/roofline_work.py, tools/bench.py): the rate
+microbenchmarks run and give positive finite rates, the work model's bytes are the pass's
+textures' bytes, and the table has a row for every pass of every method (32², one frame)."""
+
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import fields
+from pathlib import Path
+from types import SimpleNamespace
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "tools"))
+
+import bench  # noqa: E402
+from roofline import Rates, Work, measure_rates  # noqa: E402
+from roofline_work import Frame, base_name, graph_bytes, pass_work  # noqa: E402
+from vsgl_wgpu.frame.renderer import Renderer, RenderSettings  # noqa: E402
+from vsgl_wgpu.scene.loader import load_scene  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def rates(gpu) -> Rates:
+    return measure_rates(gpu, scale=0.01, warmup=0, repeats=1)
+
+
+@pytest.fixture(scope="module")
+def scene():
+    return load_scene(ROOT / "scenes" / "cornell_box.json")
+
+
+def test_rates_are_positive_and_finite(rates):
+    for f in fields(Rates):
+        value = getattr(rates, f.name)
+        if f.name != "timer":
+            assert math.isfinite(value) and value > 0, f"{f.name} = {value}"
+
+
+def test_composite_bytes_are_its_textures(gpu, scene):
+    """composite reads direct and indirect (rgba32float) and writes total (rgba32float) and the
+    display (rgba8unorm): 32 bytes read and 20 written per pixel, all of them texture bytes;
+    its ops are 3 pow (one exp2 and one log2 each) per pixel."""
+    r = Renderer(gpu, scene, 32, 32, "direct", RenderSettings())
+    r.frame()
+    p = next(p for p in r.graph.passes if p.name == "composite")
+    px = 32 * 32
+    assert graph_bytes(p) == (32 * px, 20 * px, 52 * px)
+    w = pass_work(Frame(r), p)
+    assert (w.bytes_read, w.bytes_written, w.texture_bytes) == (32 * px, 20 * px, 52 * px)
+    assert w.ops.exp == 6 * px and w.model
+
+
+def test_unknown_pass_gets_bytes_only(gpu, scene, rates):
+    r = Renderer(gpu, scene, 32, 32, "direct", RenderSettings())
+    r.frame()
+    composite = next(p for p in r.graph.passes if p.name == "composite")
+    stranger = SimpleNamespace(name="a_pass_added_later@2", reads=composite.reads,
+                               writes=composite.writes)
+    w = pass_work(Frame(r), stranger)
+    assert w == Work(*graph_bytes(composite))
+    assert w.model == "" and w.bound(rates)[0] > 0
+    assert base_name("rsm_gather@3") == "rsm_gather"
+
+
+def test_table_has_every_pass_of_every_method(gpu, scene, rates):
+    for name, (method, settings) in bench.variants().items():
+        run = bench.bench(gpu, scene, 32, method, settings, frames=1, warmup=0)
+        rows = bench.roofline_rows({32: run}, rates)
+        timed = [k for k in run.row if k in {p.name for p in run.passes}]
+        assert [p.name for p in run.passes] == timed and timed, name  # every timed pass
+        assert len(rows) == 2 + len(run.passes), name
+        for p, row in zip(run.passes, rows[2:]):
+            assert row.startswith(f"| {p.name} | 32² | "), (name, row)
+            assert p.work.model and "op model failed" not in row, (name, row)
+            assert math.isfinite(p.work.bound(rates)[0])

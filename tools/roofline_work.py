@@ -1,0 +1,423 @@
+"""The work of every pass of a built Renderer (tools/roofline.py's `Work`): bytes from the frame
+graph, generically (each handle a pass reads or writes, once, at its allocated size), and its
+operations from a small model per pass name, counted by hand from the pass's shader at this
+commit (each constant below names what it counts; ±30 %: the roofline wants the order of
+magnitude and the limiting resource, not the last FMA).
+
+A model sees the pass's dimensions: image and RSM sizes, the method's settings, and what the
+frame decided on the GPU (covered pixels, the VSGL cut's length, the pixels left to refinement),
+read back after the timed frames. A pass without a model (a name added after this tool) gets its
+bytes only, marked "no op model"; a model whose assumptions no longer hold (a constant gone from
+its shader) says so in the same place instead of failing the table.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+
+import numpy as np
+
+from roofline import Ops, Work
+from vsgl_wgpu.core.graph import Buffer, Pass, Texture
+from vsgl_wgpu.core.shaders import load_shader
+from vsgl_wgpu.methods.ism.settings import scene_area
+
+TEXEL_BYTES = {"rgba32float": 16, "rgba16float": 8, "rgba8unorm": 4, "r32float": 4,
+               "r32uint": 4, "depth32float": 4}
+
+
+def handle_bytes(h) -> int:
+    if isinstance(h, Texture):
+        return h.size[0] * h.size[1] * TEXEL_BYTES.get(h.format, 4)
+    return h.size
+
+
+# --- per-unit counts (hand counts from the shaders) -----------------------------------------
+
+# frame/direct.wgsl patch_flux: 4 bilerps (18 FMA each), 2 triangle_solid_angle (3 lengths, a
+# cross, 3 dots, an atan2 each), light_at (inverseSqrt, sqrt, a division, the spot's atan2)
+DIRECT_PATCH = Ops(atan2=3, rsqrt=10, alu=230, iterations=1)
+# pixel setup: 4 screen_plane_point (a ray-plane division each), the footprint's 2×2 solve,
+# brdf_eval, light_at
+DIRECT_PIXEL = Ops(atan2=1, rsqrt=10, alu=250)
+# common/shadow.wgsl shadow_visibility: a 4×4 matrix, a division, 4 texels compared
+SHADOW_TAP = Ops(rsqrt=3, alu=50, texel_loads=4)
+# composite: pow per channel (exp2 ∘ log2), exposure, clamp
+COMPOSITE_PIXEL = Ops(exp=6, alu=20)
+ADD_PIXEL = Ops(alu=4)
+# a raster's fragment: interpolated attributes, packing (fixed-function raster not counted)
+FRAGMENT = Ops(alu=30)
+VERTEX = Ops(alu=40)  # a 4×4 transform, the shading attributes
+# rsm_gather.wgsl: sin, cos, the polar texel; read_vpl (3 textureLoads, normalize, inverseSqrt,
+# a division); light_dir_at (normalize); vpl_radiance (sqrt, inverseSqrt, two divisions, two
+# Lambert brdf_eval). Its loop bound `params.samples` is re-read from storage every iteration.
+RSM_SAMPLE = Ops(sin_cos=2, rsqrt=8, alu=110, texel_loads=3, iterations=1, bound_loads=1)
+RSM_TEXEL = Ops(rsqrt=6, alu=100, texel_loads=3, iterations=0.25)  # gather_full, 4 per iteration
+# rsm_blur.wgsl: 4×4 neighbours, 2-3 textureLoads and two dots each
+BLUR_TAP = Ops(alu=20, texel_loads=3, iterations=1)
+# rsm_interpolate.wgsl: 4 low-resolution neighbours (position, normal, radiance each)
+INTERPOLATE_TAP = Ops(rsqrt=1, alu=25, texel_loads=3, iterations=1)
+REFINE_LISTING = Ops(atomics=4)  # atomicAdd on the count, 3 atomicMax on the dispatch size
+# rsm_mips.wgsl: a leaf from 3 RSM texels (normalize, the VPL's area), a parent from 4 children
+# (80-byte clusters loaded lane by lane; the merged lobe's sharpness from its mean cosine)
+MIP_LEAF = Ops(rsqrt=3, alu=80, texel_loads=3)
+MIP_PARENT = Ops(exp=2, rsqrt=4, alu=120, storage_loads=80, iterations=4)
+# vsgl_build.wgsl cut_mark: a cluster's test (flux, normal spread: 5 floats, a length), its
+# parent's (the walk stops at the first parent that fails, mostly the first), parent_of's loop
+# (bound `params.levels` re-read every iteration; a leaf leaves it at once)
+CUT_MARK = Ops(rsqrt=2, alu=60, storage_loads=10, iterations=3, bound_loads=3)
+CUT_SCAN_ENTRY = Ops(alu=4, storage_loads=2, iterations=2)  # summed, then slotted
+BUILD_CLUSTER = Ops(alu=10, storage_loads=1)
+BUILD_LIGHT = Ops(exp=2, rsqrt=4, alu=80, storage_loads=20)
+FIS_LEVEL = Ops(exp=1, rsqrt=2, alu=60, storage_loads=80, iterations=1)  # a kernel, per level
+# vsgl_shade.wgsl add_diffuse per pixel-VSGL pair: the offset, d², inverseSqrt, two cosines,
+# vsgl_delta_scale4 (a division), sg_unit_clamped_cosine4 (exp, a division, inverseSqrt, the
+# Horner series, Hill's fit), the RGB accumulation
+VSGL_PAIR = Ops(exp=1, rsqrt=3, alu=75)
+VSGL_LIGHT_LOAD = Ops(storage_loads=10, iterations=1)  # per invocation (a 4×8 block) and VSGL
+# vsgl_shade_visible.wgsl: every VSGL's id hashed per pixel, its fields for the pixel's class
+VISIBLE_VISIT = Ops(alu=12, storage_loads=1, iterations=1)
+VISIBLE_PAIR = Ops(exp=1, rsqrt=3, alu=75, storage_loads=20 + 16)  # + the tile's origin, normal
+# common/ism_lookup.wgsl ism_visibility: 2 lengths, sqrt, 2 divisions, the basis, paraboloid
+# coordinates, 4 depth words compared
+ISM_LOOKUP = Ops(rsqrt=6, alu=90, storage_loads=4)
+ISM_VPL_PAIR = Ops(rsqrt=4, alu=60, storage_loads=16, iterations=1)  # vpl_radiance from IsmVpl
+ISM_POINT = Ops(alu=30, storage_loads=4 + 9 * 3)  # a sample, 3 vertices
+ISM_CDF_TEXEL = Ops(alu=10, texel_loads=2, iterations=1)
+ISM_CDF_ROW = Ops(alu=2, storage_loads=1, iterations=1)
+ISM_SELECT = Ops(rsqrt=5, alu=100, texel_loads=3)  # read_vpl + the IsmVpl fields
+ISM_SEARCH_STEP = Ops(alu=4, storage_loads=1, iterations=1)
+ISM_VISIBILITY_VPL = Ops(rsqrt=2, alu=40, storage_loads=20)  # vsgl_visibility_vpls.wgsl
+# ism_splat.wgsl: a point into the VPL's paraboloid (the basis twice, length, a division, sqrt)
+ISM_SPLAT_POINT = Ops(rsqrt=4, alu=70, storage_loads=8 + 16)
+ISM_SPLAT_TEXEL = Ops(alu=10, iterations=1)  # one (dx, dy) of the splat's square
+ISM_PULL_TEXEL = Ops(alu=25, storage_loads=4, iterations=1)  # 4 children (pull) or parents
+
+
+# --- what the frame decided, read back once --------------------------------------------------
+
+
+class Frame:
+    """A rendered Renderer's dimensions and GPU-side counts, for the models."""
+
+    def __init__(self, renderer):
+        self.r = renderer
+        self.s = renderer.settings
+        self.w, self.h = renderer.width, renderer.height
+        self.pixels = self.w * self.h
+        pos = renderer.graph.read_texture(renderer.gbuffer.position)
+        self.position = pos[..., :3].astype(np.float64)
+        self.normal = renderer.graph.read_texture(renderer.gbuffer.normal)[..., :3].astype(
+            np.float64)
+        self.mask = pos[..., 3] > 0
+        self.covered = float(np.count_nonzero(self.mask))
+        # lanes per SIMD group: llvmpipe's "256 bits" are 8 f32 lanes; GPUs run 32 (or 64)
+        self.simd = 8 if "llvmpipe" in renderer.gpu.description else 32
+        self.triangles = renderer.gpu_scene.scene.triangles  # (T, 3, 3)
+
+    def direct_pixels(self, near: float) -> tuple[float, float]:
+        """(pixels facing the first light, of them those whose footprint is at least `near` ×
+        their distance to it): where frame/direct.wgsl shades, and where it integrates the
+        light over the pixel's footprint instead of taking the centre (CPU replica of its test:
+        the footprint of a pixel on the surface's plane, from the G-buffer read back)."""
+        light = self.r.scene.lights[0]
+        if not hasattr(light, "position"):
+            return self.covered, 0.0  # a directional light: never the footprint integration
+        cam = self.r.scene.camera
+        to_light = np.asarray(light.position, np.float64) - self.position
+        to_eye = np.asarray(cam.eye, np.float64) - self.position
+        d_light = np.linalg.norm(to_light, axis=-1)
+        d_eye = np.linalg.norm(to_eye, axis=-1)
+        facing = self.mask & (np.sum(self.normal * to_light, axis=-1) > 0)
+        cos_v = np.abs(np.sum(self.normal * to_eye, axis=-1)) / np.maximum(d_eye, 1e-9)
+        pixel = 2 * math.tan(math.radians(cam.fov_y_deg) / 2) / self.h * d_eye
+        footprint = math.sqrt(2) * pixel / np.maximum(cos_v, 1e-3)  # its diagonal, as the shader
+        return float(facing.sum()), simd_lanes(facing & (footprint >= near * d_light),
+                                               self.simd)
+
+    def word(self, p: Pass, prefix: str, index: int = 0) -> int:
+        """A u32 of the buffer that `p` binds whose name starts with `prefix`."""
+        for h in (*p.reads, *p.writes):
+            if isinstance(h, Buffer) and h.name.startswith(prefix):
+                return int(self.r.graph.read_buffer(h)[4 * index: 4 * index + 4].view(np.uint32)[0])
+        raise LookupError(f"binds no buffer {prefix}*")
+
+    def texture(self, p: Pass, prefix: str) -> Texture:
+        for h in (*p.reads, *p.writes):
+            if isinstance(h, Texture) and h.name.startswith(prefix):
+                return h
+        raise LookupError(f"binds no texture {prefix}*")
+
+    def rsm_size(self, p: Pass) -> int:
+        return self.texture(p, "rsm.").size[0]
+
+    def ism(self):
+        """The ISM settings the ISM passes were built with (ISM itself, or VSGL's visibility maps
+        as methods/vsgl/vsgl_visibility.py shapes them)."""
+        if self.r.method == "vsgl":
+            v = self.s.vsgl
+            return dataclasses.replace(v.visibility_maps(), vpls=v.capacity(self.s.rsm_size),
+                                       selection="flux")
+        return self.s.ism
+
+    def ism_count(self) -> int:
+        return self.ism().vpl_count(self.s.rsm_size)
+
+
+def simd_lanes(mask: np.ndarray, simd: int) -> float:
+    """Lanes that run a branch taken where `mask` is true: every lane of a SIMD group (`simd`
+    consecutive invocations of an 8×8 workgroup, row by row) with any pixel taking it, since a
+    divergent group runs both sides."""
+    h, w = mask.shape
+    per_row = min(simd, 8)  # an 8×8 workgroup's row holds 8 invocations
+    rows = max(simd // 8, 1)
+    padded = np.zeros((-(-h // rows) * rows, -(-w // per_row) * per_row), bool)
+    padded[:h, :w] = mask
+    groups = padded.reshape(padded.shape[0] // rows, rows, -1, per_row).any(axis=(1, 3))
+    return float(groups.sum() * simd)
+
+
+def shader_const(shader: str, name: str) -> int:
+    m = re.search(rf"const {name}: [iu]32 = (\d+)u?;", load_shader(shader))
+    if not m:
+        raise LookupError(f"{shader} no longer declares {name}")
+    return int(m.group(1))
+
+
+# --- the models: pass name → (Ops, how they were counted) -------------------------------------
+
+
+def _direct(f: Frame, p: Pass):
+    grid = shader_const("frame/direct.wgsl", "FOOTPRINT_GRID")
+    levels = shader_const("frame/direct.wgsl", "FOOTPRINT_LEVELS")
+    near = float(re.search(r"const NEAR_FOOTPRINT: f32 = ([0-9.]+);",
+                           load_shader("frame/direct.wgsl")).group(1))
+    half = grid // 2
+    patches = (levels - 1) * (grid * grid - half * half) + grid * grid
+    taps = 4 if f.s.shadow.pixel_rays > 1 else 1  # corners; all N² only where they disagree
+    lit, integrated = f.direct_pixels(near)
+    return (lit * (DIRECT_PIXEL + taps * SHADOW_TAP) + integrated * patches * DIRECT_PATCH,
+            f"{lit:.0f} px facing the light × {taps} shadow taps; {integrated:.0f} lanes in SIMD "
+            f"groups with a pixel near it × {patches} footprint patches")
+
+
+def _composite(f, p):
+    return f.pixels * COMPOSITE_PIXEL, "px × (3 pow)"
+
+
+def _sum(f, p):
+    return f.pixels * ADD_PIXEL, "px × 1 add"
+
+
+def _raster(f, p):
+    w, h = p.targets[0].size
+    return (w * h * FRAGMENT + 3 * len(f.triangles) * VERTEX,
+            "target px × fragment + 3 × triangles × vertex (fixed-function raster not counted)")
+
+
+def _gather_size(p: Pass) -> tuple[int, int]:
+    return next(h for h in p.writes if isinstance(h, Texture)).size
+
+
+def _rsm_gather(f, p):
+    w, h = _gather_size(p)
+    share = f.covered / f.pixels
+    return (w * h * share * f.s.rsm.samples * RSM_SAMPLE,
+            f"covered low-res px ({w}×{h}) × {f.s.rsm.samples} samples")
+
+
+def _rsm_gather_full(f, p):
+    r = f.rsm_size(p)
+    return f.covered * r * r * RSM_TEXEL, f"covered px × {r}² texels"
+
+
+def _rsm_refine(f, p):
+    n = f.word(p, "rsm_gather.refine_list")
+    return (n * f.s.rsm.samples * RSM_SAMPLE, f"{n} refined px × {f.s.rsm.samples} samples",
+            {"rsm_gather.refine_list": 16 + 4 * n})
+
+
+def _rsm_interpolate(f, p):
+    n = f.word(p, "rsm_gather.refine_list")
+    return (f.pixels * 4 * INTERPOLATE_TAP + n * REFINE_LISTING,
+            f"px × 4 taps + {n} listed px × 4 contended atomics",
+            {"rsm_gather.refine_list": 16 + 4 * n})
+
+
+def _blur(f, p):
+    return f.pixels * 16 * BLUR_TAP, "px × 16 taps"
+
+
+def _rsm_mips(f, p):
+    r = f.rsm_size(p)
+    parents = sum(4**k for k in range(int(r).bit_length() - 1))
+    return r * r * MIP_LEAF + parents * MIP_PARENT, f"{r}² leaves + {parents} parents"
+
+
+def _cluster_count(r: int) -> int:
+    from vsgl_wgpu.methods.vsgl.rsm_mips import cluster_count
+
+    return cluster_count(r)
+
+
+def _cut_mark(f, p):
+    n = _cluster_count(f.s.rsm_size)
+    return n * CUT_MARK, f"{n} clusters"
+
+
+def _cut_scan(f, p):
+    n = _cluster_count(f.s.rsm_size)
+    return n * CUT_SCAN_ENTRY, f"{n} flags, one workgroup", {"rsm.clusters": 0}
+
+
+def _vsgl_build(f, p):
+    lights = f.word(p, "vsgl.cut")
+    if f.s.vsgl.placement == "level":
+        return lights * BUILD_LIGHT, f"{lights} VSGLs", {"vsgl.lights": 80 * lights}
+    n = _cluster_count(f.s.rsm_size)
+    return (n * BUILD_CLUSTER + lights * BUILD_LIGHT, f"{n} clusters, {lights} VSGLs",
+            {"vsgl.lights": 80 * lights, "rsm.clusters": 80 * lights})
+
+
+def _vsgl_fis(f, p):
+    lights, levels = f.word(p, "vsgl.cut"), int(f.s.rsm_size).bit_length()
+    return (lights * levels * FIS_LEVEL, f"{lights} kernels × {levels} levels",
+            {"vsgl.lights": 80 * lights})
+
+
+def _vsgl_touched(n: int) -> dict[str, int]:
+    """The VSGL list and the cut are allocated for every pyramid cluster; shading reads the
+    header and the first n lights (methods/vsgl/vsgl_build.py: 80 bytes a light)."""
+    return {"vsgl.lights": 80 * n, "vsgl.cut": 16}
+
+
+def _vsgl_shade(f, p):
+    n = f.word(p, "vsgl.cut")
+    bx, by = p.block
+    blocks = -(-f.w // bx) * -(-f.h // by)
+    return (blocks * bx * by * n * VSGL_PAIR + blocks * n * VSGL_LIGHT_LOAD,
+            f"px × {n} VSGLs; one VSGL load per {bx}×{by} block", _vsgl_touched(n))
+
+
+def _vsgl_shade_visible(f, p):
+    n = f.word(p, "vsgl.cut")
+    stride = f.ism().interleave ** 2
+    return (f.covered * (n * VISIBLE_VISIT + n / stride * (VISIBLE_PAIR + ISM_LOOKUP)),
+            f"covered px × {n} VSGLs visited, 1/{stride} shaded with an ISM lookup",
+            _vsgl_touched(n))
+
+
+def _vsgl_visibility_vpls(f, p):
+    n = f.ism_count()
+    return n * ISM_VISIBILITY_VPL, f"{n} maps", {"vsgl.lights": 80 * n, "vsgl.cut": 16}
+
+
+def _ism_points(f, p):
+    n = f.ism().points
+    return n * ISM_POINT, f"{n} points"
+
+
+def _ism_cdf_rows(f, p):
+    r = f.rsm_size(p)
+    return r * r * ISM_CDF_TEXEL, f"{r}² texels"
+
+
+def _ism_cdf_total(f, p):
+    r = f.s.rsm_size
+    return r * ISM_CDF_ROW, f"{r} rows, one invocation", {"ism.cdf": 4 * 2 * r}
+
+
+def _ism_vpls(f, p):
+    n, r = f.ism_count(), f.rsm_size(p)
+    steps = 2 * math.ceil(math.log2(r))
+    return (n * (ISM_SELECT + steps * ISM_SEARCH_STEP), f"{n} VPLs × {steps} search steps",
+            {"rsm.": 16 * n, "ism.cdf": 4 * steps * n})
+
+
+def _ism_clear(f, p):
+    s = f.ism()
+    return f.ism_count() * s.tile * s.tile * Ops(alu=2), f"{f.ism_count()} tiles × {s.tile}²"
+
+
+def _ism_splat(f, p):
+    s, n = f.ism(), f.ism_count()
+    # the mean splat radius (ism_splat.wgsl) at a typical point: half the scene's extent away,
+    # seen at 45° (cos_b = 0.7, v.z = 0.7); an estimate, the radius is not read back
+    corners = f.triangles.reshape(-1, 3)
+    d = 0.5 * float(np.linalg.norm(corners.max(0) - corners.min(0)))
+    radius = min(s.splat_scale * s.tile * s.point_radius(scene_area(f.triangles)) * math.sqrt(0.7)
+                 / (2 * d * 1.7), s.splat_max)
+    square = (2 * math.ceil(radius) + 1) ** 2
+    disc = max(math.pi * radius * radius, 1.0)
+    per_point = ISM_SPLAT_POINT + square * ISM_SPLAT_TEXEL + Ops(atomics=disc)
+    return (n * s.points_per_vpl * per_point,
+            f"{n} VPLs × {s.points_per_vpl} points × ~{disc:.1f} atomicMin (estimated radius "
+            f"{radius:.2f} texels)")
+
+
+def _ism_pull_push(f, p):
+    s, n = f.ism(), f.ism_count()
+    texels = sum((s.tile >> k) ** 2 for k in range(1, s.levels + 1))
+    if p.name.startswith("ism_push"):
+        texels = sum((s.tile >> k) ** 2 for k in range(s.levels))
+    return n * texels * ISM_PULL_TEXEL + n * 64 * s.levels * Ops(bound_loads=1), \
+        f"{n} tiles × {texels} texels"
+
+
+def _ism_shade(f, p):
+    s = f.ism()
+    per = s.vpl_count(f.s.rsm_size) / s.interleave ** 2
+    return (f.covered * per * (ISM_VPL_PAIR + ISM_LOOKUP),
+            f"covered px × {per:g} VPLs with an ISM lookup")
+
+
+MODELS = {
+    "gbuffer": _raster, "shadow": _raster, "rsm": _raster, "direct": _direct,
+    "direct_sum": _sum, "indirect_sum": _sum, "composite": _composite,
+    "rsm_gather": _rsm_gather, "rsm_gather_full": _rsm_gather_full, "rsm_refine": _rsm_refine,
+    "rsm_interpolate": _rsm_interpolate, "rsm_blur": _blur, "ism_blur": _blur,
+    "vsgl_blur": _blur, "rsm_mips": _rsm_mips, "vsgl_cut_mark": _cut_mark,
+    "vsgl_cut_scan": _cut_scan, "vsgl_build": _vsgl_build, "vsgl_fis": _vsgl_fis,
+    "vsgl_shade": _vsgl_shade, "vsgl_shade_visible": _vsgl_shade_visible,
+    "vsgl_visibility_vpls": _vsgl_visibility_vpls, "ism_points": _ism_points,
+    "ism_cdf_rows": _ism_cdf_rows, "ism_cdf_total": _ism_cdf_total, "ism_vpls": _ism_vpls,
+    "ism_clear": _ism_clear, "ism_splat": _ism_splat, "ism_pull": _ism_pull_push,
+    "ism_push": _ism_pull_push, "ism_shade": _ism_shade,
+}
+
+_CONTENDED = {"rsm_interpolate"}  # its atomics all hit the refine list's 4-word header
+
+
+def base_name(name: str) -> str:
+    """The model's key: a pass name without its instance suffix (`direct@2` → `direct`)."""
+    return name.split("@", 1)[0]
+
+
+def graph_bytes(p: Pass, touched: dict[str, int] | None = None) -> tuple[int, int, int]:
+    """(read, written, of both those in textures): every handle once, at its allocated size,
+    or at `touched[prefix]` bytes for a handle whose name starts with a prefix (a buffer
+    allocated for its capacity, of which the pass reads or writes a part)."""
+    def size(h) -> int:
+        for prefix, n in (touched or {}).items():
+            if h.name.startswith(prefix):
+                return min(n, handle_bytes(h))
+        return handle_bytes(h)
+
+    read = sum(size(h) for h in p.reads)
+    written = sum(size(h) for h in p.writes)
+    tex = sum(size(h) for h in (*p.reads, *p.writes) if isinstance(h, Texture))
+    return read, written, tex
+
+
+def pass_work(frame: Frame, p: Pass) -> Work:
+    model = MODELS.get(base_name(p.name))
+    if model is None:
+        return Work(*graph_bytes(p))
+    try:
+        ops, how, *touched = model(frame, p)
+    except (LookupError, ImportError, AttributeError, TypeError, ValueError) as exc:
+        return Work(*graph_bytes(p), model=f"op model failed: {exc}")
+    kind = "global_contended" if base_name(p.name) in _CONTENDED else "global"
+    return Work(*graph_bytes(p, touched[0] if touched else None), ops, kind, how)
