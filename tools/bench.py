@@ -3,7 +3,7 @@ at 256² and 512², and a roofline per pass: its work (tools/roofline_work.py), 
 work under the machine's measured rates (tools/roofline.py) and time / bound. Prints the tables,
 writes docs/bench.md and docs/bench_roofline.png.
 
-    .venv/bin/python tools/bench.py [--methods all] [--sizes 256,512] [--frames 10]
+    .venv/bin/python tools/bench.py [--methods all] [--sizes 256,512] [--frames 5]
 """
 
 from __future__ import annotations
@@ -124,6 +124,28 @@ def timing_rows(runs: dict[int, Run]) -> list[str]:
     return lines
 
 
+def rate_notes(rates: Rates) -> list[str]:
+    """What the rates say about writing shaders for this adapter, from this run's numbers."""
+    fma_ns = 1e9 / rates.fma
+    return [
+        f"- A float loaded from a storage buffer costs {1e9 / rates.storage_loads:.3g} ns, "
+        f"{rates.fma / rates.storage_loads:.0f} FMAs; a scattered texel "
+        f"{1e9 / rates.texel_loads:.3g} ns ({rates.fma / rates.texel_loads:.0f} FMAs). Streaming "
+        f"copies run at {rates.buffer_bytes / 1e9:.2g} GB/s (buffers) and "
+        f"{rates.texture_bytes / 1e9:.2g} GB/s (textures).",
+        f"- A loop iteration costs {1e9 / rates.loop_iterations:.3g} ns by itself "
+        f"({rates.fma / rates.loop_iterations:.0f} FMAs); a loop whose condition re-reads a "
+        f"storage buffer (`i < params.n`) pays {1e9 / rates.loop_bound_loads:.3g} ns more per "
+        "iteration: copy the bound into a `let` first.",
+        f"- exp {1e9 / rates.exp / fma_ns:.2g} FMAs, sin or cos {1e9 / rates.sin_cos / fma_ns:.2g},"
+        f" atan2 {1e9 / rates.atan2 / fma_ns:.2g}, inverseSqrt {1e9 / rates.rsqrt / fma_ns:.2g}.",
+        f"- An atomic costs {1e9 / rates.atomic_min:.3g} ns on its own address, "
+        f"{1e9 / rates.atomic_add_contended:.3g} ns when every lane hits one; in workgroup memory "
+        f"{1e9 / rates.workgroup_atomic:.3g} ns. A dispatch costs at least "
+        f"{rates.dispatch_s * 1e3:.2g} ms.",
+    ]
+
+
 def chart(results: dict[str, dict[int, Run]], rates: Rates, path: Path) -> None:
     import matplotlib
 
@@ -162,8 +184,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--methods", default="all",
                     help=f"comma-separated, of {', '.join(variants())}; default all")
-    ap.add_argument("--frames", type=int, default=10)
-    ap.add_argument("--warmup", type=int, default=3)
+    ap.add_argument("--frames", type=int, default=5)
+    ap.add_argument("--warmup", type=int, default=2)
     ap.add_argument("--sizes", default="256,512")
     ap.add_argument("--rate-scale", type=float, default=1.0,
                     help="size of the rate microbenchmarks (1: tens of ms each on lavapipe)")
@@ -201,6 +223,8 @@ def main() -> None:
         f"{rates.timer}), in the same run as the frames below.",
         "",
         *rates_table(rates),
+        "",
+        *rate_notes(rates),
         "",
         "## The roofline",
         "",

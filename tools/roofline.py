@@ -127,12 +127,13 @@ class Work:
 class _Bench:
     """One compute pipeline and its bindings, timed as its own submit."""
 
-    def __init__(self, gpu: Gpu, shader: str, entry: str, resources: list, workgroups):
+    def __init__(self, gpu: Gpu, shader: str, entry: str, resources: list, workgroups,
+                 constants: dict | None = None):
         dev = self.device = gpu.device
         module = dev.create_shader_module(label=shader, code=load_shader(shader))
         self.pipeline = dev.create_compute_pipeline(
             label=f"{shader}:{entry}", layout=wgpu.AutoLayoutMode.auto,
-            compute={"module": module, "entry_point": entry})
+            compute={"module": module, "entry_point": entry, "constants": constants or {}})
         self.group = dev.create_bind_group(
             layout=self.pipeline.get_bind_group_layout(0),
             entries=[{"binding": i, "resource": r} for i, r in enumerate(resources)])
@@ -213,10 +214,9 @@ def measure_rates(gpu: Gpu, scale: float = 1.0, warmup: int = 2, repeats: int = 
     def iters(n: int) -> int:
         return int(min(max(n * scale, 4), cap))
 
-    def time_of(shader, entry, resources, workgroups):
-        b = _Bench(gpu, shader, entry, resources, workgroups)
-        t = b.median(warmup, repeats)
-        return t
+    def time_of(shader, entry, resources, workgroups, constants=None):
+        bench = _Bench(gpu, shader, entry, resources, workgroups, constants)
+        return bench.median(warmup, repeats)
 
     groups = 256  # 16 384 invocations: every core's SIMD lanes busy many times over
     n = groups * 64
@@ -236,7 +236,9 @@ def measure_rates(gpu: Gpu, scale: float = 1.0, warmup: int = 2, repeats: int = 
     r["texture_bytes"] = 32 * side * side / time_of("bench/copy_texture.wgsl", "main",
                                                     [tsrc, tdst], (side // 8, side // 8, 1))
     k = iters(512)
-    rsm = _texture(dev, 256, wgpu.TextureUsage.TEXTURE_BINDING)
+    # an RSM's size at the default --rsm-size 512 (4 MiB per rgba32float map): a gather's
+    # working set, beyond the first- and second-level caches of a CPU
+    rsm = _texture(dev, max(int(512 * math.sqrt(scale)), 64), wgpu.TextureUsage.TEXTURE_BINDING)
     r["texel_loads"] = n * k / time_of("bench/texture_load.wgsl", "main",
                                        [{"buffer": _loop(dev, k)}, rsm, out], (groups, 1, 1))
     k = iters(1024)
@@ -244,13 +246,15 @@ def measure_rates(gpu: Gpu, scale: float = 1.0, warmup: int = 2, repeats: int = 
     r["storage_loads"] = 4 * n * k / time_of("bench/storage_load.wgsl", "main",
                                           [{"buffer": _loop(dev, k)}, {"buffer": lights}, out],
                                           (groups, 1, 1))
-    # arithmetic: 16 values per invocation advanced each iteration (bench/chains.wgsl) by
+    # arithmetic (bench/arithmetic.wgsl): 16 values per invocation advanced each iteration by
     # 1 exp, a sin and a cos, 1 atan2, 1 inverseSqrt or 4 FMAs
-    for name, per, base in (("exp", 16, 128), ("sin_cos", 32, 64), ("atan2", 16, 32),
-                            ("rsqrt", 16, 256), ("fma", 64, 512)):
+    for op, (name, per, base) in enumerate((("exp", 16, 128), ("sin_cos", 32, 64),
+                                            ("atan2", 16, 32), ("rsqrt", 16, 256),
+                                            ("fma", 64, 512))):
         k = iters(base)
-        r[name] = per * n * k / time_of(f"bench/{name}.wgsl", "main",
-                                        [{"buffer": _loop(dev, k)}, out], (groups, 1, 1))
+        r[name] = per * n * k / time_of("bench/arithmetic.wgsl", "main",
+                                        [{"buffer": _loop(dev, k)}, out], (groups, 1, 1),
+                                        {"OP": op})
     k = iters(2048)
     plain, reloaded = (time_of(f"bench/{name}.wgsl", "main", [{"buffer": _loop(dev, k)}, out],
                                (groups, 1, 1)) for name in ("loop_overhead", "loop_bound_load"))
@@ -290,32 +294,36 @@ def reason(work: Work, rates: Rates, seconds: float, raster: bool, goal: float) 
     if raster:
         return ("raster: rasterisation, depth test and attachment writes are fixed-function "
                 "work the model does not count")
+    if max(t, key=t.get) == "dispatch":
+        return (f"a dispatch-sized pass: launch cost (an empty dispatch: "
+                f"{rates.dispatch_s * 1e3:.2g} ms) and scheduling noise")
     total = sum(t.values())
     top = sorted(t, key=t.get, reverse=True)[:3]
     parts = ", ".join(f"{k} {t[k] * 1e3:.3g}" for k in top)
-    if seconds <= goal * total:
-        return (f"the resources do not overlap: time is {seconds / total:.2g}× their sum "
-                f"({parts} ms)")
-    return f"{seconds / total:.2g}× even the sum of its resources ({parts} ms): work not modelled"
+    if seconds <= total:
+        return f"its resources do not overlap: time ≤ their sum ({parts} ms)"
+    return (f"time is {seconds / total:.2g}× even the sum of its resources ({parts} ms): work the "
+            "model does not count")
 
 
-RATE_UNITS = {"buffer_bytes": ("GB/s", 1e9), "texture_bytes": ("GB/s", 1e9),
-              "texel_loads": ("G texels/s", 1e9), "storage_loads": ("G floats/s", 1e9)}
+RATE_UNITS = {"buffer_bytes": ("GB/s", "byte"), "texture_bytes": ("GB/s", "byte"),
+              "texel_loads": ("G texels/s", "texel"), "storage_loads": ("G floats/s", "float"),
+              "loop_iterations": ("G iterations/s", "iteration"),
+              "loop_bound_loads": ("G loads/s", "re-read bound")}
 
 
 def rates_table(rates: Rates) -> list[str]:
     """Markdown rows: each rate, and its inverse (what one unit costs)."""
     lines = ["| rate | per second | one costs |", "|---|---|---|"]
     for f in fields(Rates):
+        v = getattr(rates, f.name)
         if f.name == "timer":
             continue
-        v = getattr(rates, f.name)
         if f.name == "dispatch_s":
             lines.append(f"| one dispatch (1 workgroup) | | {v * 1e3:.3g} ms |")
             continue
-        unit, div = RATE_UNITS.get(f.name, ("G/s", 1e9))
-        per = "byte" if unit == "GB/s" else unit.split()[1][:-2] if " " in unit else "op"
-        lines.append(f"| {f.name} | {v / div:.3g} {unit} | {1e9 / v:.3g} ns per {per} |")
+        unit, one = RATE_UNITS.get(f.name, ("G/s", "op"))
+        lines.append(f"| {f.name} | {v / 1e9:.3g} {unit} | {1e9 / v:.3g} ns per {one} |")
     return lines
 
 

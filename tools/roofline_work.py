@@ -1,7 +1,7 @@
 """The work of every pass of a built Renderer (tools/roofline.py's `Work`): bytes from the frame
 graph, generically (each handle a pass reads or writes, once, at its allocated size), and its
 operations from a small model per pass name, counted by hand from the pass's shader at this
-commit (each constant below names what it counts; ±30 %: the roofline wants the order of
+commit (each constant below names what it counts; rough: the roofline wants the order of
 magnitude and the limiting resource, not the last FMA).
 
 A model sees the pass's dimensions: image and RSM sizes, the method's settings, and what the
@@ -338,7 +338,8 @@ def _ism_vpls(f, p):
 
 def _ism_clear(f, p):
     s = f.ism()
-    return f.ism_count() * s.tile * s.tile * Ops(alu=2), f"{f.ism_count()} tiles × {s.tile}²"
+    return (f.ism_count() * s.tile * s.tile * Ops(alu=2, atomics=1),
+            f"{f.ism_count()} tiles × {s.tile}² atomicStore")
 
 
 def _ism_splat(f, p):

@@ -1,6 +1,5 @@
 // A gather's loads: every invocation reads `iterations` rgba32float texels at scattered positions
-// of one texture (an RSM gather's or a blur's access: each lane its own texel, within a map that
-// fits in cache).
+// of one RSM-sized texture (512², 4 MiB: an RSM gather's access, each lane its own texel).
 #include "bench/loop.wgsl"
 
 @group(0) @binding(0) var<storage, read> params: BenchLoop;
