@@ -154,23 +154,25 @@ def chart(results: dict[str, dict[int, Run]], rates: Rates, path: Path) -> None:
 
     fig, ax = plt.subplots(figsize=(8, 6.5))
     markers = {256: "o", 512: "s"}
+    seen = []
     for k, (name, runs) in enumerate(results.items()):
-        colour = f"C{k}"
         for size, run in runs.items():
             pts = [(p.work.bound(rates)[0] * 1e3, p.ms) for p in run.passes
-                   if p.work.model and p.work.bound(rates)[0] > 0 and p.ms > 0]
+                   if p.work.model and p.ms > 0]
             if pts:
+                seen += pts
                 b, t = zip(*pts)
-                ax.scatter(b, t, c=colour, marker=markers.get(size, "^"), s=22, alpha=0.8,
+                ax.scatter(b, t, c=f"C{k}", marker=markers.get(size, "^"), s=22, alpha=0.8,
                            label=f"{name} {size}²")
-    lo, hi = ax.get_xlim()[0], max(ax.get_xlim()[1], ax.get_ylim()[1])
-    xs = np.array([1e-4, 1e5])
+    lo = min(min(p) for p in seen) / 2
+    hi = max(max(p) for p in seen) * 2
+    xs = np.array([lo, hi])
     ax.plot(xs, xs, "k-", lw=0.8, label="time = bound")
     ax.plot(xs, GOAL * xs, "k--", lw=0.8, label=f"time = {GOAL:g}× bound (the goal)")
     ax.set_xscale("log")
     ax.set_yscale("log")
-    ax.set_xlim(max(lo, 1e-4), hi)
-    ax.set_ylim(1e-3, None)
+    ax.set_xlim(lo, hi)
+    ax.set_ylim(lo, hi)
     ax.set_xlabel("bound from the measured rates (ms)")
     ax.set_ylabel("measured time (ms)")
     ax.set_title("Every modelled pass: measured time against its roofline bound")
