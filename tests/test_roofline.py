@@ -4,6 +4,7 @@ textures' bytes, and the table has a row for every pass of every method (32², o
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
 from dataclasses import fields
@@ -65,9 +66,16 @@ def test_unknown_pass_gets_bytes_only(gpu, scene, rates):
     assert base_name("rsm_gather@3") == "rsm_gather"
 
 
+def _small(s):
+    """The same passes with fewer points to splat (seconds less per ISM frame on lavapipe)."""
+    return dataclasses.replace(
+        s, ism=dataclasses.replace(s.ism, points=4096, points_per_vpl=512, vpls=64),
+        vsgl=dataclasses.replace(s.vsgl, visibility_points=4096, visibility_points_per_light=512))
+
+
 def test_table_has_every_pass_of_every_method(gpu, scene, rates):
     for name, (method, settings) in bench.variants().items():
-        run = bench.bench(gpu, scene, 32, method, settings, frames=1, warmup=0)
+        run = bench.bench(gpu, scene, 32, method, _small(settings), frames=1, warmup=0)
         rows = bench.roofline_rows({32: run}, rates)
         timed = [k for k in run.row if k in {p.name for p in run.passes}]
         assert [p.name for p in run.passes] == timed and timed, name  # every timed pass

@@ -85,8 +85,8 @@ def bench(gpu, scene, size: int, method: str, settings, frames: int, warmup: int
     return Run(row, passes)
 
 
-_OP_COLUMNS = ("exp", "sin_cos", "atan2", "rsqrt", "alu", "texel_loads", "storage_loads",
-               "iterations", "atomics")
+_OP_COLUMNS = ("exp", "sin_cos", "atan2", "rsqrt", "alu", "texel_loads", "near_texels",
+               "storage_loads", "iterations", "atomics")
 
 
 def _m(x: float) -> str:
@@ -129,8 +129,9 @@ def rate_notes(rates: Rates) -> list[str]:
     fma_ns = 1e9 / rates.fma
     return [
         f"- A float loaded from a storage buffer costs {1e9 / rates.storage_loads:.3g} ns, "
-        f"{rates.fma / rates.storage_loads:.0f} FMAs; a scattered texel "
-        f"{1e9 / rates.texel_loads:.3g} ns ({rates.fma / rates.texel_loads:.0f} FMAs). Streaming "
+        f"{rates.fma / rates.storage_loads:.0f} FMAs; a texel scattered over an RSM-sized map "
+        f"{1e9 / rates.texel_loads:.3g} ns ({rates.fma / rates.texel_loads:.0f} FMAs), one near "
+        f"the invocation's own {1e9 / rates.near_texels:.3g} ns. Streaming "
         f"copies run at {rates.buffer_bytes / 1e9:.2g} GB/s (buffers) and "
         f"{rates.texture_bytes / 1e9:.2g} GB/s (textures).",
         f"- A loop iteration costs {1e9 / rates.loop_iterations:.3g} ns by itself "

@@ -38,6 +38,7 @@ class Rates:
     buffer_bytes: float  # storage-buffer copy, bytes read + written
     texture_bytes: float  # texture load + storage-texture store, bytes read + written
     texel_loads: float  # scattered rgba32float textureLoad inside a loop (a gather), texels
+    near_texels: float  # coherent textureLoad (copy_texture's load and store per rgba32float)
     storage_loads: float  # floats loaded from one storage array by every lane alike (a light loop)
     exp: float
     sin_cos: float
@@ -68,7 +69,8 @@ class Ops:
     atan2: float = 0.0
     rsqrt: float = 0.0
     alu: float = 0.0
-    texel_loads: float = 0.0  # texels a loop fetches again per invocation (a gather)
+    texel_loads: float = 0.0  # texels fetched at scattered places (a gather over the RSM)
+    near_texels: float = 0.0  # texels fetched around the invocation's own (a blur's taps)
     storage_loads: float = 0.0  # floats loaded from storage buffers (each lane its own load)
     iterations: float = 0.0  # loop iterations, summed over invocations
     bound_loads: float = 0.0  # of them, those whose condition re-reads a storage buffer
@@ -85,7 +87,8 @@ class Ops:
 
 # The rate each Ops field costs at (the roofline's ceilings); atomics by the pass's kind.
 OP_RATES = {"exp": "exp", "sin_cos": "sin_cos", "atan2": "atan2", "rsqrt": "rsqrt", "alu": "fma",
-            "texel_loads": "texel_loads", "storage_loads": "storage_loads",
+            "texel_loads": "texel_loads", "near_texels": "near_texels",
+            "storage_loads": "storage_loads",
             "iterations": "loop_iterations", "bound_loads": "loop_bound_loads"}
 ATOMIC_RATES = {"global": "atomic_min", "global_contended": "atomic_add_contended",
                 "workgroup": "workgroup_atomic",
@@ -235,6 +238,7 @@ def measure_rates(gpu: Gpu, scale: float = 1.0, warmup: int = 2, repeats: int = 
                               usage=wgpu.TextureUsage.STORAGE_BINDING).create_view()
     r["texture_bytes"] = 32 * side * side / time_of("bench/copy_texture.wgsl", "main",
                                                     [tsrc, tdst], (side // 8, side // 8, 1))
+    r["near_texels"] = r["texture_bytes"] / 32  # a texel loaded, and one stored, per invocation
     k = iters(512)
     # an RSM's size at the default --rsm-size 512 (4 MiB per rgba32float map): a gather's
     # working set, beyond the first- and second-level caches of a CPU
@@ -307,7 +311,8 @@ def reason(work: Work, rates: Rates, seconds: float, raster: bool, goal: float) 
 
 
 RATE_UNITS = {"buffer_bytes": ("GB/s", "byte"), "texture_bytes": ("GB/s", "byte"),
-              "texel_loads": ("G texels/s", "texel"), "storage_loads": ("G floats/s", "float"),
+              "texel_loads": ("G texels/s", "texel"), "near_texels": ("G texels/s", "texel"),
+              "storage_loads": ("G floats/s", "float"),
               "loop_iterations": ("G iterations/s", "iteration"),
               "loop_bound_loads": ("G loads/s", "re-read bound")}
 

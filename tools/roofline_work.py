@@ -43,7 +43,7 @@ DIRECT_PATCH = Ops(atan2=3, rsqrt=10, alu=230, iterations=1)
 # brdf_eval, light_at
 DIRECT_PIXEL = Ops(atan2=1, rsqrt=10, alu=250)
 # common/shadow.wgsl shadow_visibility: a 4×4 matrix, a division, 4 texels compared
-SHADOW_TAP = Ops(rsqrt=3, alu=50, texel_loads=4)
+SHADOW_TAP = Ops(rsqrt=3, alu=50, near_texels=4)
 # composite: pow per channel (exp2 ∘ log2), exposure, clamp
 COMPOSITE_PIXEL = Ops(exp=6, alu=20)
 ADD_PIXEL = Ops(alu=4)
@@ -54,15 +54,16 @@ VERTEX = Ops(alu=40)  # a 4×4 transform, the shading attributes
 # a division); light_dir_at (normalize); vpl_radiance (sqrt, inverseSqrt, two divisions, two
 # Lambert brdf_eval). Its loop bound `params.samples` is re-read from storage every iteration.
 RSM_SAMPLE = Ops(sin_cos=2, rsqrt=8, alu=110, texel_loads=3, iterations=1, bound_loads=1)
-RSM_TEXEL = Ops(rsqrt=6, alu=100, texel_loads=3, iterations=0.25)  # gather_full, 4 per iteration
+# gather_full: every lane walks the same texels in order, 4 per iteration
+RSM_TEXEL = Ops(rsqrt=6, alu=100, near_texels=3, iterations=0.25)
 # rsm_blur.wgsl: 4×4 neighbours, 2-3 textureLoads and two dots each
-BLUR_TAP = Ops(alu=20, texel_loads=3, iterations=1)
+BLUR_TAP = Ops(alu=20, near_texels=3, iterations=1)
 # rsm_interpolate.wgsl: 4 low-resolution neighbours (position, normal, radiance each)
-INTERPOLATE_TAP = Ops(rsqrt=1, alu=25, texel_loads=3, iterations=1)
+INTERPOLATE_TAP = Ops(rsqrt=1, alu=25, near_texels=3, iterations=1)
 REFINE_LISTING = Ops(atomics=4)  # atomicAdd on the count, 3 atomicMax on the dispatch size
 # rsm_mips.wgsl: a leaf from 3 RSM texels (normalize, the VPL's area), a parent from 4 children
 # (80-byte clusters loaded lane by lane; the merged lobe's sharpness from its mean cosine)
-MIP_LEAF = Ops(rsqrt=3, alu=80, texel_loads=3)
+MIP_LEAF = Ops(rsqrt=3, alu=80, near_texels=3)
 MIP_PARENT = Ops(exp=2, rsqrt=4, alu=120, storage_loads=80, iterations=4)
 # vsgl_build.wgsl cut_mark: a cluster's test (flux, normal spread: 5 floats, a length), its
 # parent's (the walk stops at the first parent that fails, mostly the first), parent_of's loop
@@ -85,7 +86,7 @@ VISIBLE_PAIR = Ops(exp=1, rsqrt=3, alu=75, storage_loads=20 + 16)  # + the tile'
 ISM_LOOKUP = Ops(rsqrt=6, alu=90, storage_loads=4)
 ISM_VPL_PAIR = Ops(rsqrt=4, alu=60, storage_loads=16, iterations=1)  # vpl_radiance from IsmVpl
 ISM_POINT = Ops(alu=30, storage_loads=4 + 9 * 3)  # a sample, 3 vertices
-ISM_CDF_TEXEL = Ops(alu=10, texel_loads=2, iterations=1)
+ISM_CDF_TEXEL = Ops(alu=10, near_texels=2, iterations=1)  # a row, texel after texel
 ISM_CDF_ROW = Ops(alu=2, storage_loads=1, iterations=1)
 ISM_SELECT = Ops(rsqrt=5, alu=100, texel_loads=3)  # read_vpl + the IsmVpl fields
 ISM_SEARCH_STEP = Ops(alu=4, storage_loads=1, iterations=1)
@@ -93,7 +94,9 @@ ISM_VISIBILITY_VPL = Ops(rsqrt=2, alu=40, storage_loads=20)  # vsgl_visibility_v
 # ism_splat.wgsl: a point into the VPL's paraboloid (the basis twice, length, a division, sqrt)
 ISM_SPLAT_POINT = Ops(rsqrt=4, alu=70, storage_loads=8 + 16)
 ISM_SPLAT_TEXEL = Ops(alu=10, iterations=1)  # one (dx, dy) of the splat's square
-ISM_PULL_TEXEL = Ops(alu=25, storage_loads=4, iterations=1)  # 4 children (pull) or parents
+# ism_pull_push.wgsl: 4 children (pull) or parents (push) loaded and one word stored (lane by
+# lane), two 4-step loops over a function-local array, an integer div and mod by the level size
+ISM_PULL_TEXEL = Ops(alu=40, storage_loads=5, iterations=9)
 
 
 # --- what the frame decided, read back once --------------------------------------------------
