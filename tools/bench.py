@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import datetime
+import os
 import platform
 import sys
 import time
@@ -113,6 +114,30 @@ def roofline_rows(runs: dict[int, Run], rates: Rates) -> list[str]:
     return lines
 
 
+def summary(results: dict[str, dict[int, Run]], rates: Rates) -> list[str]:
+    """How many passes meet the goal, and the ones that do not, with their reasons."""
+    rows = [(name, size, p) for name, runs in results.items() for size, run in runs.items()
+            for p in run.passes if np.isfinite(p.ms)]
+
+    def ratio(p: PassRow) -> float:
+        return p.ms / (p.work.bound(rates)[0] * 1e3)
+
+    compute = [r for r in rows if not r[2].raster]
+    within = [r for r in compute if ratio(r[2]) <= GOAL]
+    below = [r for r in compute if ratio(r[2]) < 1]
+    out = [f"- Compute passes: {len(within)} of {len(compute)} (pass × method × size) within "
+           f"{GOAL:g}× of their bound; {len(below)} of them below 1× (the model over-counts, or "
+           "the rate was measured at a busier moment than the frame).",
+           f"- Raster passes: {sum(ratio(r[2]) <= GOAL for r in rows if r[2].raster)} of "
+           f"{sum(r[2].raster for r in rows)} within {GOAL:g}×; the others spend their time in "
+           "fixed-function rasterisation the model does not count."]
+    for name, size, p in compute:
+        if ratio(p) > GOAL:
+            why = reason(p.work, rates, p.ms / 1e3, p.raster, GOAL)
+            out.append(f"- beyond {GOAL:g}×: {name} {p.name} at {size}², {ratio(p):.2g}×: {why}")
+    return out
+
+
 def timing_rows(runs: dict[int, Run]) -> list[str]:
     sizes = list(runs)
     keys = list(dict.fromkeys(k for run in runs.values() for k in run.row))
@@ -199,6 +224,7 @@ def main() -> None:
     names = list(table) if args.methods == "all" else args.methods.split(",")
     if unknown := [n for n in names if n not in table]:
         ap.error(f"unknown method(s) {', '.join(unknown)}; choose from {', '.join(table)}")
+    load = os.getloadavg()[0]
     gpu = get_gpu()
     scene = load_scene(ROOT / "scenes" / "cornell_box.json")
     sizes = [int(s) for s in args.sizes.split(",")]
@@ -206,7 +232,7 @@ def main() -> None:
     results = {n: {s: bench(gpu, scene, s, *table[n], args.frames, args.warmup) for s in sizes}
                for n in names}
     source = "GPU timestamps" if gpu.has_timestamps else "host clock (no timestamp-query)"
-    command = "`.venv/bin/python tools/bench.py " + " ".join(sys.argv[1:]) + "`"
+    command = "`" + " ".join([".venv/bin/python tools/bench.py", *sys.argv[1:]]) + "`"
     lines = [
         "# Frame benchmark and roofline per pass",
         "",
@@ -219,6 +245,9 @@ def main() -> None:
         "vsgl_wgpu/core/graph.py)",
         f"- date: {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC; "
         f"command: {command}",
+        f"- load average when the run began: {load:.1f} on {os.cpu_count()} cores (other jobs "
+        "slow the rates and the frames alike, but not at the same moments: read ratios near 1 "
+        "as 1)",
         "",
         "## Machine rates",
         "",
@@ -238,6 +267,8 @@ def main() -> None:
         "resource's time alone at the measured rate (all others overlapped with it): time / "
         f"bound ≥ 1 is the ideal, ≤ {GOAL:g} the goal (issue #17).",
     ]
+    lines += ["", "### Summary", "", *summary(results, rates),
+              "", "![time against bound](bench_roofline.png)"]
     for n in names:
         lines += ["", f"### {n}", "", *timing_rows(results[n]), "",
                   *roofline_rows(results[n], rates)]
