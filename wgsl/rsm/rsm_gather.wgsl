@@ -57,7 +57,10 @@ fn gather_pattern(s: Surface, v: vec3<f32>, rotation: f32) -> vec3<f32> {
   let centre = rsm_coords(s.position);
   let g = guard();
   var sum = vec3<f32>(0.0);
-  for (var i = 0u; i < params.samples; i++) {
+  // the bound in a let: llvmpipe reloads a storage-buffer bound on every iteration
+  // (tools/roofline.py, loop_bound_load: ~15 ns per iteration)
+  let samples = params.samples;
+  for (var i = 0u; i < samples; i++) {
     let smp = pattern[i];
     let angle = TWO_PI * (smp.y + rotation);
     // smp.x is ξ1 scaled by r_max in texels (vsgl_wgpu/methods/rsm/rsm_gather.py)
