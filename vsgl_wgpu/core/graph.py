@@ -3,11 +3,18 @@ passes bind them to their shaders' variables by name (passes/base.py), and the g
 one texture or buffer per handle with the usages its passes need, encodes a frame into one
 command encoder in the order the passes were added, and times every pass.
 
+Encoding: a pass's `encode` runs once, when the first frame is encoded, into a recorder
+(core/commands.py); every frame replays the recorded commands through wgpu-native's C calls,
+a sixth (compute) to a tenth (render) of wgpu-py's Python per pass (issue #17: ISM's frame
+took 0.95 ms to encode through wgpu-py). So a pass varies from frame to frame only through what
+its buffers hold.
+
 Timing: with `timestamp-query`, each pass gets begin/end timestamps written by its pass
 descriptor, and a pass's time is measured from the previous pass's end to its own end. Lavapipe
 records a pass-begin timestamp late once a render pass has run (WGPU_NOTES.md), so begin stamps
 are only used for the first pass; back-to-back passes leave no gap to misattribute. Without
-timestamps the frame's host time (submit to readback) is reported as a whole.
+timestamps, or with `timing=False` (the demo), the frame's host time (submit to readback) is
+reported as a whole, and consecutive compute passes are encoded as one compute pass.
 """
 
 from __future__ import annotations
@@ -18,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 import wgpu
 
+from .commands import Commands, Recorder
 from .device import Gpu
 
 
@@ -48,8 +56,11 @@ Handle = Texture | Buffer
 
 class Pass:
     """One step of the paper's pipeline. Subclasses implement `build` (pipelines and bind groups,
-    once per configuration) and `encode` (per frame), and set `reads` and `writes`: the handles
-    they bind, sorted by what their shader declares (passes/base.py).
+    once per configuration) and `encode` (the frame's commands), and set `reads` and `writes`:
+    the handles they bind, sorted by what their shader declares (passes/base.py).
+
+    `encode` runs once per graph (module docstring): the commands it issues are the pass's
+    commands in every frame.
 
     Passes run in the order they were added to the graph, which is the order the frame reads
     top to bottom; several passes may write one handle (interpolation, then refinement of the
@@ -63,7 +74,10 @@ class Pass:
     def build(self, graph: "FrameGraph") -> None:
         raise NotImplementedError
 
-    def encode(self, encoder: wgpu.GPUCommandEncoder, timestamp_writes: dict | None) -> None:
+    def encode(self, encoder: Recorder | wgpu.GPUCommandEncoder,
+               timestamp_writes: dict | None) -> None:
+        """Issue the pass's commands through wgpu-py's GPUCommandEncoder API (the graph gives a
+        Recorder of its commands, tools/export_pass_io.py a real encoder)."""
         raise NotImplementedError
 
 
@@ -80,6 +94,9 @@ class FrameTiming:
     host_ms: float  # uniform write → results on the host, whole frame
     encode_ms: float  # Python time: uniform write and command encoding
     submit_ms: float  # queue.submit (on lavapipe this includes driver work)
+    # encode_ms as this thread's CPU time: what other processes on a shared machine do not
+    # stretch
+    encode_cpu_ms: float = 0.0
 
     def as_dict(self) -> dict[str, float]:
         return {p.name: p.ms for p in self.passes}
@@ -88,10 +105,12 @@ class FrameTiming:
 class FrameGraph:
     """Built in two steps: pass factories create handles and `add` passes (in frame order), then
     `compile` allocates every handle with the usages its passes need, builds the passes'
-    pipelines and bind groups once, and prepares the timestamp queries."""
+    pipelines and bind groups once, and prepares the timestamp queries. `timing`: per-pass GPU
+    timestamps where the adapter has them (else the frame is timed on the host as a whole)."""
 
-    def __init__(self, gpu: Gpu):
+    def __init__(self, gpu: Gpu, timing: bool = True):
         self.gpu = gpu
+        self.timing = timing and gpu.has_timestamps
         self.passes: list[Pass] = []
         self.handles: dict[str, Handle] = {}  # by unique name (labels, debugging, readback)
         self.textures: dict[str, wgpu.GPUTexture] = {}
@@ -197,8 +216,9 @@ class FrameGraph:
             size=4, usage=wgpu.BufferUsage.MAP_READ | wgpu.BufferUsage.COPY_DST
         )
         self._readback_buffers: dict[str, wgpu.GPUBuffer] = {}
+        self._commands: Commands | None = None
         self.query_set = None
-        if not self.gpu.has_timestamps:
+        if not self.timing:
             return
         n = 2 * len(self.passes)
         self.query_set = self.device.create_query_set(type="timestamp", count=n)
@@ -217,16 +237,33 @@ class FrameGraph:
             for i in range(len(self.passes))
         ]
 
+    @property
+    def commands(self) -> Commands:
+        """The frame's commands, recorded from the passes' `encode` on first use, then checked:
+        replayed into an encoder that is finished (wgpu validates there) and dropped."""
+        if self._commands is None:
+            if not self.compiled:
+                raise RuntimeError("compile the graph before encoding a frame")
+            rec = Recorder(merge=self.query_set is None)
+            for i, p in enumerate(self.passes):
+                p.encode(rec, self._ts_writes[i] if self.query_set else None)
+            if self.query_set:
+                n = 2 * len(self.passes)
+                rec.resolve_query_set(self.query_set, 0, n, self.query_resolve, 0)
+                rec.copy_buffer_to_buffer(self.query_resolve, 0, self.query_read, 0, 8 * n)
+            else:
+                rec.copy_buffer_to_buffer(self._fence, 0, self._fence_read, 0, 4)
+            commands = rec.commands()
+            check = self.device.create_command_encoder(label="frame.check")
+            commands.replay(check)
+            check.finish()
+            self._commands = commands
+        return self._commands
+
     def encode_frame(self) -> wgpu.GPUCommandBuffer:
+        commands = self.commands
         encoder = self.device.create_command_encoder(label="frame")
-        for i, p in enumerate(self.passes):
-            p.encode(encoder, self._ts_writes[i] if self.query_set else None)
-        if self.query_set:
-            n = 2 * len(self.passes)
-            encoder.resolve_query_set(self.query_set, 0, n, self.query_resolve, 0)
-            encoder.copy_buffer_to_buffer(self.query_resolve, 0, self.query_read, 0, 8 * n)
-        else:
-            encoder.copy_buffer_to_buffer(self._fence, 0, self._fence_read, 0, 4)
+        commands.replay(encoder)
         return encoder.finish()
 
     def run_frame(self, before_submit=None) -> FrameTiming:
@@ -234,11 +271,11 @@ class FrameGraph:
 
         `before_submit()` (e.g. uniform writes) counts as Python time of the frame.
         """
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         if before_submit:
             before_submit()
         cmd = self.encode_frame()
-        t1 = time.perf_counter()
+        t1, c1 = time.perf_counter(), time.thread_time()
         self.device.queue.submit([cmd])
         t_sub = time.perf_counter()
         passes: list[PassTiming] = []
@@ -248,18 +285,16 @@ class FrameGraph:
             ticks = np.frombuffer(self.query_read.read_mapped(), np.uint64).astype(np.int64)
             self.query_read.unmap()
             t2 = time.perf_counter()
-            prev_end = ticks[0]
-            for i, p in enumerate(self.passes):
-                end = ticks[2 * i + 1]
-                passes.append(PassTiming(p.name, max(end - prev_end, 0) / 1e6))
-                prev_end = end
-            gpu_ms = (ticks[-1] - ticks[0]) / 1e6
+            ends = ticks[1::2]
+            ms = np.maximum(np.diff(ends, prepend=ticks[0]), 0) / 1e6
+            passes = [PassTiming(p.name, m) for p, m in zip(self.passes, ms.tolist())]
+            gpu_ms = float(ticks[-1] - ticks[0]) / 1e6
         else:
             self._fence_read.map_sync(wgpu.MapMode.READ)
             self._fence_read.unmap()
             t2 = time.perf_counter()
         return FrameTiming(passes, gpu_ms, host_ms=(t2 - t0) * 1e3, encode_ms=(t1 - t0) * 1e3,
-                           submit_ms=(t_sub - t1) * 1e3)
+                           submit_ms=(t_sub - t1) * 1e3, encode_cpu_ms=(c1 - c0) * 1e3)
 
     # --- readback ------------------------------------------------------------------------------
 

@@ -24,10 +24,11 @@ from .shadow import shadow_pass
 from .uniforms import (
     FRAME_LAYOUT,
     ShadowSettings,
+    camera_values,
     frame_values,
     light_views,
     receiver_samples,
-    shadow_size,
+    shadow_sizes,
 )
 
 
@@ -60,15 +61,18 @@ class Images:
 
 
 class Renderer:
+    """`timing`: per-pass GPU times in each frame's FrameTiming (where the adapter has
+    timestamps); without, the frame is timed as a whole and encodes fewer passes (core/graph.py)."""
+
     def __init__(self, gpu: Gpu, scene: Scene, width: int, height: int, method: str = "direct",
-                 settings: RenderSettings = RenderSettings()):
+                 settings: RenderSettings = RenderSettings(), *, timing: bool = True):
         if method not in METHODS:
             raise UserError(f"unknown method {method!r}; choose from {', '.join(METHODS)}")
         limit = gpu.device.limits["max-texture-dimension-2d"]
         if not (1 <= width <= limit and 1 <= height <= limit):
             raise UserError(f"image size {width}x{height} outside 1..{limit}")
         self.gpu, self.scene, self.method, self.settings = gpu, scene, method, settings
-        self.width, self.height = width, height
+        self.width, self.height, self.timing = width, height, timing
         self.gpu_scene = GpuScene.upload(gpu.device, scene)
         self._receivers = receiver_samples(scene)  # where shadow maps are sized for
         self._build()
@@ -88,12 +92,12 @@ class Renderer:
             for i in range(len(self.views))]
         self._frame_bytes = [np.zeros(FRAME_LAYOUT.size, np.uint8) for _ in self.frames]
         self._pack_uniforms()
-        g = self.graph = FrameGraph(self.gpu)
+        g = self.graph = FrameGraph(self.gpu, self.timing)
         m = REGISTRY[self.method]
         self.gbuffer = gbuffer_pass(g, self.frames[0], self.gpu_scene, size)
         # shadow maps sized for this camera once, when the graph is built (not per frame)
-        self.shadow_sizes = [shadow_size(self.scene, view, *size, s.shadow, self._receivers)
-                             for view in self.views]
+        self.shadow_sizes = shadow_sizes(self.scene, self.views, *size, s.shadow,
+                                         self._receivers)
         self.shadows, self.rsms, direct, indirect = [], [], None, None
         for view, frame, side in zip(self.views, self.frames, self.shadow_sizes):
             shadow = shadow_pass(g, frame, self.gpu_scene, side)
@@ -114,11 +118,13 @@ class Renderer:
         self.total, self.display = composite_pass(g, self.frames[0], self.direct, self.indirect)
         g.compile()
 
-    def _pack_uniforms(self) -> None:
-        """Matrices and light constants, recomputed only when the camera or a light changes."""
+    def _pack_uniforms(self, camera: dict | None = None) -> None:
+        """Matrices and light constants, recomputed only when the camera or a light changes
+        (`camera`: camera_values, if already computed)."""
+        camera = camera or camera_values(self.scene, self.width, self.height)
         for view, out in zip(self.views, self._frame_bytes):
-            FRAME_LAYOUT.pack(frame_values(self.scene, self.width, self.height, view,
-                                           self.settings.rsm_size, shadow=self.settings.shadow,
+            FRAME_LAYOUT.pack(frame_values(camera, view, self.settings.rsm_size,
+                                           shadow=self.settings.shadow,
                                            exposure=self.settings.exposure), out=out)
         self._uniforms_dirty = True
 
@@ -139,7 +145,7 @@ class Renderer:
         self.scene.lights = [validate.light(light, fail, f"lights[{i}]")
                              for i, light in enumerate(lights)]
         if _light_layout(self.scene) == self._layout:
-            self.views = light_views(self.scene)
+            self.views = light_views(self.scene, self.views)
             self._pack_uniforms()
         else:
             self._build()
@@ -153,12 +159,13 @@ class Renderer:
         of two apart), when the graph is rebuilt from the device's cached pipelines. Validated
         as the loader validates a scene file's camera."""
         self.scene.camera = validate.camera(camera, validate.api_fail("set_camera"))
-        sizes = [shadow_size(self.scene, view, self.width, self.height, self.settings.shadow,
-                             self._receivers) for view in self.views]
+        camera = camera_values(self.scene, self.width, self.height)
+        sizes = shadow_sizes(self.scene, self.views, self.width, self.height,
+                             self.settings.shadow, self._receivers, camera["view_proj"])
         if sizes != self.shadow_sizes:
             self._build()
         else:
-            self._pack_uniforms()
+            self._pack_uniforms(camera)
 
     def frame(self) -> FrameTiming:
         """Render one frame and wait for it."""

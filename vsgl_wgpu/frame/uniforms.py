@@ -103,11 +103,22 @@ def _depth_range(scene: Scene, points: np.ndarray, position: np.ndarray, axis: n
     return _near(scene, position, far), far
 
 
-def light_views(scene: Scene) -> list[LightView]:
-    """Every light's raster views, in the order of `scene.lights`."""
-    points = scene.triangles.reshape(-1, 3).astype(np.float64)
+def light_views(scene: Scene, previous: list[LightView] = ()) -> list[LightView]:
+    """Every light's raster views, in the order of `scene.lights`. A light of `previous`'s (the
+    same object) keeps its views: they depend on the light and the scene's triangles only, and
+    the near plane's search over every triangle cost 0.3 ms per light view on the Cornell box,
+    more on larger scenes (issue #17: the demo moves one light at a time)."""
+    known: dict[int, list[LightView]] = {}
+    for v in previous:
+        known.setdefault(id(v.light), []).append(v)
+    points = None
     views = []
     for light in scene.lights:
+        if id(light) in known and known[id(light)][0].light is light:
+            views += known[id(light)]
+            continue
+        if points is None:
+            points = scene.triangles.reshape(-1, 3).astype(np.float64)
         if isinstance(light, SpotLight):
             axis = light.axis
             near, far = _depth_range(scene, points, light.position, axis)
@@ -144,32 +155,45 @@ def receiver_samples(scene: Scene, n: int = 4096, seed: int = 7) -> np.ndarray:
     return tris[t, 0] + u[:, None] * (tris[t, 1] - tris[t, 0]) + v[:, None] * (tris[t, 2] - tris[t, 0])
 
 
-def shadow_size(scene: Scene, view: LightView, width: int, height: int,
-                s: ShadowSettings, receivers: np.ndarray) -> int:
-    """The side of `view`'s shadow map: given, or so that its texels are 1/texels_per_pixel of
-    a screen pixel at the receivers both the camera and the view see (90th percentile over a
+def _in_frustum(clip: np.ndarray) -> np.ndarray:
+    """Which clip-space points (N×4) are in front of the view and inside its x, y extent."""
+    w = clip[:, 3]
+    return (w > 0) & (np.abs(clip[:, 0]) <= w) & (np.abs(clip[:, 1]) <= w)
+
+
+def shadow_sizes(scene: Scene, views: list[LightView], width: int, height: int,
+                 s: ShadowSettings, receivers: np.ndarray,
+                 camera_proj: np.ndarray | None = None) -> list[int]:
+    """The side of each view's shadow map: given, or so that its texels are 1/texels_per_pixel
+    of a screen pixel at the receivers both the camera and the view see (90th percentile over a
     fixed set of surface points), rounded up to a power of two (so a camera that moves a little
     keeps its maps), from 64 up to max_size. A pixel at camera depth d_c
     spans 2·d_c·tan(fov/2)/H; a texel 2·h·d_l/S (perspective, h = tan(half fov), d_l the depth
-    along the light's axis) or 2·h/S (orthographic, h = half side)."""
+    along the light's axis) or 2·h/S (orthographic, h = half side). `camera_proj`: the camera's
+    view_proj, if already computed."""
     if s.size:
-        return s.size
+        return [s.size] * len(views)
+    if camera_proj is None:
+        camera_proj = camera_view_proj(scene, width, height)
     p4 = np.c_[receivers, np.ones(len(receivers))]
-    cam = p4 @ camera_view_proj(scene, width, height).T
-    lit = p4 @ view.view_proj.T
-    seen = (cam[:, 3] > 0) & np.all(np.abs(cam[:, :2]) <= cam[:, 3:4], axis=1)
-    seen &= (lit[:, 3] > 0) & np.all(np.abs(lit[:, :2]) <= lit[:, 3:4], axis=1)
-    if not seen.any():
-        return 64
+    on_screen = _in_frustum(p4 @ camera_proj.T)
     _, _, forward = scene.camera.basis()
-    d_cam = (receivers[seen] - scene.camera.eye) @ forward
-    pixel = 2 * d_cam * math.tan(math.radians(scene.camera.fov_y_deg) / 2) / height
-    if isinstance(view.light, DirectionalLight):
-        texel_at_one = np.full(len(pixel), 2 * view.half_extent)
-    else:
-        texel_at_one = 2 * view.half_extent * ((receivers[seen] - view.origin) @ view.axis)
-    need = float(np.percentile(texel_at_one * s.texels_per_pixel / pixel, 90))
-    return int(min(max(64, 2 ** math.ceil(math.log2(max(need, 1.0)))), s.max_size))
+    # a pixel's side at each receiver's camera depth
+    pixel = (2 * math.tan(math.radians(scene.camera.fov_y_deg) / 2) / height
+             * ((receivers - scene.camera.eye) @ forward))
+    sizes = []
+    for view in views:
+        seen = on_screen & _in_frustum(p4 @ view.view_proj.T)
+        if not seen.any():
+            sizes.append(64)
+            continue
+        if isinstance(view.light, DirectionalLight):
+            texel_at_one = np.full(int(seen.sum()), 2 * view.half_extent)
+        else:
+            texel_at_one = 2 * view.half_extent * ((receivers[seen] - view.origin) @ view.axis)
+        need = float(np.percentile(texel_at_one * s.texels_per_pixel / pixel[seen], 90))
+        sizes.append(int(min(max(64, 2 ** math.ceil(math.log2(max(need, 1.0)))), s.max_size)))
+    return sizes
 
 
 def camera_view_proj(scene: Scene, width: int, height: int) -> np.ndarray:
@@ -220,10 +244,11 @@ def view_values(view: LightView, rsm_size: int) -> dict:
     }
 
 
-def frame_values(scene: Scene, width: int, height: int, view: LightView, rsm_size: int,
+def frame_values(camera: dict, view: LightView, rsm_size: int,
                  shadow: ShadowSettings = ShadowSettings(), exposure: float = 1.0) -> dict:
+    """`struct Frame`'s values: `camera` from camera_values (the same for every view)."""
     return {
-        **camera_values(scene, width, height),
+        **camera,
         **view_values(view, rsm_size),
         "shadow": np.array([shadow.normal_offset, shadow.depth_bias, shadow.pixel_rays, 0]),
         "exposure": exposure,
@@ -233,5 +258,5 @@ def frame_values(scene: Scene, width: int, height: int, view: LightView, rsm_siz
 def pack_frame(scene: Scene, width: int, height: int, rsm_size: int, view: int = 0,
                **kw) -> np.ndarray:
     """`struct Frame` for the scene's `view`-th light view."""
-    return FRAME_LAYOUT.pack(frame_values(scene, width, height, light_views(scene)[view],
-                                          rsm_size, **kw))
+    return FRAME_LAYOUT.pack(frame_values(camera_values(scene, width, height),
+                                          light_views(scene)[view], rsm_size, **kw))
