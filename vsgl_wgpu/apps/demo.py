@@ -15,6 +15,18 @@ other methods catch up on camera and lights (`Renderer.set_lights`) when chosen 
 than on every move. A resize rebuilds the renderer at the new size once the size has been
 stable for RESIZE_SETTLE_S (the blit scales the old image meanwhile).
 
+Staying interactive (`--target-ms`, default 33; issue #17: VSGL's defaults at 320×240 ran at
+0.8–0.9 fps on lavapipe): while the camera or a light moves, the frame renders at the
+resolution a feedback controller picks from a fixed ladder for the measured frame time
+(apps/pacing.py), upscaled by the present pass, with the settings the budget chooser picks for
+the target on this adapter and scene where it has measurements (apps/budget.py; otherwise the
+given ones). Once camera and lights are still for REFINE_SETTLE_S (or a screenshot or an
+exposure metering asks), one frame renders at full resolution with the given settings
+('refining'), then the picture is held: no method frame is rendered until something changes
+(the methods are deterministic, so more frames of a still view would add nothing; the error
+view's reference keeps accumulating). The renderers of the ladder's sizes and of the refined
+state are built when first needed and kept until the window's size changes.
+
 The demo never opens a window without a display: glfw aborts the whole process then, so the
 display is checked first and the command exits with status 2 and one line.
 """
@@ -30,7 +42,7 @@ import socket
 import sys
 import time
 import traceback
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -48,6 +60,8 @@ VIEWS = ("total", "direct", "indirect", "error")
 DEFAULT_SCENE = shipped_path("scenes", "cornell_box.json")
 RESIZE_SETTLE_S = 0.15  # rebuild the renderer once the window size is stable this long
 REFERENCE_SETTLE_S = 0.25  # restart the reference once camera and light are still this long
+REFINE_SETTLE_S = 0.25  # with a frame-time target: refine once camera and lights are still this long
+DEFAULT_TARGET_MS = 33.0  # 30 fps while the view moves
 TITLE_PERIOD_S = 0.5
 WARMUP_FRAMES = 3  # left out of the summary's fps (shader compilation, first present)
 LIGHT_STEP_REL = 0.02  # a light key moves it by this × the scene's diagonal
@@ -115,6 +129,13 @@ def add_demo_parser(subparsers) -> argparse.ArgumentParser:
                    help="window size WxH (default: the scene's render size, else 256x256)")
     d.add_argument("--render-scale", type=finite_float, default=1.0,
                    help="render at this fraction of the window's pixels, blit upscaled (0.1..1)")
+    d.add_argument("--target-ms", type=finite_float, default=DEFAULT_TARGET_MS,
+                   help="frame-time target while the view moves: a lower resolution and the "
+                   "budget chooser's settings while moving, full resolution when still (0: "
+                   f"every frame at --render-scale; default {DEFAULT_TARGET_MS:g})")
+    d.add_argument("--spin", type=finite_float, default=0.0, metavar="PX",
+                   help="turn the camera by a drag of PX pixels every frame (a moving view "
+                   "without input: headless frame-rate measurements with --max-frames)")
     d.add_argument("--out", type=Path, default=Path("out/demo"),
                    help="directory for screenshots and float images (key s)")
     d.add_argument("--max-fps", type=finite_float, default=60.0, help="frame rate cap (default 60)")
@@ -172,7 +193,7 @@ def display_problem() -> str | None:
 def cmd_demo(args: argparse.Namespace) -> int:
     from ..core import settings as settings_mod
     from ..core.device import gpu_from_arguments
-    from ..frame.renderer import RenderSettings
+    from ..frame.renderer import METHODS, RenderSettings
 
     problem = display_problem()
     if problem:
@@ -182,18 +203,27 @@ def cmd_demo(args: argparse.Namespace) -> int:
         raise UserError(f"--render-scale must be in [0.1, 1], got {args.render_scale}")
     if args.max_frames is not None and args.max_frames < 1:
         raise UserError(f"--max-frames must be >= 1, got {args.max_frames}")
+    if args.target_ms < 0:
+        raise UserError(f"--target-ms must be >= 0, got {args.target_ms}")
     scene = load_scene_arg(args)
     from .tonemap import display_from_arguments
     exposure, tonemap = display_from_arguments(args)
     settings = settings_mod.from_arguments(args, RenderSettings)
     gpu = gpu_from_arguments(args)
+    size = args.size or (scene.width, scene.height)
+    moving, level = {}, 0  # per method: the settings to move with; the ladder's first level
+    if args.target_ms:
+        rendered = tuple(max(1, round(v * args.render_scale)) for v in size)
+        for method in METHODS:
+            moving[method], start = moving_settings(scene, gpu, method, rendered,
+                                                    args.target_ms, settings)
+            level = start if method == args.method else level
     try:
         from rendercanvas.auto import RenderCanvas, loop
     except ImportError as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else "no GUI backend"
         print(f"error: demo: cannot open a window: {first} (pip install glfw)", file=sys.stderr)
         return 2
-    size = args.size or (scene.width, scene.height)
     canvas = RenderCanvas(size=size, title="vsgl_wgpu demo", update_mode="continuous",
                           max_fps=args.max_fps, vsync=False)
     demo = Demo(gpu, scene, canvas, settings, method=args.method, view=args.view,
@@ -201,7 +231,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
                 reference_spp=args.reference_spp,
                 reference_spp_per_pass=args.reference_spp_per_pass,
                 max_frames=args.max_frames, call_soon=loop.call_soon, tonemap=tonemap,
-                auto_exposure=exposure == "auto")
+                auto_exposure=exposure == "auto", target_ms=args.target_ms or None,
+                moving_settings=moving, start_level=level, spin_px=args.spin)
     print(f"demo: {scene.path.name} on {gpu.description}, {type(canvas).__name__}; "
           "press h in the window for help", flush=True)
     if hasattr(canvas, "draw") and type(canvas).__name__ == "OffscreenRenderCanvas":
@@ -214,6 +245,43 @@ def cmd_demo(args: argparse.Namespace) -> int:
         loop.run()
     demo.print_summary()
     return 1 if demo.failed else 0
+
+
+def settings_label(method: str, settings) -> str:
+    """What the title shows of a renderer's settings: the RSM size and the method's settings
+    that differ from its defaults (e.g. `R512 count=64 placement=fis`)."""
+    import dataclasses
+
+    from .budget import method_settings_field
+
+    parts = [f"R{settings.rsm_size}"]
+    name = method_settings_field(method)
+    if name is not None:
+        own = getattr(settings, name)
+        default = type(own)()
+        parts += [f"{f.name}={getattr(own, f.name)}" for f in dataclasses.fields(own)
+                  if getattr(own, f.name) != getattr(default, f.name)]
+    return " ".join(parts)
+
+
+def moving_settings(scene, gpu, method: str, size: tuple[int, int], target_ms: float, settings):
+    """(settings, ladder level) to move the view with: the budget chooser's most accurate
+    measured configuration of `method` within `target_ms` at the largest size of the pacing
+    ladder where one fits (no calibration: it would render for minutes before the window opens);
+    the given settings at full size where this scene has no measurement on this adapter or
+    nothing fits."""
+    from .budget import choose
+    from .pacing import LADDER
+
+    for level, scale in enumerate(LADDER):
+        w, h = max(1, round(size[0] * scale)), max(1, round(size[1] * scale))
+        c = choose(scene, scene.path, gpu.description, w, h, budget_ms=target_ms,
+                   methods=(method,), base=settings, fallback_method=method)
+        if c.measured:
+            print(f"demo: {method} while moving, from {w}x{h}: {c.message}", flush=True)
+            return c.settings, level
+    print(f"demo: {method} while moving: the given settings ({c.message})", flush=True)
+    return settings, 0
 
 
 # --- the progressive reference (error view) ------------------------------------------------------
@@ -268,13 +336,33 @@ class ProgressiveReference:
 # --- the application ---------------------------------------------------------------------------
 
 
+@dataclass(eq=False)
+class _Live:
+    """A cached renderer and the scene state (camera, lights versions) it holds and shows."""
+
+    renderer: object
+    camera_version: int = 0
+    lights_version: int = 0
+    rendered: tuple[int, int] | None = None  # the versions its last frame showed
+
+
 class Demo:
     def __init__(self, gpu, scene, canvas, settings, *, method: str, view: str = "total",
                  render_scale: float = 1.0, out_dir: Path = Path("out/demo"),
                  error_gain: float = 4.0, reference_spp: int = 1024,
                  reference_spp_per_pass: int = 1, max_frames: int | None = None,
-                 call_soon=None, tonemap: str = "clamp", auto_exposure: bool = False):
+                 call_soon=None, tonemap: str = "clamp", auto_exposure: bool = False,
+                 target_ms: float | None = None, moving_settings: dict | None = None,
+                 start_level: int = 0, spin_px: float = 0.0):
+        """`target_ms`: pace the frames (module docstring): while the view moves, render at the
+        resolution of the ladder (apps/pacing.py) that keeps a frame within it (from
+        `start_level`), with `moving_settings[method]` (default `settings`); once it stands
+        still, one frame at full
+        resolution with `settings`, then the picture is held. None: every frame at
+        `render_scale` with `settings`. `spin_px`: a camera drag of this many pixels before
+        every frame."""
         from ..frame.renderer import METHODS
+        from .pacing import Pacer
         from .present import Presenter
 
         self.gpu, self.canvas, self.settings = gpu, canvas, settings
@@ -303,10 +391,19 @@ class Demo:
         self.presenter = Presenter(gpu.device, self.format)
         self.reference = ProgressiveReference(gpu, reference_spp, reference_spp_per_pass)
 
+        self.pacer = Pacer(target_ms, level=start_level) if target_ms else None
+        self.spin_px = spin_px
+        self.moving_settings = dict(moving_settings or {})
         self.renderer = None
-        self._renderers: dict[str, object] = {}  # per method, for the current size
+        # per (method, size, refined), for the current window size
+        self._renderers: dict[tuple, _Live] = {}
+        self._live: _Live | None = None
+        self._window_size: tuple[int, int] | None = None
         self.render_size: tuple[int, int] | None = None
-        self.camera_dirty = self.light_dirty = False
+        self.refined = True  # the shown renderer: full resolution with the given settings
+        self.state = "moving"  # or "refining" (the full-resolution frame), "still" (held)
+        # the scene state as versions: a renderer is synced / its image rendered at these
+        self._camera_version = self._lights_version = 0
         self.last_change = time.perf_counter()
         self.last_resize = -math.inf
         self.drag = None  # (mode, last x, last y)
@@ -336,24 +433,40 @@ class Demo:
         s = self.render_scale
         return max(1, round(pw * s)), max(1, round(ph * s))
 
-    def _build(self, size: tuple[int, int]) -> None:
-        """The renderer of the current method at `size` (cached per method until a resize), and
-        the present bind groups for its images."""
+    def _select(self, window: tuple[int, int], refined: bool) -> bool:
+        """Make the renderer of the current method for this window size and state the shown
+        one (built the first time, cached until the window's size changes), synced with the
+        camera and lights; whether it was built now."""
         from ..frame.renderer import Renderer
 
-        if size != self.render_size:
+        if window != self._window_size:
             self._renderers.clear()
-            self.render_size = size
+            self._window_size = window
             self.reference.invalidate()
-        r = self._renderers.get(self.method)
-        if r is None:
-            r = Renderer(self.gpu, replace(self.scene), size[0], size[1], self.method,
-                         self.settings)
-            self._renderers[self.method] = r
-        r.set_camera(self.scene.camera)
-        r.set_lights(self.scene.lights)
-        self.renderer = r
-        self._bind_renderer()
+        scale = 1.0 if refined or self.pacer is None else self.pacer.scale
+        size = (max(1, round(window[0] * scale)), max(1, round(window[1] * scale)))
+        key = (self.method, size, refined)
+        live = self._renderers.get(key)
+        built = live is None
+        if built:
+            settings = (self.settings if refined
+                        else self.moving_settings.get(self.method, self.settings))
+            # frame timing on the host only: compute passes merged (core/graph.py)
+            live = self._renderers[key] = _Live(Renderer(
+                self.gpu, replace(self.scene), size[0], size[1], self.method, settings,
+                timing=self.pacer is None))
+        graph = live.renderer.graph
+        if live.camera_version != self._camera_version:
+            live.renderer.set_camera(self.scene.camera)
+            live.camera_version = self._camera_version
+        if live.lights_version != self._lights_version:
+            live.renderer.set_lights(self.scene.lights)
+            live.lights_version = self._lights_version
+        if live is not self._live or live.renderer.graph is not graph:
+            self._live, self.renderer = live, live.renderer
+            self.render_size, self.refined = size, refined
+            self._bind_renderer()
+        return built
 
     def _bind_renderer(self) -> None:
         """The present bind groups for the renderer's images (after a new renderer or graph)."""
@@ -368,8 +481,7 @@ class Demo:
     def set_method(self, method: str) -> None:
         if method != self.method:
             self.method = method
-            if self.render_size is not None:
-                self._build(self.render_size)
+            self.last_change = time.perf_counter()
             print(f"demo: method {method}", flush=True)
 
     def set_view(self, view: str) -> None:
@@ -380,7 +492,7 @@ class Demo:
 
     def _camera_changed(self) -> None:
         self.scene.camera = self.orbit.camera()
-        self.camera_dirty = True
+        self._camera_version += 1
         self.last_change = time.perf_counter()
         self.reference.invalidate()
 
@@ -391,7 +503,7 @@ class Demo:
     def _set_lights(self, lights) -> None:
         self.scene.lights = list(lights)  # a new list: the renderers' scenes hold the old one
         self.selected = min(self.selected, len(self.scene.lights) - 1)
-        self.light_dirty = True
+        self._lights_version += 1
         self.last_change = time.perf_counter()
         self.reference.invalidate()
 
@@ -563,22 +675,24 @@ class Demo:
             self.call_soon(self.canvas.close)
 
     def _draw(self) -> None:
+        if self.spin_px:
+            self.orbit = self.orbit.rotate(self.spin_px, 0.0)
+            self._camera_changed()
         now = time.perf_counter()
         texture = self.context.get_current_texture()  # DrawCancelled when minimised
-        want = self._wanted_size()
-        if self.renderer is None or (want != self.render_size
-                                     and now - self.last_resize >= RESIZE_SETTLE_S):
-            self._build(want)
-        graph = self.renderer.graph
-        if self.camera_dirty:
-            self.renderer.set_camera(self.scene.camera)
-            self.camera_dirty = False
-        if self.light_dirty:
-            self.renderer.set_lights(self.scene.lights)
-            self.light_dirty = False
-        if self.renderer.graph is not graph:  # rebuilt: new lights, or shadow maps resized
-            self._bind_renderer()
-        timing = self.renderer.frame()
+        window = self._wanted_size()
+        if self._window_size is not None and now - self.last_resize < RESIZE_SETTLE_S:
+            window = self._window_size  # resizing: the blit scales the old image meanwhile
+        refined = (self.pacer is None or self.screenshot_requested or self.meter_requested
+                   or now - self.last_change >= REFINE_SETTLE_S)
+        built = self._select(window, refined)
+        live = self._live
+        version = (self._camera_version, self._lights_version)
+        timing = None
+        if self.pacer is None or live.rendered != version:
+            timing = self.renderer.frame()
+            live.rendered = version
+        self.state = "moving" if not refined else "refining" if timing else "still"
         if self.meter_requested:
             # one read-back of the shown image, on request only (not per frame)
             from .tonemap import auto_exposure
@@ -608,7 +722,10 @@ class Demo:
         if self.screenshot_requested:
             self.screenshot_requested = False
             self.save_screenshot((tw, th), source, mode)
-        self._record(now, timing)
+        if timing is not None and not refined and not built:
+            # the moving state's frames pace it (a first frame builds and compiles: not them)
+            self.pacer.record((time.perf_counter() - now) * 1e3)
+        self._record(now, timing or self._timing)
 
     def _record(self, now: float, timing) -> None:
         i = self.frames % self._ring
@@ -647,9 +764,11 @@ class Demo:
         if t is not None:
             passes = " ".join(f"{p.name} {p.ms:.1f}" for p in t.passes)
             gpu = f"gpu {t.gpu_ms:.1f}" if t.gpu_ms is not None else f"frame {t.host_ms:.1f}"
-            parts.append(f"{passes} · {gpu} ms")
+            parts.append(f"{passes} · {gpu} ms" if passes else f"{gpu} ms")
         if self.render_size:
             parts.append(f"{self.render_size[0]}x{self.render_size[1]}")
+        if self.renderer is not None and self.pacer is not None:
+            parts.append(f"{settings_label(self.method, self.renderer.settings)} · {self.state}")
         if self.view == "error":
             parts.append("ref restarting" if self.reference.stale else f"ref {self.reference.spp} spp")
         return " · ".join(parts)
@@ -701,6 +820,7 @@ class Demo:
         med = np.median(self._pass_ms[:n, : len(self._pass_names)], axis=0)
         passes = ", ".join(f"{name} {m:.2f}" for name, m in zip(self._pass_names, med))
         size = f"{self.render_size[0]}x{self.render_size[1]}" if self.render_size else "?"
+        frame = (f"frame {self._timing.host_ms:.1f} ms (last)" if self._timing is not None
+                 else "")
         print(f"demo: {self.frames} frames, {fps:.1f} fps; at {size} {self.method}: median ms "
-              f"{passes}",
-              flush=True)
+              f"{passes or frame}", flush=True)
