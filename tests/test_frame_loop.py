@@ -135,3 +135,13 @@ def test_python_time_per_frame_is_at_most_half_a_millisecond(gpu, scene, method)
     bound = PYTHON_MS * (2 if load > 2 else 1)  # overloaded: see the module docstring
     what = f"{method}: {wall:.3f} ms per frame, {cpu:.3f} ms CPU (load {load:.1f} per core)"
     assert wall <= bound and cpu <= bound, what
+
+
+def test_the_api_renderer_without_timing(gpu):
+    """vsgl_wgpu.Renderer(timing=False): no per-pass times, the whole frame's, the same image."""
+    import vsgl_wgpu
+
+    timed, untimed = (vsgl_wgpu.Renderer("cornell_box.json", "vsgl", (W, H), rsm_size=64,
+                                         gpu=gpu, timing=t).render() for t in (True, False))
+    assert untimed.timings == {} and untimed.frame_ms > 0 and len(timed.timings) > 1
+    assert np.array_equal(untimed.total, timed.total)

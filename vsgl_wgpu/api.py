@@ -128,15 +128,18 @@ def _gpu(gpu, adapter: str | None):
 class Renderer(_frame.Renderer):
     """A scene built once into a method's frame graph, for frame loops: `set_camera(Camera)`,
     `set_lights([...])` / `set_light(light)` between frames (uniforms only, unless the lights'
-    number or types change), `render()` for one frame's images and timings."""
+    number or types change), `render()` for one frame's images and timings. `timing=False`:
+    no per-pass times (`timings` is {}, `frame_ms` the whole frame's), and consecutive compute
+    passes encode as one (less Python and driver time per frame)."""
 
     def __init__(self, scene: str | Path | Scene, method: str = "vsgl",
                  size: tuple[int, int] | None = None, *, gpu=None, adapter: str | None = None,
-                 settings: RenderSettings | None = None, camera: str | None = None, **kw):
+                 settings: RenderSettings | None = None, camera: str | None = None,
+                 timing: bool = True, **kw):
         scene = as_scene(scene, camera)
         width, height = size or (scene.width, scene.height)
         super().__init__(_gpu(gpu, adapter), scene, width, height, method,
-                         make_settings(settings, **kw))
+                         make_settings(settings, **kw), timing=timing)
 
     def render(self, frames: int = 1) -> RenderResult:
         """Render `frames` frames (timings: the median over them) and read back the last."""
