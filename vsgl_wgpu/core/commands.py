@@ -59,11 +59,6 @@ class Commands:
         """The compute and render passes one replay begins."""
         return sum(len(s) == 5 for s in self._steps)
 
-    @property
-    def call_count(self) -> int:
-        """The C calls one replay makes (begin, commands, end, release)."""
-        return sum(len(s[2]) + 3 if len(s) == 5 else 1 for s in self._steps)
-
     def replay(self, encoder: wgpu.GPUCommandEncoder) -> None:
         e = encoder._internal
         for step in self._steps:
