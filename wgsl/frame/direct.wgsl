@@ -14,12 +14,22 @@
 
 // Footprints at least this × their distance from the light are integrated (pixel_irradiance),
 // on FOOTPRINT_GRID² patches whose central half around the light's foot point is split again,
-// each level half the last's side, FOOTPRINT_LEVELS times (the finest patch: 1/16384 of the
-// pixel); the foot point stays at least 1.5 patches inside the split region, so that the peak
-// of cos θ / d² and a spot's cone around it fall on patches smaller than their distance to it.
+// each level half the last's side, at most FOOTPRINT_LEVELS times (the finest patch: 1/16384 of
+// the pixel); the foot point stays at least 1.5 patches inside the split region, so that the
+// peak of cos θ / d² and a spot's cone around it fall on patches smaller than their distance to
+// it. The peak is as wide as the light's height h above the plane, and every patch lies at least
+// h from the light, so splitting stops once the patches near the foot point are h/4 or smaller
+// (`footprint_levels`): a footprint a few times h needs 2-3 levels, not 12 (at 80×60, the
+// Cornell box's ceiling pixels around the spot cost 34 ms of lavapipe time with 12 everywhere).
 const NEAR_FOOTPRINT: f32 = 0.1;
 const FOOTPRINT_GRID: i32 = 8;
 const FOOTPRINT_LEVELS: i32 = 12;
+
+// Levels until a level's patches (size / GRID / 2^level) are ≤ h / 4; at least one.
+fn footprint_levels(size: f32, h: f32) -> i32 {
+  let need = ceil(log2(size / (f32(FOOTPRINT_GRID) * 0.25 * max(h, 1e-30))));
+  return clamp(i32(need) + 1, 1, FOOTPRINT_LEVELS);
+}
 
 fn bilerp(c: array<vec3<f32>, 4>, uv: vec2<f32>) -> vec3<f32> {
   return mix(mix(c[0], c[1], uv.x), mix(c[3], c[2], uv.x), uv.y);
@@ -79,17 +89,18 @@ fn pixel_irradiance(light: Light, px: vec2<i32>, s: Surface, la: LightAt) -> vec
     foot = clamp(vec2<f32>(m[1].y * b.x - m[1].x * b.y, m[0].x * b.y - m[0].y * b.x) / det,
                  vec2<f32>(0.0), vec2<f32>(1.0));
   }
+  let levels = footprint_levels(size, abs(dot(o - s.position, s.normal)));
   var sum = vec3<f32>(0.0);
   var lo = vec2<f32>(0.0);
   var side = 1.0;
   let g = f32(FOOTPRINT_GRID);
-  for (var level = 0; level < FOOTPRINT_LEVELS; level++) {
+  for (var level = 0; level < levels; level++) {
     let step = side / g;
     // the half × half patches centred nearest the foot point: the next level's region
     let half = FOOTPRINT_GRID / 2;
     let inner = clamp(vec2<i32>(round((foot - lo) / step)) - half / 2, vec2<i32>(0),
                       vec2<i32>(FOOTPRINT_GRID - half));
-    let last = level == FOOTPRINT_LEVELS - 1;
+    let last = level == levels - 1;
     for (var j = 0; j < FOOTPRINT_GRID; j++) {
       for (var i = 0; i < FOOTPRINT_GRID; i++) {
         let split = vec2<i32>(i, j) - inner;
