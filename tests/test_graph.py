@@ -74,17 +74,17 @@ def test_a_wrong_binding_fails_naming_pass_shader_and_binding(gpu, frame, change
 
 
 def test_a_binding_the_entry_point_does_not_use_fails(gpu, frame):
-    """ism_splat.wgsl's `clear` touches only params and depth: binding the points too fails."""
+    """ism_vpls.wgsl's `cdf_total` touches only params and cdf: binding the VPLs too fails."""
     from vsgl_wgpu.core.graph import FrameGraph
     from vsgl_wgpu.core.passes import BindingError, add_compute
 
     g = FrameGraph(gpu)
     params = gpu.device.create_buffer(size=256, usage=wgpu.BufferUsage.STORAGE)
-    depth, points = g.buffer("depth", 64), g.buffer("points", 64)
-    with pytest.raises(BindingError, match=r"\['points'\] given but not used"):
-        add_compute(g, "ism_clear", "ism/ism_splat.wgsl",
-                    {"params": params, "depth": depth, "points": points},
-                    entry_point="clear", workgroups=(1, 1, 1))
+    cdf, vpls = g.buffer("cdf", 64), g.buffer("vpls", 64)
+    with pytest.raises(BindingError, match=r"\['vpls'\] given but not used"):
+        add_compute(g, "ism_cdf_total", "ism/ism_vpls.wgsl",
+                    {"params": params, "cdf": cdf, "vpls": vpls},
+                    entry_point="cdf_total", workgroups=(1, 1, 1))
 
 
 def test_a_constant_buffer_cannot_be_bound_where_the_shader_writes(gpu):
@@ -95,8 +95,9 @@ def test_a_constant_buffer_cannot_be_bound_where_the_shader_writes(gpu):
     params = gpu.device.create_buffer(label="ism.params", size=256,
                                       usage=wgpu.BufferUsage.STORAGE)
     with pytest.raises(BindingError, match="binding 'depth'.*ism.params is a constant input"):
-        add_compute(g, "ism_clear", "ism/ism_splat.wgsl", {"params": params, "depth": params},
-                    entry_point="clear", workgroups=(1, 1, 1))
+        add_compute(g, "ism_pull_push", "ism/ism_pull_push.wgsl",
+                    {"params": params, "vpls": params, "depth": params},
+                    entry_point="pull_push", workgroups=(1, 1, 1))
 
 
 def test_a_pass_cannot_read_what_only_a_later_pass_writes(gpu, frame):

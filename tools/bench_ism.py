@@ -26,8 +26,7 @@ from vsgl_wgpu.scene.loader import load_scene  # noqa: E402
 from vsgl_wgpu.truth.metrics import energy_ratio, relmse, silhouette_mask  # noqa: E402
 from vsgl_wgpu.truth.reference import ReferenceRenderer, ReferenceSettings  # noqa: E402
 
-PASSES = ("ism_points", "ism_vpls", "ism_clear", "ism_splat", "ism_pull", "ism_push",
-          "ism_shade", "ism_blur")
+PASSES = ("ism_points", "ism_vpls", "ism_splat", "ism_pull_push", "ism_shade", "ism_blur")
 BASE = dict(vpls=256, tile=64, points_per_vpl=8192)
 SWEEPS = [("vpls", (64, 256, 1024)), ("tile", (16, 32, 64, 128)),
           ("points_per_vpl", (2048, 8192, 32768)), ("interleave", (1, 4)),
@@ -86,9 +85,9 @@ def main() -> None:
         f"relMSE and energy ratio against the reference's indirect light with visibility "
         f"({a.spp} spp; silhouettes masked). Leak: light_leak.json room B (x > 0.05) mean "
         "indirect / the reference's (RSM full gather: ~15×).", "",
-        "| setting | value | points | vpls | clear | splat | pull | push | shade | blur | "
+        "| setting | value | points | vpls | splat | pull-push | shade | blur | "
         "relMSE | energy | leak |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for key, v, ms, err, e, lk in rows:
         t = " | ".join(f"{ms.get(k, 0.0):.2f}" for k in PASSES)

@@ -1,6 +1,8 @@
 // ISM pull-push (Marroquim et al. 2007, as used by Ritschel et al. 2008) on each tile's own
 // pyramid (level 0 the splatted T×T depths, level l (T/2^l)²; ism_level_offset). One workgroup
-// per tile, levels in sequence with storage barriers between them: never across tiles.
+// per tile, one dispatch: pull levels 1..L then push L..1 in sequence with storage barriers
+// between them, never across tiles. Tiles that are not VPLs (area 0) are EMPTY and stay so:
+// they are skipped.
 // - pull: a coarse texel is the mean of its valid children whose depth lies within δ_l of the
 //   front-most child's (the front surface only);
 // - push: a finer texel is replaced by the coarser level's bilinear interpolation (weights
@@ -23,102 +25,147 @@
 // and more stay empty (visible), and open directions are not closed. (With the neighbours also
 // filling, the fill crept one coarse texel further per level: the Cornell box's open front was
 // closed on 89 % of its texels.)
-#include "common/frame.wgsl"
 #include "common/ism_params.wgsl"
 
-@group(0) @binding(0) var<uniform> frame: Frame;
-@group(0) @binding(1) var<storage, read> params: IsmParams;
+@group(0) @binding(0) var<storage, read> params: IsmParams;
+@group(0) @binding(1) var<storage, read> vpls: array<IsmVpl>;
 @group(0) @binding(2) var<storage, read_write> depth: array<u32>;
 
-fn near_by(d: f32, front: f32, level: u32, slope: f32) -> bool {
+const GROUP: u32 = 64u;
+
+// d is near the front-most depth at level l where d ≤ front × reach(l, slope): δ_l. Evaluated
+// once per level, never per texel: lavapipe loads `params` again at every use (measured: the
+// pull-push's CPU time per frame fell from ~170 ms to ~45 ms, 256 tiles of 64², 2 levels).
+fn reach(level: u32, slope: f32) -> f32 {
   let footprint = f32(1u << level) * 4.0 / f32(params.tile);
-  return d <= front * (1.0 + slope * footprint);
+  return 1.0 + slope * footprint;
 }
 
-fn near(d: f32, front: f32, level: u32) -> bool {
-  return near_by(d, front, level, params.pull_threshold);
+// A weighted mean of the depths within δ_l of the front-most one.
+struct Mean {
+  sum: f32,
+  weight: f32,
 }
 
-@compute @workgroup_size(64)
-fn pull(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_index) li: u32) {
-  let base = wg.x * params.tile_words;
-  for (var l = 1u; l <= params.levels; l++) {
-    let size = params.tile >> l;
-    let fine = base + ism_level_offset(l - 1u, params.tile);
-    let coarse = base + ism_level_offset(l, params.tile);
-    for (var idx = li; idx < size * size; idx += 64u) {
-      let x = idx % size;
-      let y = idx / size;
-      var c: array<u32, 4>;
-      var front = ISM_EMPTY;
-      for (var k = 0u; k < 4u; k++) {
-        c[k] = depth[fine + (2u * y + k / 2u) * (2u * size) + 2u * x + k % 2u];
-        front = min(front, c[k]);
-      }
-      var out = ISM_EMPTY;
-      if (front != ISM_EMPTY) {
-        let f = bitcast<f32>(front);
-        var sum = 0.0;
-        var n = 0.0;
-        for (var k = 0u; k < 4u; k++) {
-          if (c[k] != ISM_EMPTY && near(bitcast<f32>(c[k]), f, l)) {
-            sum += bitcast<f32>(c[k]);
-            n += 1.0;
-          }
-        }
-        out = bitcast<u32>(sum / n);
-      }
-      depth[coarse + idx] = out;
+fn add_near(m: Mean, c: u32, w: f32, front: f32, k: f32) -> Mean {
+  if (c == ISM_EMPTY || !(bitcast<f32>(c) <= front * k)) {
+    return m;
+  }
+  return Mean(m.sum + w * bitcast<f32>(c), m.weight + w);
+}
+
+fn pull(base: u32, l: u32, li: u32) {
+  let size = params.tile >> l;
+  let shift = countTrailingZeros(size);  // sizes are powers of 2: no integer division per texel
+  let fine = base + ism_level_offset(l - 1u, params.tile);
+  let coarse = base + ism_level_offset(l, params.tile);
+  let k = reach(l, params.pull_threshold);
+  for (var idx = li; idx < size * size; idx += GROUP) {
+    let row = fine + 2u * (idx >> shift) * (2u * size) + 2u * (idx & (size - 1u));
+    let c0 = depth[row];
+    let c1 = depth[row + 1u];
+    let c2 = depth[row + 2u * size];
+    let c3 = depth[row + 2u * size + 1u];
+    let front = min(min(c0, c1), min(c2, c3));
+    var out = ISM_EMPTY;
+    if (front != ISM_EMPTY) {
+      let f = bitcast<f32>(front);
+      let m = add_near(add_near(add_near(add_near(Mean(0.0, 0.0), c0, 1.0, f, k), c1, 1.0, f, k),
+                                c2, 1.0, f, k), c3, 1.0, f, k);
+      out = bitcast<u32>(m.sum / m.weight);
     }
-    storageBarrier();
-    workgroupBarrier();
+    depth[coarse + idx] = out;
+  }
+}
+
+// Texel q of a coarse level of `size`², EMPTY outside the tile.
+fn coarse_at(coarse: u32, size: u32, q: vec2<i32>) -> u32 {
+  if (any(q < vec2<i32>(0)) || any(q >= vec2<i32>(i32(size)))) {
+    return ISM_EMPTY;
+  }
+  return depth[coarse + u32(q.y) * size + u32(q.x)];
+}
+
+// The thresholds of a push level: reach() of the pull and push slopes, and whether texels
+// behind the interpolation are replaced at all.
+struct PushRule {
+  k: f32,
+  k_behind: f32,
+  behind: bool,
+}
+
+// The fine texel `cur` (level l − 1) below `parent` (level l) with the parent's neighbours
+// towards it, sx, sy and sxy: the interpolation where it is empty or behind it, else itself.
+fn push_texel(cur: u32, parent: u32, sx: u32, sy: u32, sxy: u32, rule: PushRule) -> u32 {
+  let f = bitcast<f32>(min(min(parent, sx), min(sy, sxy)));
+  let k = rule.k;
+  let m = add_near(add_near(add_near(add_near(Mean(0.0, 0.0), parent, 9.0, f, k), sx, 3.0, f, k),
+                            sy, 3.0, f, k), sxy, 1.0, f, k);
+  let interp = m.sum / m.weight;
+  let behind = rule.behind && !(bitcast<f32>(cur) <= interp * rule.k_behind);
+  return select(cur, bitcast<u32>(interp), cur == ISM_EMPTY || behind);
+}
+
+// One invocation per coarse texel: its 2×2 children share its 3×3 neighbourhood, which is read
+// only where a child may change (most blocks are full: 4 loads, no neighbours).
+fn push(base: u32, l: u32, li: u32) {
+  let size = params.tile >> l;  // coarse level l
+  let shift = countTrailingZeros(size);
+  let fine = base + ism_level_offset(l - 1u, params.tile);
+  let coarse = base + ism_level_offset(l, params.tile);
+  let rule = PushRule(reach(l, params.pull_threshold), reach(l, params.push_threshold),
+                      params.push_threshold > 0.0);
+  for (var idx = li; idx < size * size; idx += GROUP) {
+    let parent = depth[coarse + idx];
+    if (parent == ISM_EMPTY) {
+      continue;  // only where the parent saw a surface: holes do not grow across the quadtree
+    }
+    let p = vec2<i32>(i32(idx & (size - 1u)), i32(idx >> shift));
+    let at = fine + 2u * u32(p.y) * (2u * size) + 2u * u32(p.x);
+    let below = at + 2u * size;
+    let c00 = depth[at];
+    let c10 = depth[at + 1u];
+    let c01 = depth[below];
+    let c11 = depth[below + 1u];
+    let full = c00 != ISM_EMPTY && c10 != ISM_EMPTY && c01 != ISM_EMPTY && c11 != ISM_EMPTY;
+    if (full && !rule.behind) {
+      continue;  // only empty texels are filled
+    }
+    // the parent's 3×3 neighbourhood
+    let west = coarse_at(coarse, size, p + vec2<i32>(-1, 0));
+    let east = coarse_at(coarse, size, p + vec2<i32>(1, 0));
+    let north = coarse_at(coarse, size, p + vec2<i32>(0, -1));
+    let south = coarse_at(coarse, size, p + vec2<i32>(0, 1));
+    let nw = coarse_at(coarse, size, p + vec2<i32>(-1, -1));
+    let ne = coarse_at(coarse, size, p + vec2<i32>(1, -1));
+    let sw = coarse_at(coarse, size, p + vec2<i32>(-1, 1));
+    let se = coarse_at(coarse, size, p + vec2<i32>(1, 1));
+    store_changed(at, c00, push_texel(c00, parent, west, north, nw, rule));
+    store_changed(at + 1u, c10, push_texel(c10, parent, east, north, ne, rule));
+    store_changed(below, c01, push_texel(c01, parent, west, south, sw, rule));
+    store_changed(below + 1u, c11, push_texel(c11, parent, east, south, se, rule));
+  }
+}
+
+fn store_changed(at: u32, before: u32, after: u32) {
+  if (after != before) {
+    depth[at] = after;
   }
 }
 
 @compute @workgroup_size(64)
-fn push(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_index) li: u32) {
+fn pull_push(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_index) li: u32) {
+  if (vpls[wg.x].area <= 0.0) {
+    return;
+  }
   let base = wg.x * params.tile_words;
+  for (var l = 1u; l <= params.levels; l++) {
+    pull(base, l, li);
+    storageBarrier();
+    workgroupBarrier();
+  }
   for (var l = params.levels; l >= 1u; l--) {
-    let size = params.tile >> l;  // coarse level l
-    let fsize = 2u * size;        // fine level l − 1
-    let fine = base + ism_level_offset(l - 1u, params.tile);
-    let coarse = base + ism_level_offset(l, params.tile);
-    for (var idx = li; idx < fsize * fsize; idx += 64u) {
-      let fx = i32(idx % fsize);
-      let fy = i32(idx / fsize);
-      let p = vec2<i32>(fx / 2, fy / 2);
-      let s = vec2<i32>(select(-1, 1, (fx & 1) == 1), select(-1, 1, (fy & 1) == 1));
-      let q = array<vec2<i32>, 4>(p, p + vec2<i32>(s.x, 0), p + vec2<i32>(0, s.y), p + s);
-      let w = array<f32, 4>(9.0, 3.0, 3.0, 1.0);
-      var c: array<u32, 4>;
-      var front = ISM_EMPTY;
-      for (var k = 0u; k < 4u; k++) {
-        c[k] = ISM_EMPTY;
-        if (all(q[k] >= vec2<i32>(0)) && all(q[k] < vec2<i32>(i32(size)))) {
-          c[k] = depth[coarse + u32(q[k].y) * size + u32(q[k].x)];
-        }
-        front = min(front, c[k]);
-      }
-      if (c[0] == ISM_EMPTY) {
-        continue;  // only where the parent saw a surface: holes do not grow across the quadtree
-      }
-      let f = bitcast<f32>(front);
-      var sum = 0.0;
-      var wsum = 0.0;
-      for (var k = 0u; k < 4u; k++) {
-        if (c[k] != ISM_EMPTY && near(bitcast<f32>(c[k]), f, l)) {
-          sum += w[k] * bitcast<f32>(c[k]);
-          wsum += w[k];
-        }
-      }
-      let interp = sum / wsum;
-      let cur = depth[fine + idx];
-      let behind = params.push_threshold > 0.0
-                   && !near_by(bitcast<f32>(cur), interp, l, params.push_threshold);
-      if (cur == ISM_EMPTY || behind) {
-        depth[fine + idx] = bitcast<u32>(interp);
-      }
-    }
+    push(base, l, li);
     storageBarrier();
     workgroupBarrier();
   }

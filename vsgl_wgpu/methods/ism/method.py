@@ -7,9 +7,9 @@ from ...core.graph import FrameGraph, Texture
 from ..base import FrameInputs, Method, storage
 from ..rsm.rsm_blur import rsm_blur_pass
 from .ism_points import ism_points_pass
-from .ism_pull_push import ism_pull_push_passes
+from .ism_pull_push import ism_pull_push_pass
 from .ism_shade import blur_params, ism_shade_pass
-from .ism_splat import ism_splat_passes
+from .ism_splat import ism_splat_pass
 from .ism_vpls import ism_vpl_passes
 from .settings import IsmSettings, sample_points, scene_area
 
@@ -27,10 +27,9 @@ def build_ism(g: FrameGraph, inp: FrameInputs, s: IsmSettings) -> Texture:
     points = ism_points_pass(g, params, samples, inp.scene.vertices, s.points)
     vpls = ism_vpl_passes(g, inp.frame, params, pattern, inp.rsm, n,
                           importance=s.selection == "flux")
-    depth = ism_splat_passes(g, params, points, vpls, n, s.tile, s.tile_words(),
-                             s.points_per_vpl)
+    depth = ism_splat_pass(g, params, points, vpls, n, s.tile, s.tile_words())
     if s.levels:
-        ism_pull_push_passes(g, params, depth, n)
+        ism_pull_push_pass(g, params, vpls, depth, n)
     out = ism_shade_pass(g, inp.frame, params, inp.gbuffer, vpls, depth)
     if s.interleave > 1:
         gather = storage(inp.device, "ism.blur_params", blur_params(s.normal_cos, s.distance_rel))

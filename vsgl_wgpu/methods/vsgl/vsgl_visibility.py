@@ -12,8 +12,8 @@ from ...core.graph import Buffer, FrameGraph
 from ...core.passes import add_compute
 from ..base import FrameInputs, storage
 from ..ism.ism_points import ism_points_pass
-from ..ism.ism_pull_push import ism_pull_push_passes
-from ..ism.ism_splat import ism_splat_passes
+from ..ism.ism_pull_push import ism_pull_push_pass
+from ..ism.ism_splat import ism_splat_pass
 from ..ism.ism_vpls import VPL_BYTES
 from ..ism.settings import IsmSettings, sample_points, scene_area
 from .vsgl_build import Vsgls
@@ -38,8 +38,7 @@ def vsgl_visibility_passes(g: FrameGraph, inp: FrameInputs, vsgls: Vsgls, ism: I
     add_compute(g, "vsgl_visibility_vpls", "vsgl/vsgl_visibility_vpls.wgsl", {
         "params": params, "vsgls": vsgls.lights, "cut": vsgls.cut, "tiles": tiles,
     }, invocations=capacity)
-    depth = ism_splat_passes(g, params, points, tiles, capacity, ism.tile, ism.tile_words(),
-                             ism.points_per_vpl)
+    depth = ism_splat_pass(g, params, points, tiles, capacity, ism.tile, ism.tile_words())
     if ism.levels:
-        ism_pull_push_passes(g, params, depth, capacity)
+        ism_pull_push_pass(g, params, tiles, depth, capacity)
     return VsglShadowMaps(params, tiles, depth)

@@ -1,0 +1,168 @@
+"""ISM atlas passes against numpy models of their definitions: the splat (ism_splat.wgsl: every
+VPL's point window, culled, projected and splatted as a disc by atomicMin) and the pull-push
+(ism_pull_push.wgsl), on the Cornell box at small sizes, from the points and VPLs the GPU used."""
+
+import numpy as np
+import pytest
+from conftest import SCENES, render_method
+from test_ism import EMPTY, ism_state
+
+from vsgl_wgpu.methods.ism.settings import basis, scene_area
+from vsgl_wgpu.scene.loader import load_scene
+
+# the model's margin on the splat's decisions (texels; world units relative to the depth): the
+# GPU's f32 rounding may fall on either side of a decision this close
+EPS = 1e-4
+
+
+@pytest.fixture(scope="module")
+def cornell():
+    return load_scene(SCENES / "cornell_box.json")
+
+
+def render(gpu, scene, **kw):
+    opts = dict(vpls=16, points=4096, points_per_vpl=1024, interleave=1, **kw)
+    r, _ = render_method(gpu, scene, "ism", (16, 16), 32, **opts)
+    return r
+
+
+def pcg_hash(v):
+    """pcg_hash of random.wgsl on uint32."""
+    v = np.asarray(v, np.uint32)
+    with np.errstate(over="ignore"):
+        s = v * np.uint32(747796405) + np.uint32(2891336453)
+        w = ((s >> ((s >> np.uint32(28)) + np.uint32(4))) ^ s) * np.uint32(277803737)
+    return (w >> np.uint32(22)) ^ w
+
+
+def splat_bounds(r):
+    """Per level-0 texel of every tile, (N, T, T) float64: the front-most depth of the points
+    whose disc surely covers it (lo) and of those that may cover it within EPS (hi); inf: none."""
+    s = r.settings.ism
+    n, t, m, p_count = s.vpl_count(r.settings.rsm_size), s.tile, s.points_per_vpl, s.points
+    pr = np.float32(s.point_radius(scene_area(r.scene.triangles)))
+    pts = np.frombuffer(r.graph.read_buffer("ism.points").tobytes(), np.float32)
+    pts = pts.reshape(-1, 2, 4)[:, :, :3].astype(np.float64)
+    vpls = np.frombuffer(r.graph.read_buffer("ism.vpls").tobytes(), np.float32).reshape(n, 16)
+    windows = vpls.view(np.uint32)[:, 12]
+    lo, hi = np.full((2, n, t * t), np.inf)
+    for i in np.nonzero(vpls[:, 3] > 0)[0]:
+        with np.errstate(over="ignore"):
+            j = (np.arange(m, dtype=np.uint32) + pcg_hash(windows[i] ^ pcg_hash(s.seed))) % p_count
+        b = basis(vpls[i, 4:7].astype(np.float64))
+        local = (pts[j, 0] - vpls[i, :3]) @ b.T
+        d = np.linalg.norm(local, axis=1)
+        v = local / d[:, None]
+        z_margin = 1e-5 * d  # f32 rounding of the projection, relative
+        sure_kept = local[:, 2] >= 0.5 * pr + z_margin
+        maybe_kept = local[:, 2] >= 0.5 * pr - z_margin
+        cos_b = np.abs(np.sum((pts[j, 1] @ b.T) * v, 1))
+        c = (v[:, :2] / (1 + v[:, 2:3]) * 0.5 + 0.5) * t
+        rad = np.minimum(s.splat_scale * t * pr * np.sqrt(cos_b) / (2 * d * (1 + v[:, 2])),
+                         s.splat_max)
+        centre = np.floor(c)
+        centre_sure = np.all(np.floor(c - EPS) == np.floor(c + EPS), 1)
+        for dy in range(-int(s.splat_max) - 1, int(s.splat_max) + 2):
+            for dx in range(-int(s.splat_max) - 1, int(s.splat_max) + 2):
+                q = centre + [dx, dy]
+                dist = np.linalg.norm(q + 0.5 - c, axis=1)
+                inside = np.all((q >= 0) & (q < t), 1)
+                at_centre = (dx, dy) == (0, 0)
+                sure = inside & sure_kept & ((at_centre & centre_sure) | (dist < rad - EPS))
+                # where c lies within EPS of a texel edge the GPU's centre may be either texel
+                maybe_centre = np.all((q == np.floor(c - EPS)) | (q == np.floor(c + EPS)), 1)
+                maybe = inside & maybe_kept & (maybe_centre | (dist <= rad + EPS))
+                idx = (q[:, 1] * t + q[:, 0]).astype(np.int64)
+                np.minimum.at(lo[i], idx[sure], d[sure])
+                np.minimum.at(hi[i], idx[maybe], d[maybe])
+    return lo.reshape(n, t, t), hi.reshape(n, t, t)
+
+
+@pytest.mark.parametrize("tile", [16, 32, 128])
+def test_splat_is_the_disc_definition(gpu, cornell, tile):
+    """Level 0 of every tile (raw splats, no pull-push) against the splat's definition replayed
+    in float64 on the GPU's own points and VPLs: a texel holds the front-most depth (within
+    1e-5 relative) of the points whose disc covers it, EMPTY where none does. Decisions within
+    EPS of their boundary accept either outcome. T = 128 spans 4 bands of 32 rows (the
+    workgroup holds 16 KiB, 4096 words, of a tile at a time)."""
+    r = render(gpu, cornell, tile=tile, pull_levels=0)
+    _, tiles = ism_state(r)
+    lo, hi = splat_bounds(r)
+    g = np.where(tiles == EMPTY, np.inf, tiles.view(np.float32).astype(np.float64))
+    bad = ~((g >= hi * (1 - 1e-5)) & (g <= lo * (1 + 1e-5)))
+    print(f"T = {tile}: {np.isfinite(lo).mean():.3f} of the texels surely covered, "
+          f"{(lo != hi).mean():.4f} undecided; {bad.sum()} off the definition")
+    assert np.isfinite(lo).mean() > 0.2 and (lo != hi).mean() < 0.01
+    assert not bad.any(), np.argwhere(bad)[:10]
+
+
+def pull_push_model(level0, levels, pull_slope, push_slope):
+    """ism_pull_push.wgsl in float32, operation for operation: (N, T, T) uint32 raw splats →
+    level 0 after pull-push."""
+    t = level0.shape[1]
+    f32 = np.float32
+
+    def depth(u):
+        return np.where(u == EMPTY, f32(np.nan), u.view(np.float32))
+
+    def near(d, front, level, slope):
+        footprint = f32(2**level) * f32(4) / f32(t)
+        return d <= front * (f32(1) + f32(slope) * footprint)
+
+    pyramid = [level0]
+    for level in range(1, levels + 1):
+        fine = pyramid[-1]
+        c = [fine[:, a::2, b::2] for a, b in ((0, 0), (0, 1), (1, 0), (1, 1))]
+        front = np.minimum.reduce(c)
+        f = depth(front)
+        total, count = np.zeros(front.shape, f32), np.zeros(front.shape, f32)
+        with np.errstate(invalid="ignore"):
+            for ck in c:
+                ok = (ck != EMPTY) & near(depth(ck), f, level, pull_slope)
+                total = np.where(ok, total + depth(ck), total)
+                count += ok
+            mean = (total / count).astype(f32)
+        pyramid.append(np.where(front == EMPTY, EMPTY, mean.view(np.uint32)))
+    for level in range(levels, 0, -1):
+        coarse, fine = pyramid[level], pyramid[level - 1].copy()
+        size = coarse.shape[1]
+        padded = np.pad(coarse, ((0, 0), (1, 1), (1, 1)), constant_values=EMPTY)
+        fy, fx = np.mgrid[0:2 * size, 0:2 * size]
+        py, px = fy // 2 + 1, fx // 2 + 1
+        sy, sx = np.where(fy & 1, 1, -1), np.where(fx & 1, 1, -1)
+        c = [padded[:, py, px], padded[:, py, px + sx], padded[:, py + sy, px],
+             padded[:, py + sy, px + sx]]
+        front = np.minimum.reduce(c)
+        f = depth(front)
+        total, wsum = np.zeros(front.shape, f32), np.zeros(front.shape, f32)
+        with np.errstate(invalid="ignore"):
+            for w, ck in zip((9, 3, 3, 1), c):
+                ok = (ck != EMPTY) & near(depth(ck), f, level, pull_slope)
+                total = np.where(ok, total + f32(w) * depth(ck), total)
+                wsum = np.where(ok, wsum + f32(w), wsum)
+            interp = (total / wsum).astype(f32)
+            behind = (push_slope > 0) & ~near(depth(fine), interp, level, push_slope)
+        fill = (c[0] != EMPTY) & ((fine == EMPTY) | behind)
+        fine[fill] = interp.view(np.uint32)[fill]
+        pyramid[level - 1] = fine
+    return pyramid[0]
+
+
+@pytest.mark.parametrize("opts", [dict(tile=32, pull_levels=2), dict(tile=64, pull_levels=3),
+                                  dict(tile=32, pull_levels=2, push_threshold=4.0)])
+def test_pull_push_is_the_pyramid_definition(gpu, cornell, opts):
+    """Level 0 after pull-push against ism_pull_push.wgsl's definition replayed in float32 on
+    the GPU's raw splats (the same frame with pull_levels 0). The same empty texels everywhere;
+    the depths bit-identical on lavapipe (IEEE f32, no fused multiply-adds: the previous
+    two-dispatch pull and push agreed bit for bit too), within 4 ulp on other devices."""
+    raw = ism_state(render(gpu, cornell, **{**opts, "pull_levels": 0}))[1]
+    r = render(gpu, cornell, **opts)
+    s = r.settings.ism
+    got = ism_state(r)[1]
+    want = pull_push_model(raw, s.levels, s.pull_threshold, s.push_threshold)
+    filled = (raw == EMPTY) & (want != EMPTY)
+    print(f"{opts}: {filled.mean():.3f} of the texels filled, {(got != want).sum()} differ")
+    assert filled.mean() > 0.01
+    assert np.array_equal(got == EMPTY, want == EMPTY)
+    ulps = np.abs(got.astype(np.int64) - want.astype(np.int64))
+    assert ulps.max() <= (0 if gpu.is_cpu else 4), ulps.max()
