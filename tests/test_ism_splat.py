@@ -21,7 +21,7 @@ def cornell():
 
 
 def render(gpu, scene, **kw):
-    opts = dict(vpls=16, points=4096, points_per_vpl=1024, interleave=1, **kw)
+    opts = dict(vpls=16, points=4096, points_per_vpl=1024, interleave=1) | kw
     r, _ = render_method(gpu, scene, "ism", (16, 16), 32, **opts)
     return r
 
@@ -47,8 +47,8 @@ def splat_bounds(r):
     windows = vpls.view(np.uint32)[:, 12]
     lo, hi = np.full((2, n, t * t), np.inf)
     for i in np.nonzero(vpls[:, 3] > 0)[0]:
-        with np.errstate(over="ignore"):
-            j = (np.arange(m, dtype=np.uint32) + pcg_hash(windows[i] ^ pcg_hash(s.seed))) % p_count
+        start = int(pcg_hash(windows[i] ^ pcg_hash(s.seed))) % p_count
+        j = (start + np.arange(m)) % p_count
         b = basis(vpls[i, 4:7].astype(np.float64))
         local = (pts[j, 0] - vpls[i, :3]) @ b.T
         d = np.linalg.norm(local, axis=1)
@@ -78,14 +78,15 @@ def splat_bounds(r):
     return lo.reshape(n, t, t), hi.reshape(n, t, t)
 
 
-@pytest.mark.parametrize("tile", [16, 32, 128])
-def test_splat_is_the_disc_definition(gpu, cornell, tile):
+@pytest.mark.parametrize("tile, points", [(16, 4096), (32, 3001), (128, 4096)])
+def test_splat_is_the_disc_definition(gpu, cornell, tile, points):
     """Level 0 of every tile (raw splats, no pull-push) against the splat's definition replayed
     in float64 on the GPU's own points and VPLs: a texel holds the front-most depth (within
     1e-5 relative) of the points whose disc covers it, EMPTY where none does. Decisions within
     EPS of their boundary accept either outcome. T = 128 spans 4 bands of 32 rows (the
-    workgroup holds 16 KiB, 4096 words, of a tile at a time)."""
-    r = render(gpu, cornell, tile=tile, pull_levels=0)
+    workgroup holds 16 KiB, 4096 words, of a tile at a time); 3001 points: windows that wrap
+    around the cloud's end."""
+    r = render(gpu, cornell, tile=tile, points=points, pull_levels=0)
     _, tiles = ism_state(r)
     lo, hi = splat_bounds(r)
     g = np.where(tiles == EMPTY, np.inf, tiles.view(np.float32).astype(np.float64))

@@ -34,8 +34,9 @@
 const GROUP: u32 = 64u;
 
 // d is near the front-most depth at level l where d ≤ front × reach(l, slope): δ_l. Evaluated
-// once per level, never per texel: lavapipe loads `params` again at every use (measured: the
-// pull-push's CPU time per frame fell from ~170 ms to ~45 ms, 256 tiles of 64², 2 levels).
+// once per level, not per texel (per texel, with its loads of `params`, it was most of the
+// pass on lavapipe: the CPU time per frame fell from ~170 ms to ~45 ms, 256 tiles of 64², 2
+// levels).
 fn reach(level: u32, slope: f32) -> f32 {
   let footprint = f32(1u << level) * 4.0 / f32(params.tile);
   return 1.0 + slope * footprint;
@@ -48,10 +49,8 @@ struct Mean {
 }
 
 fn add_near(m: Mean, c: u32, w: f32, front: f32, k: f32) -> Mean {
-  if (c == ISM_EMPTY || !(bitcast<f32>(c) <= front * k)) {
-    return m;
-  }
-  return Mean(m.sum + w * bitcast<f32>(c), m.weight + w);
+  let ok = (c != ISM_EMPTY) & (bitcast<f32>(c) <= front * k);
+  return Mean(select(m.sum, m.sum + w * bitcast<f32>(c), ok), select(m.weight, m.weight + w, ok));
 }
 
 fn pull(base: u32, l: u32, li: u32) {
@@ -106,8 +105,9 @@ fn push_texel(cur: u32, parent: u32, sx: u32, sy: u32, sxy: u32, rule: PushRule)
   return select(cur, bitcast<u32>(interp), cur == ISM_EMPTY || behind);
 }
 
-// One invocation per coarse texel: its 2×2 children share its 3×3 neighbourhood, which is read
-// only where a child may change (most blocks are full: 4 loads, no neighbours).
+// One invocation per coarse texel and its 2×2 children; a child's neighbours are read only where
+// it may change (most are full: one load). A loop, not four unrolled children: Chromium's
+// software WebGPU (tests/test_webgpu_port.py) hung on the unrolled form.
 fn push(base: u32, l: u32, li: u32) {
   let size = params.tile >> l;  // coarse level l
   let shift = countTrailingZeros(size);
@@ -121,35 +121,21 @@ fn push(base: u32, l: u32, li: u32) {
       continue;  // only where the parent saw a surface: holes do not grow across the quadtree
     }
     let p = vec2<i32>(i32(idx & (size - 1u)), i32(idx >> shift));
-    let at = fine + 2u * u32(p.y) * (2u * size) + 2u * u32(p.x);
-    let below = at + 2u * size;
-    let c00 = depth[at];
-    let c10 = depth[at + 1u];
-    let c01 = depth[below];
-    let c11 = depth[below + 1u];
-    let full = c00 != ISM_EMPTY && c10 != ISM_EMPTY && c01 != ISM_EMPTY && c11 != ISM_EMPTY;
-    if (full && !rule.behind) {
-      continue;  // only empty texels are filled
+    for (var k = 0u; k < 4u; k++) {
+      let o = vec2<u32>(k & 1u, k >> 1u);
+      let at = fine + (2u * u32(p.y) + o.y) * (2u * size) + 2u * u32(p.x) + o.x;
+      let cur = depth[at];
+      if (cur != ISM_EMPTY && !rule.behind) {
+        continue;  // only empty texels are filled
+      }
+      let s = vec2<i32>(2 * vec2<i32>(o) - 1);  // towards the child
+      let pushed = push_texel(cur, parent, coarse_at(coarse, size, p + vec2<i32>(s.x, 0)),
+                              coarse_at(coarse, size, p + vec2<i32>(0, s.y)),
+                              coarse_at(coarse, size, p + s), rule);
+      if (pushed != cur) {
+        depth[at] = pushed;
+      }
     }
-    // the parent's 3×3 neighbourhood
-    let west = coarse_at(coarse, size, p + vec2<i32>(-1, 0));
-    let east = coarse_at(coarse, size, p + vec2<i32>(1, 0));
-    let north = coarse_at(coarse, size, p + vec2<i32>(0, -1));
-    let south = coarse_at(coarse, size, p + vec2<i32>(0, 1));
-    let nw = coarse_at(coarse, size, p + vec2<i32>(-1, -1));
-    let ne = coarse_at(coarse, size, p + vec2<i32>(1, -1));
-    let sw = coarse_at(coarse, size, p + vec2<i32>(-1, 1));
-    let se = coarse_at(coarse, size, p + vec2<i32>(1, 1));
-    store_changed(at, c00, push_texel(c00, parent, west, north, nw, rule));
-    store_changed(at + 1u, c10, push_texel(c10, parent, east, north, ne, rule));
-    store_changed(below, c01, push_texel(c01, parent, west, south, sw, rule));
-    store_changed(below + 1u, c11, push_texel(c11, parent, east, south, se, rule));
-  }
-}
-
-fn store_changed(at: u32, before: u32, after: u32) {
-  if (after != before) {
-    depth[at] = after;
   }
 }
 

@@ -31,8 +31,8 @@ const BAND_WORDS: u32 = 4096u;
 const GROUP: u32 = 256u;
 var<workgroup> band: array<atomic<u32>, BAND_WORDS>;
 
-// What every point of a workgroup shares, read from `params` once: lavapipe loads a storage
-// value again at every use (hoisting these cut the splat's CPU time per frame by ~30 %).
+// What every point of a workgroup shares, read from `params` once, not per point (measured on
+// lavapipe: the splat's CPU time per frame fell by ~30 %).
 struct Band {
   basis: mat3x3<f32>,  // the VPL's frame
   origin: vec3<f32>,   // the VPL's position
@@ -94,11 +94,14 @@ fn splat(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_index) 
     let b = Band(ism_basis(vpl.normal), vpl.position, 0.5 * params.point_radius, tile,
                  params.splat_scale * tile * params.point_radius, params.splat_max, i32(t),
                  i32(wg.x * rows), i32(rows));
-    let window = pcg_hash(vpl.window ^ pcg_hash(params.seed));
-    let count = params.points;
+    let count = params.points;  // ≥ 1024 > GROUP (IsmSettings.points)
     let m = params.points_per_vpl;
+    // point (hash(window) mod P + k) mod P, stepped without an integer division per point
+    var j = (pcg_hash(vpl.window ^ pcg_hash(params.seed)) % count + li) % count;
     for (var k = li; k < m; k += GROUP) {
-      splat_point(b, (k + window) % count);
+      splat_point(b, j);
+      j += GROUP;
+      j = select(j, j - count, j >= count);
     }
   }
   workgroupBarrier();
