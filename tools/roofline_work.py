@@ -91,8 +91,10 @@ ISM_CDF_ROW = Ops(alu=2, storage_loads=1, iterations=1)
 ISM_SELECT = Ops(rsqrt=5, alu=100, texel_loads=3)  # read_vpl + the IsmVpl fields
 ISM_SEARCH_STEP = Ops(alu=4, storage_loads=1, iterations=1)
 ISM_VISIBILITY_VPL = Ops(rsqrt=2, alu=40, storage_loads=20)  # vsgl_visibility_vpls.wgsl
-# ism_splat.wgsl: a point into the VPL's paraboloid (the basis twice, length, a division, sqrt)
-ISM_SPLAT_POINT = Ops(rsqrt=4, alu=70, storage_loads=8 + 16)
+# ism_splat.wgsl: a point into the VPL's paraboloid (the basis twice, length, a division, sqrt);
+# the VPL and the settings are read once per workgroup, the point's two vec4s per point
+ISM_SPLAT_POINT = Ops(rsqrt=4, alu=70, storage_loads=8)
+ISM_SPLAT_BAND_WORDS = 4096  # ism_splat.wgsl BAND_WORDS: a workgroup's rows of a tile
 ISM_SPLAT_TEXEL = Ops(alu=10, iterations=1)  # one (dx, dy) of the splat's square
 # ism_pull_push.wgsl: 4 children (pull) or parents (push) loaded and one word stored (lane by
 # lane), two 4-step loops over a function-local array, an integer div and mod by the level size
@@ -339,12 +341,6 @@ def _ism_vpls(f, p):
             {"rsm.": 16 * n, "ism.cdf": 4 * steps * n})
 
 
-def _ism_clear(f, p):
-    s = f.ism()
-    return (f.ism_count() * s.tile * s.tile * Ops(alu=2, atomics=1),
-            f"{f.ism_count()} tiles × {s.tile}² atomicStore")
-
-
 def _ism_splat(f, p):
     s, n = f.ism(), f.ism_count()
     # the mean splat radius (ism_splat.wgsl) at a typical point: half the scene's extent away,
@@ -355,19 +351,23 @@ def _ism_splat(f, p):
                  / (2 * d * 1.7), s.splat_max)
     square = (2 * math.ceil(radius) + 1) ** 2
     disc = max(math.pi * radius * radius, 1.0)
-    per_point = ISM_SPLAT_POINT + square * ISM_SPLAT_TEXEL + Ops(atomics=disc)
-    return (n * s.points_per_vpl * per_point,
-            f"{n} VPLs × {s.points_per_vpl} points × ~{disc:.1f} atomicMin (estimated radius "
-            f"{radius:.2f} texels)")
+    # every band of a tile walks all of the VPL's points (clipped to its rows); each band's
+    # words are cleared and stored once (workgroup memory, then the atlas)
+    bands = max(1, s.tile * s.tile // ISM_SPLAT_BAND_WORDS)
+    per_point = ISM_SPLAT_POINT + square / bands * ISM_SPLAT_TEXEL + Ops(atomics=disc / bands)
+    per_tile = Ops(atomics=2 * s.tile * s.tile)
+    return (n * (bands * s.points_per_vpl * per_point + per_tile),
+            f"{n} VPLs × {bands} band(s) × {s.points_per_vpl} points × ~{disc:.1f} workgroup "
+            f"atomicMin (estimated radius {radius:.2f} texels)")
 
 
 def _ism_pull_push(f, p):
+    # one dispatch: pull levels 1..L, then push L..1 (ism_pull_push.wgsl)
     s, n = f.ism(), f.ism_count()
-    texels = sum((s.tile >> k) ** 2 for k in range(1, s.levels + 1))
-    if p.name.startswith("ism_push"):
-        texels = sum((s.tile >> k) ** 2 for k in range(s.levels))
+    texels = (sum((s.tile >> k) ** 2 for k in range(1, s.levels + 1))
+              + sum((s.tile >> k) ** 2 for k in range(s.levels)))
     return n * texels * ISM_PULL_TEXEL + n * 64 * s.levels * Ops(bound_loads=1), \
-        f"{n} tiles × {texels} texels"
+        f"{n} tiles × {texels} texels (pull and push)"
 
 
 def _ism_shade(f, p):
@@ -387,8 +387,7 @@ MODELS = {
     "vsgl_shade": _vsgl_shade, "vsgl_shade_visible": _vsgl_shade_visible,
     "vsgl_visibility_vpls": _vsgl_visibility_vpls, "ism_points": _ism_points,
     "ism_cdf_rows": _ism_cdf_rows, "ism_cdf_total": _ism_cdf_total, "ism_vpls": _ism_vpls,
-    "ism_clear": _ism_clear, "ism_splat": _ism_splat, "ism_pull": _ism_pull_push,
-    "ism_push": _ism_pull_push, "ism_shade": _ism_shade,
+    "ism_splat": _ism_splat, "ism_pull_push": _ism_pull_push, "ism_shade": _ism_shade,
 }
 
 _CONTENDED = {"rsm_interpolate"}  # its atomics all hit the refine list's 4-word header
