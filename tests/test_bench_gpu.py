@@ -68,3 +68,19 @@ def test_compare_tolerances(change, passes):
     test = {k: change(v) for k, v in ref.items()}
     test["mask"] = np.ones((12, 16), bool)
     assert bench_gpu.compare(test, ref)["pass"] is passes
+
+
+def test_time_guard_stops_between_configurations(gpu, tmp_path):
+    """The guard keeps 10 s in hand: with 12 s to go it times configurations for about 2 s,
+    then stops, having saved every row it made."""
+    import time
+
+    from bench_common import load_doc
+
+    scenes = {n: load_doc(bench_gpu.scene_doc(n), tmp_path, f"c{n}") for n in (1, 4)}
+    saved = []
+    results, stopped = bench_gpu.run_timings(
+        gpu, variants(bench_gpu.quick_settings()), [(32, 18)] * 20, scenes, 1, 0,
+        time.perf_counter() + 12, lambda text: None, lambda rows: saved.append(len(rows)))
+    assert stopped and 0 < len(results) < 20 * 2 * 5
+    assert saved[-1] == len(results) and all("error" not in r for r in results)

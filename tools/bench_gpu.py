@@ -28,11 +28,9 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "tools"))
-
+# run as a script, tools/ is on the path; bench_common puts the repository root there too
 from bench_common import (  # noqa: E402
+    ROOT,
     Variant,
     cornell_doc,
     load_doc,
