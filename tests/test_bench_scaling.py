@@ -9,7 +9,7 @@ from conftest import ROOT
 
 sys.path.insert(0, str(ROOT / "tools"))
 import bench_scaling  # noqa: E402
-from bench_common import cornell_doc, load_doc, ring_spots, sphere_mesh, variants  # noqa: E402
+from bench_common import cornell_doc, load_doc, ring_spots, sphere_mesh  # noqa: E402
 
 
 def series(xs, passes):
@@ -62,7 +62,7 @@ def test_axes_build_the_work_they_name(tmp_path):
     axes = {a.name: a for a in bench_scaling.axes(quick=False)}
     assert axes["triangles"].values[0] == 3 and 20 * 4 ** axes["triangles"].values[-1] >= 1e6
     assert axes["lights"].values == (1, 2, 4, 8)
-    v = variants()[0]
-    configs = bench_scaling.configurations(bench_scaling.Axis("lights", "spots", (1, 4)), v,
-                                           tmp_path)
-    assert [x for x, _ in configs] == [1, 4]
+    pts = bench_scaling.points(bench_scaling.Axis("lights", "spots", (1, 4)), tmp_path)
+    assert [p.x for p in pts] == [1, 4] and [len(p.scene.lights) for p in pts] == [1, 4]
+    pts = bench_scaling.points(bench_scaling.Axis("pixels", "pixels", (64**2, 256**2)), tmp_path)
+    assert [p.side for p in pts] == [64, 256] and pts[0].scene is pts[1].scene

@@ -42,6 +42,7 @@ from sweep import machine_line  # noqa: E402
 
 from vsgl_wgpu.core.device import get_gpu  # noqa: E402
 from vsgl_wgpu.frame.renderer import Renderer  # noqa: E402
+from vsgl_wgpu.scene.loader import Scene  # noqa: E402
 from vsgl_wgpu.truth.evaluate import bench_header, markdown_row  # noqa: E402
 
 SIDE = 128
@@ -73,38 +74,52 @@ def axes(quick: bool) -> list[Axis]:
             Axis("triangles", "triangles", (3, 4, 5, 6, 7, 8))]
 
 
-def configurations(axis: Axis, v: Variant, tmp: Path) -> list[tuple[int, object]]:
-    """(x, renderer factory) per point of the axis; x is the work measure plotted."""
+@dataclasses.dataclass
+class Point:
+    """One point of an axis: its work measure x and what it changes."""
+
+    x: int
+    scene: Scene
+    side: int = SIDE
+    vsgl_count: int | None = None
+
+    def renderer(self, v: Variant) -> Renderer:
+        settings = v.settings
+        if self.vsgl_count is not None:
+            settings = dataclasses.replace(settings, vsgl=dataclasses.replace(
+                settings.vsgl, count=self.vsgl_count))
+        return Renderer(get_gpu(), self.scene, self.side, self.side, v.method, settings)
+
+
+def points(axis: Axis, tmp: Path) -> list[Point]:
+    """The axis' points, its scenes loaded once for all methods (a million-triangle sphere takes
+    seconds to write and read)."""
     base = cornell_doc()
+    box = load_doc(base, tmp, "cornell")
     out = []
     for value in axis.values:
-        settings, side, doc = v.settings, SIDE, base
         if axis.name == "pixels":
-            side = math.isqrt(value)
+            out.append(Point(value, box, side=math.isqrt(value)))
         elif axis.name == "lights":
             doc = {**base, "lights": base["lights"] + ring_spots(base, value - 1)}
+            out.append(Point(value, load_doc(doc, tmp, f"spots{value}")))
         elif axis.name == "vsgl count":
-            settings = dataclasses.replace(settings, vsgl=dataclasses.replace(settings.vsgl,
-                                                                              count=value))
+            out.append(Point(value, box, vsgl_count=value))
         else:
             doc = {**base, "meshes": [*base["meshes"], sphere_mesh(tmp, value, **SPHERE)]}
-        scene = load_doc(doc, tmp, f"{axis.name}-{value}".replace(" ", "_"))
-        x = len(scene.triangles) if axis.name == "triangles" else value
-
-        def make(scene=scene, side=side, settings=settings):
-            return Renderer(get_gpu(), scene, side, side, v.method, settings)
-        out.append((x, make))
+            scene = load_doc(doc, tmp, f"sphere{value}")
+            out.append(Point(len(scene.triangles), scene))
     return out
 
 
-def measure_series(axis: Axis, v: Variant, frames: int, warmup: int, tmp: Path) -> dict:
+def measure_series(axis: Axis, pts: list[Point], v: Variant, frames: int, warmup: int) -> dict:
     xs, renderers, errors = [], [], {}
-    for x, make in configurations(axis, v, tmp):
+    for p in pts:
         try:
-            renderers.append(make())
-            xs.append(x)
+            renderers.append(p.renderer(v))
+            xs.append(p.x)
         except Exception as exc:  # e.g. a visibility atlas beyond the binding limit
-            errors[str(x)] = f"{type(exc).__name__}: {exc}"
+            errors[str(p.x)] = f"{type(exc).__name__}: {exc}"
     timings = time_frames(renderers, frames, warmup) if renderers else []
     return {"axis": axis.name, "unit": axis.unit, "variant": v.label, "x": xs,
             "timings": [t.as_dict() for t in timings], "errors": errors}
@@ -165,7 +180,10 @@ def markdown(data: dict, gpu, command: str) -> str:
               ""]
     if gpu.is_cpu:
         lines += ["**These are lavapipe CPU times on 2 shared cores** (other jobs ran beside "
-                  "this one): read ratios and slopes, not milliseconds.", ""]
+                  "this one): read ratios and slopes, not milliseconds. Lavapipe records a "
+                  "pass-begin timestamp late once a render pass has run (WGPU_NOTES.md), so a "
+                  "pass's time can land in its neighbour's: read per-pass slopes of adjacent "
+                  "passes together.", ""]
     lines += [
         "## Slopes", "",
         f"Log-log least squares, t ∝ x^slope. A pass **scales** with the axis if its own slope "
@@ -265,10 +283,11 @@ def main(argv=None) -> int:
     series = []
     with tempfile.TemporaryDirectory(prefix="bench_scaling-") as tmp:
         for axis in axes(a.quick):
+            pts = points(axis, Path(tmp))
             for v in variants():
                 if axis.methods is not None and v.label not in axis.methods:
                     continue
-                s = measure_series(axis, v, frames, warmup, Path(tmp))
+                s = measure_series(axis, pts, v, frames, warmup)
                 series.append(s)
                 times = ", ".join(f"{r['gpu_ms']:.1f}" for r in s["timings"])
                 print(f"[{time.perf_counter() - t0:6.1f} s] {axis.name}, {v.label}: {times} ms"
