@@ -162,11 +162,14 @@ def time_frames(renderers: list[Renderer], frames: int, warmup: int,
 
 
 def sources_hash() -> str:
-    """What a renderer's images depend on: the package's Python and every shader."""
+    """A hash of what a renderer's images depend on: the render path's Python (device, frame
+    graph, passes, methods, scene loading) and every shader."""
     import hashlib
 
     h = hashlib.sha1()
-    files = sorted([*(ROOT / "vsgl_wgpu").rglob("*.py"), *(ROOT / "wgsl").rglob("*.wgsl")])
+    pkg = ROOT / "vsgl_wgpu"
+    python = [f for d in ("core", "frame", "methods", "scene") for f in (pkg / d).rglob("*.py")]
+    files = sorted([*python, *(ROOT / "wgsl").rglob("*.wgsl")])
     for f in files:
         h.update(str(f.relative_to(ROOT)).encode())
         h.update(f.read_bytes())

@@ -128,7 +128,8 @@ def compare(test: dict, ref: dict) -> dict:
         ratio = float(t[mask].mean()) / ref_mean if ref_mean > 0 else float("nan")
         no_light = ref_mean == 0 and float(np.abs(t[mask]).max()) == 0  # direct: no indirect
         out[f"relmse_{kind}"], out[f"mean_{kind}"] = e, 1.0 if no_light else ratio
-        ok &= bool(np.isfinite(t).all()) and e <= TOL_RELMSE and abs(out[f"mean_{kind}"] - 1) <= TOL_MEAN
+        ok &= (bool(np.isfinite(t).all()) and e <= TOL_RELMSE
+               and abs(out[f"mean_{kind}"] - 1) <= TOL_MEAN)
     out["pass"] = ok
     return out
 
@@ -278,9 +279,10 @@ def markdown(info: dict) -> str:
              f"- machine: {info['machine']}",
              f"- date: {info['date']}; command: `{info['command']}`",
              f"- scene: Cornell box; 4 lights = its spot, two more spots under the ceiling and a "
-             f"point light ({info['views'].get('4', '?')} light views); default RenderSettings"
-             + (" cut for --quick (RSM 128², shadow maps 256², one shadow ray, ISM 64 VPLs × 256 points "
-                "in 16² tiles, VSGL count 16 with 16² visibility tiles)"
+             f"point light ({info['views'].get('4', '?')} light views); default "
+             "RenderSettings"
+             + (" cut for --quick (RSM 128², shadow maps 256², one shadow ray, ISM 64 VPLs × 256 "
+                "points in 16² tiles, VSGL count 16 with 16² visibility tiles)"
                 if info["quick"] else "") + ".",
              f"- times: {info['timing_source']}, median of {info['frames']} frames after "
              f"{info['warmup']} warm-up; a pass's time runs from the previous pass's end to its "
@@ -299,15 +301,16 @@ def markdown(info: dict) -> str:
     else:
         against = src.get("kind", "?")
     lines += ["## Image check", "",
-              f"{CHECK_SIZE[0]}×{CHECK_SIZE[1]}, against {against}. PASS: relMSE ≤ {TOL_RELMSE:g} "
-              f"and mean within {TOL_MEAN * 100:g} % for the total and the indirect image "
-              "(silhouette pixels masked).", "",
+              f"{CHECK_SIZE[0]}×{CHECK_SIZE[1]}, against {against}. PASS: relMSE ≤ "
+              f"{TOL_RELMSE:g} and mean within {TOL_MEAN * 100:g} % for the total and the "
+              "indirect image (silhouette pixels masked).", "",
               "| case | relMSE total | relMSE indirect | mean total | mean indirect | result |",
               "|---|---|---|---|---|---|"]
     for key, r in chk["results"].items():
         if "relmse_total" in r:
-            lines.append(markdown_row([key, f"{r['relmse_total']:.2e}", f"{r['relmse_indirect']:.2e}",
-                                       f"{r['mean_total']:.4f}", f"{r['mean_indirect']:.4f}",
+            lines.append(markdown_row([key, f"{r['relmse_total']:.2e}",
+                                       f"{r['relmse_indirect']:.2e}", f"{r['mean_total']:.4f}",
+                                       f"{r['mean_indirect']:.4f}",
                                        "PASS" if r["pass"] else "**FAIL**"]))
         else:
             lines.append(markdown_row([key, "", "", "", "", f"**FAIL** ({r['why']})"]))

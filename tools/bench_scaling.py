@@ -191,8 +191,8 @@ def markdown(data: dict, gpu, command: str) -> str:
         "of the frame at the first → last point); the other passes are (mostly) fixed cost in "
         f"that axis, listed with their slope and their share at the first point. Passes under "
         f"{NEGLIGIBLE * 100:g} % of the frame everywhere are left out.", "",
-        "| axis | method | frame slope | scaling part: slope | its share | passes that do not scale "
-        "(slope, share at first point) |", "|---|---|---|---|---|---|"]
+        "| axis | method | frame slope | scaling part: slope | its share | passes that do not "
+        "scale (slope, share at first point) |", "|---|---|---|---|---|---|"]
     for s in data["series"]:
         if not s["timings"]:
             continue
