@@ -52,8 +52,9 @@ SIZES = ((1920, 1080), (3840, 2160))
 QUICK_SIZES = ((64, 36),)
 LIGHTS = (1, 4)
 CHECK_SIZE = (128, 96)
-# tolerances of the image check: GPU and lavapipe round transcendentals and blends differently,
-# which stays far below these; a wrong binding, a missed barrier or a dropped dispatch does not
+# tolerances of the image check: room for drivers that round transcendentals and order float
+# sums differently (not yet measured on a GPU; lavapipe against its float16 references: relMSE
+# ~2e-8), while a wrong binding, a missing barrier or a dropped dispatch moves whole regions
 TOL_RELMSE, TOL_MEAN = 1e-3, 5e-3
 # the project's goals, for the GPU frame at 1080p with one light on an H100-class GPU
 GOALS = (("vsgl", 1.0), ("ism", 2.0))
@@ -142,35 +143,40 @@ def lavapipe_available() -> bool:
         return False
 
 
-def image_check(gpu, cases: list[Case], scenes: dict, ref_dir: Path, write: bool, log) -> dict:
-    """Every case on `gpu`, against lavapipe or the committed reference; or, with `write`, the
-    committed reference itself (from lavapipe)."""
-    renders = {}
+def render_all(gpu, cases: list[Case], scenes: dict, log) -> dict[str, dict]:
+    out = {}
     for c in cases:
-        renders[c.key] = render_case(gpu, c, scenes)
+        out[c.key] = render_case(gpu, c, scenes)
         log(f"check: rendered {c.key} at {CHECK_SIZE[0]}x{CHECK_SIZE[1]} on {gpu.description}")
-    if write:
-        if not gpu.is_cpu:
-            raise SystemExit("--write-reference renders the reference images on lavapipe: run it "
-                             "on a machine without a GPU, or with VSGL_ADAPTER=cpu")
-        ref_dir.mkdir(parents=True, exist_ok=True)
-        arrays = {f"{k}.{kind}": v[kind].astype(np.float16)
-                  for k, v in renders.items() for kind in ("total", "indirect")}
-        np.savez_compressed(ref_dir / "reference.npz", **arrays)
-        meta = {"adapter": gpu.description, "driver": gpu.adapter.info.get("description", ""),
-                "date": datetime.date.today().isoformat(), "size": list(CHECK_SIZE),
-                "sources": sources_hash(), "cases": list(renders),
-                "command": ".venv/bin/python tools/bench_gpu.py --write-reference"}
-        (ref_dir / "reference.json").write_text(json.dumps(meta, indent=1) + "\n")
-        log(f"check: wrote {len(renders)} reference images to {ref_dir}")
-        return {"source": "written", "reference": meta, "results": {}}
+    return out
 
+
+def write_reference(gpu, cases: list[Case], scenes: dict, ref_dir: Path, log) -> None:
+    """The committed reference of the check: every case on lavapipe, float16 (its rounding,
+    relMSE ~1e-8, is far below the tolerance), with the adapter and the sources' hash."""
+    if not gpu.is_cpu:
+        raise SystemExit("--write-reference renders the reference images on lavapipe: run it "
+                         "on a machine without a GPU, or with VSGL_ADAPTER=cpu")
+    renders = render_all(gpu, cases, scenes, log)
+    ref_dir.mkdir(parents=True, exist_ok=True)
+    arrays = {f"{k}.{kind}": v[kind].astype(np.float16)
+              for k, v in renders.items() for kind in ("total", "indirect")}
+    np.savez_compressed(ref_dir / "reference.npz", **arrays)
+    meta = {"adapter": gpu.description, "driver": gpu.adapter.info.get("description", ""),
+            "date": datetime.date.today().isoformat(), "size": list(CHECK_SIZE),
+            "sources": sources_hash(), "cases": list(renders),
+            "command": ".venv/bin/python tools/bench_gpu.py --write-reference"}
+    (ref_dir / "reference.json").write_text(json.dumps(meta, indent=1) + "\n")
+    log(f"check: wrote {len(renders)} reference images to {ref_dir}")
+
+
+def image_check(gpu, cases: list[Case], scenes: dict, ref_dir: Path, log) -> dict:
+    """Every case on `gpu` against lavapipe on the same machine or, on lavapipe itself or
+    without it, against the committed reference."""
+    renders = render_all(gpu, cases, scenes, log)
     if not gpu.is_cpu and lavapipe_available():
         cpu = get_gpu(DeviceSettings(adapter="cpu", limits=gpu.limits_name))
-        refs = {}
-        for c in cases:
-            refs[c.key] = render_case(cpu, c, scenes)
-            log(f"check: rendered {c.key} on {cpu.description}")
+        refs = render_all(cpu, cases, scenes, log)
         source = {"kind": "lavapipe", "adapter": cpu.description}
     else:
         meta_path = ref_dir / "reference.json"
@@ -380,9 +386,9 @@ def main(argv=None) -> int:
         cases = [Case(v, n) for n in ((1,) if a.quick else LIGHTS) for v in check_vs]
         if a.write_reference:
             cases = [Case(v, n) for n in LIGHTS for v in check_vs]
-            image_check(gpu, cases, scenes, a.reference_dir, True, log)
+            write_reference(gpu, cases, scenes, a.reference_dir, log)
             return 0
-        check = image_check(gpu, cases, scenes, a.reference_dir, False, log)
+        check = image_check(gpu, cases, scenes, a.reference_dir, log)
         command = " ".join([".venv/bin/python tools/bench_gpu.py", *(argv or sys.argv[1:])])
         info = {"adapter": gpu.description, "driver": gpu.adapter.info.get("description", ""),
                 "vendor": gpu.adapter.info.get("vendor", ""), "limits": gpu.limits_name,
