@@ -20,6 +20,7 @@ import argparse
 import dataclasses
 import json
 import math
+import os
 import sys
 import tempfile
 import time
@@ -171,6 +172,27 @@ def fmt_x(axis: str, x: int) -> str:
     return f"{x / 1e6:.2f} M" if x >= 1e6 else f"{x / 1e3:.1f} k" if x >= 1e4 else str(x)
 
 
+def reading(series: list[dict]) -> list[str]:
+    """Per axis, in one line: the range of the scaling parts' and of the frames' slopes, and the
+    fixed passes that weigh most at the first point (what flattens the frames)."""
+    out = []
+    for axis in dict.fromkeys(s["axis"] for s in series):
+        sums = [summarise(s) for s in series if s["axis"] == axis]
+        part = [a["scaling_slope"] for a in sums if a["scaling_slope"] is not None]
+        frame = [a["frame_slope"] for a in sums if a["frame_slope"] is not None]
+        heavy: dict[str, float] = {}
+        for a in sums:
+            for n in a["fixed"]:
+                heavy[n] = max(heavy.get(n, 0.0), a["passes"][n]["first"])
+        top = sorted(heavy, key=heavy.get, reverse=True)[:3]
+        span = (lambda v: f"{min(v):.2f}–{max(v):.2f}" if v else "—")
+        out.append(f"- **{axis}**: the scaling parts' slopes {span(part)}, the frames' "
+                   f"{span(frame)}" + (f"; fixed in this axis and heaviest at the first point: "
+                                       + ", ".join(f"{n} (up to {heavy[n] * 100:.0f} %)"
+                                                   for n in top) if top else ""))
+    return out
+
+
 def markdown(data: dict, gpu, command: str) -> str:
     lines = bench_header("Cost against work: frame time against pixels, lights, VSGL count and "
                          "triangles", gpu, data["frames"], command)
@@ -179,7 +201,8 @@ def markdown(data: dict, gpu, command: str) -> str:
               "frame = the GPU timestamps' frame time; passes repeated per light view summed",
               ""]
     if gpu.is_cpu:
-        lines += ["**These are lavapipe CPU times on 2 shared cores** (other jobs ran beside "
+        lines += [f"**These are lavapipe CPU times on {os.cpu_count()} shared cores** (other "
+                  "jobs ran beside "
                   "this one): read ratios and slopes, not milliseconds. Lavapipe records a "
                   "pass-begin timestamp late once a render pass has run (WGPU_NOTES.md), so a "
                   "pass's time can land in its neighbour's: read per-pass slopes of adjacent "
@@ -190,12 +213,12 @@ def markdown(data: dict, gpu, command: str) -> str:
         f"is ≥ {SCALING} (the *scaling part* is the sum of those, fitted again, with its share "
         "of the frame at the first → last point); the other passes are (mostly) fixed cost in "
         f"that axis, listed with their slope and their share at the first point. Passes under "
-        f"{NEGLIGIBLE * 100:g} % of the frame everywhere are left out.", "",
-        "| axis | method | frame slope | scaling part: slope | its share | passes that do not "
-        "scale (slope, share at first point) |", "|---|---|---|---|---|---|"]
-    for s in data["series"]:
-        if not s["timings"]:
-            continue
+        f"{NEGLIGIBLE * 100:g} % of the frame everywhere are left out.", ""]
+    done = [s for s in data["series"] if s["timings"]]
+    lines += reading(done) + ["", "| axis | method | frame slope | scaling part: slope | its share "
+                              "| passes that do not scale (slope, share at first point) |",
+                              "|---|---|---|---|---|---|"]
+    for s in done:
         a = summarise(s)
         fixed = ", ".join(f"{n} {fmt_slope(a['passes'][n]['slope'])} "
                           f"({a['passes'][n]['first'] * 100:.0f} %)" for n in a["fixed"])
