@@ -172,6 +172,10 @@ def fmt_x(axis: str, x: int) -> str:
     return f"{x / 1e6:.2f} M" if x >= 1e6 else f"{x / 1e3:.1f} k" if x >= 1e4 else str(x)
 
 
+def span(values: list[float]) -> str:
+    return f"{min(values):.2f}–{max(values):.2f}" if values else "—"
+
+
 def reading(series: list[dict]) -> list[str]:
     """Per axis, in one line: the range of the scaling parts' and of the frames' slopes, and the
     fixed passes that weigh most at the first point (what flattens the frames)."""
@@ -185,11 +189,11 @@ def reading(series: list[dict]) -> list[str]:
             for n in a["fixed"]:
                 heavy[n] = max(heavy.get(n, 0.0), a["passes"][n]["first"])
         top = sorted(heavy, key=heavy.get, reverse=True)[:3]
-        span = (lambda v: f"{min(v):.2f}–{max(v):.2f}" if v else "—")
+        fixed = ", ".join(f"{n} (up to {heavy[n] * 100:.0f} %)" for n in top)
         out.append(f"- **{axis}**: the scaling parts' slopes {span(part)}, the frames' "
-                   f"{span(frame)}" + (f"; fixed in this axis and heaviest at the first point: "
-                                       + ", ".join(f"{n} (up to {heavy[n] * 100:.0f} %)"
-                                                   for n in top) if top else ""))
+                   f"{span(frame)}"
+                   + (f"; fixed in this axis and heaviest at the first point: {fixed}" if top
+                      else ""))
     return out
 
 
