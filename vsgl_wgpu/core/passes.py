@@ -166,6 +166,24 @@ def cached_pipeline(graph: FrameGraph, key: tuple, make):
     return cache[key]
 
 
+def compute_pipeline(graph: FrameGraph, label: str, bindings: ShaderBindings, entry_point: str):
+    """(layouts, pipeline) of one entry point of `bindings.shader`, from the device's cache."""
+    device = graph.device
+
+    def make():
+        module = device.create_shader_module(label=bindings.shader,
+                                             code=load_shader(bindings.shader))
+        layouts = bindings.layouts(device, wgpu.ShaderStage.COMPUTE)
+        return layouts, device.create_compute_pipeline(
+            label=label,
+            layout=device.create_pipeline_layout(bind_group_layouts=layouts),
+            compute={"module": module, "entry_point": entry_point},
+        )
+
+    return cached_pipeline(
+        graph, ("compute", bindings.shader, entry_point, tuple(bindings.decls)), make)
+
+
 def add_compute(graph: FrameGraph, name: str, shader: str, bindings: dict[str, Bindable], *,
                 entry_point: str = "main", size: tuple[int, int] | None = None,
                 block: tuple[int, int] = (1, 1), invocations: int | None = None,
@@ -210,18 +228,8 @@ class ComputePass(Pass):
 
     def build(self, graph: FrameGraph) -> None:
         device = graph.device
-
-        def make():
-            module = device.create_shader_module(label=self.shader, code=load_shader(self.shader))
-            layouts = self.bindings.layouts(device, wgpu.ShaderStage.COMPUTE)
-            return layouts, device.create_compute_pipeline(
-                label=self.name,
-                layout=device.create_pipeline_layout(bind_group_layouts=layouts),
-                compute={"module": module, "entry_point": self.entry_point},
-            )
-
-        layouts, self.pipeline = cached_pipeline(
-            graph, ("compute", self.shader, self.entry_point, tuple(self.bindings.decls)), make)
+        layouts, self.pipeline = compute_pipeline(graph, self.name, self.bindings,
+                                                  self.entry_point)
         self.groups = self.bindings.bind_groups(graph, layouts)
         self.clear_buffers = [graph.gpu_buffer(b) for b in self.clear]
         self.indirect_buffer = graph.gpu_buffer(self.indirect) if self.indirect else None

@@ -38,11 +38,12 @@ fn cluster_scaled(c: Cluster, t: f32) -> Cluster {
   return cluster_add_scaled(zero, c, t);
 }
 
-// Level l of the pyramid over an R×R map starts at this cluster index.
-fn level_offset(rsm_size: u32, level: u32) -> u32 {
+// Level `mip` of the pyramid over an R×R map starts at this cluster index. (Not `level`: the
+// binding check follows identifiers, and vsgl_build.wgsl has an entry point of that name.)
+fn level_offset(rsm_size: u32, mip: u32) -> u32 {
   var offset = 0u;
   var n = rsm_size;
-  for (var l = 0u; l < level; l++) {
+  for (var l = 0u; l < mip; l++) {
     offset += n * n;
     n = max(n / 2u, 1u);
   }

@@ -1,6 +1,10 @@
-// RSM mip pyramid (compute): `leaf` turns every RSM texel into a cluster of one VPL; `reduce`
-// sums 2×2 clusters of level l−1 into level l, one dispatch per level. Positions are relative
-// to the light (see `leaf`).
+// RSM mip pyramid (compute): every RSM texel becomes a cluster of one VPL (`leaf_cluster`).
+// `leaf` makes the 4×4 leaves of an RSM block and sums them into levels 1 and 2 in registers;
+// `reduce` sums 2×2 clusters of level L into L+1, one dispatch per level above level 2, where
+// few clusters are left to read back. Every cluster made is written. A parent is
+// ((c00 + c10) + c01) + c11, its children in that order (`sum4`). No workgroup memory: on
+// lavapipe a workgroup reduction's barriers cost more than the round trips they save
+// (rsm_mips.py). Positions are relative to the light (see `leaf_cluster`).
 #include "common/frame.wgsl"
 #include "common/brdf.wgsl"
 #include "common/gbuffer_read.wgsl"
@@ -9,9 +13,9 @@
 #include "common/sg.wgsl"
 
 struct Level {
-  level: u32,   // the level this dispatch writes
+  level: u32,   // the level `reduce` sums (`leaf`: 0)
   size: u32,    // its width (= height) in clusters
-  lobes: u32,   // leaf: 0 = diffuse part as a clamped cosine, 1 = as an SG lobe (the paper)
+  lobes: u32,   // leaves: 0 = diffuse part as a clamped cosine, 1 = as an SG lobe (the paper)
   _pad: u32,
 }
 
@@ -27,11 +31,6 @@ struct Level {
 // direction of the light with sharpness (2/α² − 2)/(4 |ω_in·n|) (the NDF as an SG warped to the
 // reflection, taking the dominant normal m̂ = n), its mean cosine from the vMF's
 // A(λ) = coth λ − 1/λ. A mixture's lobes add as mean-cosine vectors, like a cluster's.
-// A diffuse VPL's emission, the clamped cosine, as a vMF lobe about n: mean cosine
-// 0.5749 (sharpness 2.2925, the fit of REFERENCE.md). A GGX reflector's lobe follows the mirror
-// direction of the light with sharpness (2/α² − 2)/(4 |ω_in·n|) (the NDF as an SG warped to the
-// reflection, taking the dominant normal m̂ = n), its mean cosine from the vMF's
-// A(λ) = coth λ − 1/λ.
 const DIFFUSE_MEAN_COS: f32 = 0.5749255543539332;
 
 fn glossy_lobe(n: vec3<f32>, w_in: vec3<f32>, alpha: f32) -> vec3<f32> {
@@ -40,13 +39,9 @@ fn glossy_lobe(n: vec3<f32>, w_in: vec3<f32>, alpha: f32) -> vec3<f32> {
   return vmf_mean_cosine(max(sharpness, 1e-4)) * reflect(-w_in, n);
 }
 
-@compute @workgroup_size(8, 8)
-fn leaf(@builtin(global_invocation_id) gid: vec3<u32>) {
-  let r = u32(frame.rsm.x);
-  if (any(gid.xy >= vec2<u32>(r))) {
-    return;
-  }
-  let vpl = read_vpl(rsm_position, rsm_normal, rsm_flux, vec2<i32>(gid.xy), frame);
+// The cluster of the one VPL of an RSM texel.
+fn leaf_cluster(texel: vec2<u32>) -> Cluster {
+  let vpl = read_vpl(rsm_position, rsm_normal, rsm_flux, vec2<i32>(texel), frame);
   var c: Cluster;
   if (vpl.covered) {
     let w = vpl.flux.r + vpl.flux.g + vpl.flux.b;
@@ -82,21 +77,66 @@ fn leaf(@builtin(global_invocation_id) gid: vec3<u32>) {
     c.sum_wd = w_d;
     c.sum_wn = w_d * vpl.normal;
   }
-  clusters[gid.y * r + gid.x] = c;
+  return c;
 }
 
+// The sum of a 2×2 block's clusters in the pyramid's order. It starts from the first child, not
+// from 0 + c00: the one-dispatch-per-level pyramid compiled 0 + c00 to c00 (a −0 stays −0), and
+// these are its sums bit for bit.
+fn sum4(c00: Cluster, c10: Cluster, c01: Cluster, c11: Cluster) -> Cluster {
+  return cluster_add_scaled(cluster_add_scaled(cluster_add_scaled(c00, c10, 1.0), c01, 1.0),
+                            c11, 1.0);
+}
+
+fn store(level: u32, xy: vec2<u32>, c: Cluster) -> Cluster {
+  let r = u32(frame.rsm.x);
+  clusters[level_offset(r, level) + xy.y * (r >> level) + xy.x] = c;
+  return c;
+}
+
+fn leaf_at(t: vec2<u32>) -> Cluster {
+  return store(0u, t, leaf_cluster(t));
+}
+
+// The level-1 cluster of the 2×2 leaves from texel t, straight-line: llvmpipe masks every
+// register write inside a loop, which made the same sums in loops cost 1.5-2× as much.
+fn leaf_quad(t: vec2<u32>) -> Cluster {
+  return store(1u, t / 2u, sum4(leaf_at(t), leaf_at(t + vec2<u32>(1u, 0u)),
+                                leaf_at(t + vec2<u32>(0u, 1u)), leaf_at(t + vec2<u32>(1u, 1u))));
+}
+
+// The level-2 cluster of the 4×4 leaves from texel 4·gid. Its four quads in a loop, not
+// unrolled: sixteen copies of `leaf_cluster` took lavapipe 2.5 s to compile (without Mesa's
+// shader cache), four 0.9 s, for 15 % more time per frame.
 @compute @workgroup_size(8, 8)
-fn reduce(@builtin(global_invocation_id) gid: vec3<u32>) {
-  if (any(gid.xy >= vec2<u32>(lvl.size))) {
+fn leaf(@builtin(global_invocation_id) gid: vec3<u32>) {
+  let t = 4u * gid.xy;
+  if (any(t >= vec2<u32>(u32(frame.rsm.x)))) {
     return;
   }
-  let r = u32(frame.rsm.x);
-  let src = level_offset(r, lvl.level - 1u);
-  let src_size = lvl.size * 2u;
-  var c: Cluster;
-  for (var k = 0u; k < 4u; k++) {
-    let xy = gid.xy * 2u + vec2<u32>(k & 1u, k >> 1u);
-    c = cluster_add_scaled(c, clusters[src + xy.y * src_size + xy.x], 1.0);
+  var c2: Cluster;
+  for (var q = 0u; q < 4u; q++) {
+    let c1 = leaf_quad(t + 2u * vec2<u32>(q & 1u, q >> 1u));
+    if (q == 0u) {
+      c2 = c1;  // the first child, as in sum4
+    } else {
+      c2 = cluster_add_scaled(c2, c1, 1.0);
+    }
   }
-  clusters[level_offset(r, lvl.level) + gid.y * lvl.size + gid.x] = c;
+  store(2u, gid.xy, c2);
+}
+
+// One cluster of level lvl.level + 1 from its 2×2 children (reading a cluster back costs ~3×
+// writing one, see rsm_mips.py; above level 2 there are few).
+@compute @workgroup_size(8, 8)
+fn reduce(@builtin(global_invocation_id) gid: vec3<u32>) {
+  let n = lvl.size / 2u;
+  if (any(gid.xy >= vec2<u32>(n))) {
+    return;
+  }
+  let offset = level_offset(u32(frame.rsm.x), lvl.level);
+  let src = offset + 2u * gid.y * lvl.size + 2u * gid.x;
+  clusters[offset + lvl.size * lvl.size + gid.y * n + gid.x] =
+      sum4(clusters[src], clusters[src + 1u], clusters[src + lvl.size],
+           clusters[src + lvl.size + 1u]);
 }
