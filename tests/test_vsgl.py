@@ -92,6 +92,8 @@ def test_cut_partitions_the_vpls_and_beats_one_level(gpu, cornell, cornell_ref):
     less than one mip level of as many lights (measured at RSM 128²: 192 lights 7.6e-3 against
     256 of a level 2.4e-2; 561 lights 3.1e-3 against 1024 of a level 4.8e-3)."""
 
+    from vsgl_wgpu.methods.vsgl.vsgl_build import ABOVE_CUT
+
     r, img = render(gpu, cornell, "vsgl", (48, 48), rsm_size=RSM, count=64)
     cut = np.frombuffer(r.graph.read_buffer("vsgl.cut").tobytes(), np.uint32)
     clusters = np.frombuffer(r.graph.read_buffer("rsm.clusters").tobytes(), np.float32).reshape(-1, 20)
@@ -102,13 +104,13 @@ def test_cut_partitions_the_vpls_and_beats_one_level(gpu, cornell, cornell_ref):
     while size >= 1:
         level_slots = slots[offset: offset + size * size].reshape(size, size)
         block = RSM // size
-        for y, x in zip(*np.nonzero(level_slots != 0xFFFFFFFF)):
+        for y, x in zip(*np.nonzero(level_slots < ABOVE_CUT)):
             cover[y * block:(y + 1) * block, x * block:(x + 1) * block] += 1
         offset += size * size
         size //= 2
     lit = clusters[: RSM * RSM, 3].reshape(RSM, RSM) > 0  # sum_w of the leaves
     assert np.all(cover[lit] == 1) and np.all(cover[~lit] <= 1)
-    assert sorted(slots[slots != 0xFFFFFFFF].tolist()) == list(range(n_lights))
+    assert sorted(slots[slots < ABOVE_CUT].tolist()) == list(range(n_lights))
     m = mask_of(r)
     ref = cornell_ref.indirect_novis
     assert n_lights < 256

@@ -5,8 +5,9 @@
 // most 2/N of the total flux (T = 2 S_w(root)/N: splitting a parent gives ~2 children above
 // T/2 on average, so the cut holds ≈ N lights) and whose normals agree, so bright regions get
 // small clusters and dim ones large; the cut partitions the VPLs, so no flux is lost or counted
-// twice. It is compacted in a deterministic order: `cut_mark` flags
-// the clusters, `cut_scan` turns the flags into slots (one workgroup), `cut_build` fills them.
+// twice. It is compacted in cluster-index order: `cut_mark` marks the clusters
+// top-down and counts each block of BLOCK clusters' members, `cut_scan` sums the counts (one
+// workgroup), `cut_build` gives every member its slot and builds its VSGL.
 #include "common/frame.wgsl"
 #include "common/cluster.wgsl"
 #include "common/vsgl_from_cluster.wgsl"
@@ -15,10 +16,31 @@
 @group(0) @binding(1) var<storage, read> params: VsglParams;
 @group(0) @binding(2) var<storage, read> clusters: array<Cluster>;
 @group(0) @binding(3) var<storage, read_write> vsgls: array<Vsgl>;
-// [VSGL count, 0, 0, 0, then per cluster of the pyramid: its slot in the cut, or NOT_IN_CUT]
+// [VSGL count, 0, 0, 0, then per cluster of the pyramid: its slot in the cut, NOT_IN_CUT below
+// the cut (itself or an ancestor acceptable, not in the cut) or ABOVE_CUT (no acceptable cluster
+// on its path to the root, itself included); IN_CUT for the cut's clusters until cut_build]
 @group(0) @binding(4) var<storage, read_write> cut: array<u32>;
+// per block of BLOCK consecutive clusters: its members in the cut; after cut_scan, the members
+// up to and including it
+@group(0) @binding(5) var<storage, read_write> blocks: array<u32>;
+// cut_mark: the levels one dispatch marks, from `top` down to `bottom`
+struct MarkLevels {
+  top: u32,
+  bottom: u32,
+  _pad0: u32,
+  _pad1: u32,
+}
+@group(0) @binding(6) var<storage, read> mark_levels: MarkLevels;
 
+// Clusters per block, each block one invocation's serial loop in cut_mark and cut_build. Blocks
+// of 256, counted and scanned in workgroup memory (atomics, barriers), took lavapipe 1.7× (mark)
+// and 6× (build) the time of the one-cluster-per-invocation passes they replaced.
+const BLOCK: u32 = 64u;
+// a cluster's mark (slots are below R² ≤ 2²⁴); only the cut's are replaced, by their slots, so
+// that cut_build touches blocks with members only
 const NOT_IN_CUT: u32 = 0xffffffffu;
+const ABOVE_CUT: u32 = 0xfffffffeu;
+const IN_CUT: u32 = 0xfffffffdu;
 const SCAN: u32 = 256u;
 var<workgroup> partial: array<u32, 256>;
 
@@ -32,25 +54,6 @@ fn level(@builtin(global_invocation_id) gid: vec3<u32>) {
   }
   let index = level_offset(u32(frame.rsm.x), params.level) + gid.x;
   vsgls[gid.x] = vsgl_from_cluster(clusters[index], frame.light_pos.xyz, index);
-}
-
-// The parent of pyramid cluster `index` (NOT_IN_CUT for the root).
-fn parent_of(index: u32) -> u32 {
-  let r = u32(frame.rsm.x);
-  var offset = 0u;
-  var n = r;
-  for (var l = 0u; l + 1u < params.levels; l++) {
-    if (index < offset + n * n) {
-      let local = index - offset;
-      let x = local % n;
-      let y = local / n;
-      let m = max(n / 2u, 1u);
-      return offset + n * n + (y / 2u) * m + x / 2u;
-    }
-    offset += n * n;
-    n = max(n / 2u, 1u);
-  }
-  return NOT_IN_CUT;
 }
 
 // A cluster may stand for its VPLs if it carries little enough flux and its VPLs face about one
@@ -68,32 +71,55 @@ fn acceptable(index: u32, threshold: f32) -> bool {
 }
 
 // In the cut: acceptable, with no acceptable ancestor — so exactly one cluster on every path
-// from the root to a lit leaf (coherence is not monotone along a path, hence the walk up).
+// from the root to a lit leaf (coherence is not monotone along a path, hence the marks from the
+// top: a cluster whose parent is in or below the cut is below it without being read). One
+// dispatch per level of BLOCK clusters or more, an invocation per block; one invocation for the
+// levels above (fewer clusters together than a block). Those levels hold whole blocks, so the
+// blocks are BLOCK consecutive cluster indices everywhere.
 @compute @workgroup_size(64)
 fn cut_mark(@builtin(global_invocation_id) gid: vec3<u32>) {
-  if (gid.x >= params.clusters) {
+  let r = u32(frame.rsm.x);
+  let first = gid.x * BLOCK;  // within each level
+  if (first >= max(r >> mark_levels.bottom, 1u) * max(r >> mark_levels.bottom, 1u)) {
     return;
   }
   let root = clusters[params.clusters - 1u].sum_w;
   let threshold = 2.0 * root / f32(params.count);
-  var in_cut = clusters[gid.x].sum_w > 0.0 && acceptable(gid.x, threshold);
-  var up = parent_of(gid.x);
-  while (in_cut && up != NOT_IN_CUT) {
-    in_cut = !acceptable(up, threshold);
-    up = parent_of(up);
+  var members = 0u;
+  for (var above = mark_levels.top + 1u; above > mark_levels.bottom; above--) {
+    let l = above - 1u;  // the level
+    let n = max(r >> l, 1u);
+    let offset = level_offset(r, l);
+    let parents = level_offset(r, l + 1u);
+    let m = max(n / 2u, 1u);
+    for (var j = first; j < min(first + BLOCK, n * n); j++) {
+      var parent = ABOVE_CUT;
+      if (l + 1u < params.levels) {
+        parent = cut[VSGL_CUT_HEADER + parents + (j / n / 2u) * m + (j % n) / 2u];
+      }
+      var mark = NOT_IN_CUT;
+      if (parent == ABOVE_CUT) {
+        mark = ABOVE_CUT;
+        if (acceptable(offset + j, threshold)) {
+          mark = select(NOT_IN_CUT, IN_CUT, clusters[offset + j].sum_w > 0.0);
+        }
+      }
+      cut[VSGL_CUT_HEADER + offset + j] = mark;
+      members += select(0u, 1u, mark == IN_CUT);
+    }
   }
-  cut[VSGL_CUT_HEADER + gid.x] = select(0u, 1u, in_cut);
+  blocks[(level_offset(r, mark_levels.bottom) + first) / BLOCK] = members;
 }
 
 @compute @workgroup_size(256)
 fn cut_scan(@builtin(local_invocation_index) lid: u32) {
-  let n = params.clusters;
+  let n = arrayLength(&blocks);
   let chunk = (n + SCAN - 1u) / SCAN;
   let begin = min(lid * chunk, n);
   let end = min(begin + chunk, n);
   var sum = 0u;
   for (var i = begin; i < end; i++) {
-    sum += cut[VSGL_CUT_HEADER + i];
+    sum += blocks[i];
   }
   partial[lid] = sum;  // written before any read: lavapipe keeps workgroup memory between groups
   workgroupBarrier();
@@ -107,24 +133,36 @@ fn cut_scan(@builtin(local_invocation_index) lid: u32) {
     partial[lid] += add;
     workgroupBarrier();
   }
-  var slot = partial[lid] - sum;
+  var before = partial[lid] - sum;
   for (var i = begin; i < end; i++) {
-    let flag = cut[VSGL_CUT_HEADER + i];
-    cut[VSGL_CUT_HEADER + i] = select(NOT_IN_CUT, slot, flag == 1u);
-    slot += flag;
+    before += blocks[i];
+    blocks[i] = before;
   }
   if (lid == SCAN - 1u) {
     cut[0] = partial[lid];
   }
 }
 
+// The cut's clusters of one block: their slots (the members of the blocks before and of this one
+// before them) and VSGLs; blocks without members (most) do nothing.
 @compute @workgroup_size(64)
 fn cut_build(@builtin(global_invocation_id) gid: vec3<u32>) {
-  if (gid.x >= params.clusters) {
+  let b = gid.x;
+  if (b >= arrayLength(&blocks)) {
     return;
   }
-  let slot = cut[VSGL_CUT_HEADER + gid.x];
-  if (slot != NOT_IN_CUT) {
-    vsgls[slot] = vsgl_from_cluster(clusters[gid.x], frame.light_pos.xyz, gid.x);
+  var slot = 0u;
+  if (b > 0u) {
+    slot = blocks[b - 1u];
+  }
+  if (blocks[b] == slot) {
+    return;
+  }
+  for (var i = b * BLOCK; i < min(b * BLOCK + BLOCK, params.clusters); i++) {
+    if (cut[VSGL_CUT_HEADER + i] == IN_CUT) {
+      cut[VSGL_CUT_HEADER + i] = slot;
+      vsgls[slot] = vsgl_from_cluster(clusters[i], frame.light_pos.xyz, i);
+      slot++;
+    }
   }
 }

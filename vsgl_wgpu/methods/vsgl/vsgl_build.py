@@ -1,6 +1,7 @@
 """VSGL construction from the RSM mip pyramid: every cluster of one level, an importance-driven
-cut through the pyramid (flagged, scanned and filled in three dispatches), or kernels filtered
-around importance samples (vsgl_fis.wgsl, one dispatch)."""
+cut through the pyramid (marked top-down level by level, its blocks' members scanned, then every
+member given its slot and built: three passes), or kernels filtered around importance samples
+(vsgl_fis.wgsl, one dispatch)."""
 
 from __future__ import annotations
 
@@ -8,16 +9,22 @@ from dataclasses import dataclass
 
 from ...core.graph import Buffer, FrameGraph
 from ...core.passes import add_compute
-from .rsm_mips import cluster_count
+from .level_steps import Step, add_level_steps
+from .rsm_mips import cluster_count, mip_levels
 
 VSGL_BYTES = 80  # struct Vsgl
 CUT_HEADER = 16  # [VSGL count, 0, 0, 0]
+NOT_IN_CUT, ABOVE_CUT = 0xFFFFFFFF, 0xFFFFFFFE  # a cluster outside the cut: below it, above it
+BLOCK = 64  # clusters per block of the cut (vsgl_build.wgsl)
+SHADER = "vsgl/vsgl_build.wgsl"
 
 
 @dataclass(frozen=True)
 class Vsgls:
     lights: Buffer  # struct Vsgl, up to one per pyramid cluster
-    cut: Buffer  # [VSGL count, 0, 0, 0, per pyramid cluster: its slot in the cut placement]
+    # [VSGL count, 0, 0, 0, per pyramid cluster: its slot in the cut placement, NOT_IN_CUT or
+    # ABOVE_CUT (vsgl_build.wgsl)]
+    cut: Buffer
 
 
 def vsgl_build_passes(g: FrameGraph, frame, params, clusters: Buffer, rsm_size: int,
@@ -26,20 +33,34 @@ def vsgl_build_passes(g: FrameGraph, frame, params, clusters: Buffer, rsm_size: 
     out = Vsgls(g.buffer("vsgl.lights", VSGL_BYTES * rsm_size * rsm_size),
                 g.buffer("vsgl.cut", CUT_HEADER + 4 * n))
 
-    def stage(entry, invocations, name, shader="vsgl/vsgl_build.wgsl", lights=True):
-        bindings = {"frame": frame, "params": params, "clusters": clusters, "cut": out.cut}
-        if lights:
-            bindings["vsgls"] = out.lights
-        if entry == "cut_scan":
-            del bindings["frame"]
-        add_compute(g, name, shader, bindings, entry_point=entry, invocations=invocations)
+    def stage(entry, name, shader=SHADER, **dispatch):
+        bindings = {"frame": frame, "params": params, "clusters": clusters, "cut": out.cut,
+                    "vsgls": out.lights}
+        add_compute(g, name, shader, bindings, entry_point=entry, **dispatch)
 
     if placement == "level":
-        stage("level", count, "vsgl_build")
+        stage("level", "vsgl_build", invocations=count)
     elif placement.startswith("fis"):
-        stage("main", count, "vsgl_fis", shader="vsgl/vsgl_fis.wgsl")
+        stage("main", "vsgl_fis", shader="vsgl/vsgl_fis.wgsl", invocations=count)
     else:
-        stage("cut_mark", n, "vsgl_cut_mark", lights=False)
-        stage("cut_scan", 1, "vsgl_cut_scan", lights=False)
-        stage("cut_build", n, "vsgl_build")
+        cut_passes(g, frame, params, clusters, rsm_size, out)
     return out
+
+
+def cut_passes(g: FrameGraph, frame, params, clusters: Buffer, rsm_size: int, out: Vsgls) -> None:
+    """The cut: marked top-down (one dispatch per level of BLOCK clusters or more, one for the
+    small levels of the top), its blocks' members scanned, every member given its slot."""
+    blocks = -(-cluster_count(rsm_size) // BLOCK)
+    members = g.buffer("vsgl.cut_blocks", 4 * blocks)
+    levels = mip_levels(rsm_size)
+    small = [lvl for lvl in range(levels) if (rsm_size >> lvl) ** 2 < BLOCK]
+    steps = [Step("cut_mark", (levels - 1, small[0]), (1, 1, 1))]
+    steps += [Step("cut_mark", (lvl, lvl), (-(-(rsm_size >> lvl) ** 2 // BLOCK // 64), 1, 1))
+              for lvl in reversed(range(small[0]))]
+    common = {"params": params, "frame": frame, "clusters": clusters, "cut": out.cut,
+              "blocks": members}
+    add_level_steps(g, "vsgl_cut_mark", SHADER, "mark_levels", {"cut_mark": common}, steps)
+    add_compute(g, "vsgl_cut_scan", SHADER, {"cut": out.cut, "blocks": members},
+                entry_point="cut_scan", workgroups=(1, 1, 1))
+    add_compute(g, "vsgl_build", SHADER, {**common, "vsgls": out.lights},
+                entry_point="cut_build", invocations=blocks)

@@ -1,0 +1,115 @@
+"""The RSM mip pyramid (rsm_mips.wgsl) against a numpy reduction of its leaves, and the VSGL cut
+(vsgl_build.wgsl: cut_mark, cut_scan, cut_build) against its definition evaluated in numpy on the
+pyramid read back: acceptable with no acceptable ancestor, in cluster-index order."""
+
+import numpy as np
+import pytest
+from conftest import SCENES, render_method
+
+from vsgl_wgpu.methods.vsgl.rsm_mips import mip_levels
+from vsgl_wgpu.methods.vsgl.vsgl_build import ABOVE_CUT, NOT_IN_CUT
+from vsgl_wgpu.scene.loader import load_scene
+
+SUM_W, SUM_WN, SUM_WD = 3, slice(12, 15), 15  # struct Cluster, in floats (cluster.wgsl)
+VSGL_ID = 15  # struct Vsgl, in words (vsgl.wgsl)
+COHERENT = np.float32(0.95)  # vsgl_build.wgsl
+
+
+def levels_of(flat: np.ndarray, r: int) -> list[np.ndarray]:
+    """A per-cluster array of the pyramid split into its levels, each (n, n, ...)."""
+    out, offset = [], 0
+    for lvl in range(mip_levels(r)):
+        n = r >> lvl
+        out.append(flat[offset: offset + n * n].reshape(n, n, *flat.shape[1:]))
+        offset += n * n
+    return out
+
+
+def rsm_size(clusters: np.ndarray) -> int:
+    """R from the pyramid's R² + R²/4 + ... + 1 = (4R² − 1)/3 clusters."""
+    return int(round(np.sqrt((3 * len(clusters) + 1) / 4)))
+
+
+def quad_sum(c: np.ndarray) -> np.ndarray:
+    """Each 2×2 block's clusters summed in the pyramid's order, ((c00 + c10) + c01) + c11."""
+    return ((c[0::2, 0::2] + c[0::2, 1::2]) + c[1::2, 0::2]) + c[1::2, 1::2]
+
+
+def pyramids(r):
+    """(clusters (N, 20) float32, cut (N,) uint32 slots, VSGL ids, VSGL count) per light view."""
+    names = sorted(n for n in r.graph.buffers if n.startswith("rsm.clusters"))
+    for name in names:
+        suffix = name[len("rsm.clusters"):]
+        cut = np.frombuffer(r.graph.read_buffer("vsgl.cut" + suffix).tobytes(), np.uint32)
+        lights = np.frombuffer(r.graph.read_buffer("vsgl.lights" + suffix).tobytes(), np.uint32)
+        clusters = np.frombuffer(r.graph.read_buffer(name).tobytes(), np.float32).reshape(-1, 20)
+        yield clusters, cut[4:], lights.reshape(-1, 20)[:, VSGL_ID], int(cut[0])
+
+
+CASES = [("cornell_box", 64, 64, "cosine"), ("two_lights", 64, 256, "cosine"),
+         ("glossy", 128, 1024, "sg")]
+
+
+@pytest.fixture(scope="module", params=CASES, ids=[c[0] for c in CASES])
+def frame(gpu, request):
+    name, rsm, count, lobes = request.param
+    r, _ = render_method(gpu, load_scene(SCENES / f"{name}.json"), "vsgl", (16, 16), rsm,
+                         count=count, lobes=lobes)
+    return r, count
+
+
+def test_pyramid_is_the_sum_of_its_leaves(frame):
+    """Every level equals the 2×2 sums of the level below, all the way from the leaves, as numpy
+    sums them in float32 in the same order (measured: bit for bit on lavapipe; the bound allows
+    a driver that flushes denormals), and a float64 sum of the leaves within float32's
+    summation bound (levels × 2⁻²⁴ × the sum of the magnitudes)."""
+    r, _ = frame
+    for clusters, *_ in pyramids(r):
+        levels = levels_of(clusters[:, :19], rsm_size(clusters))
+        leaves = levels[0]
+        assert np.count_nonzero(leaves[..., SUM_W] > 0) > 100
+        ours, exact, magnitude = leaves, leaves.astype(np.float64), np.abs(leaves.astype(np.float64))
+        for lvl in range(1, len(levels)):
+            ours, exact, magnitude = quad_sum(ours), quad_sum(exact), quad_sum(magnitude)
+            np.testing.assert_allclose(levels[lvl], ours, rtol=1e-6,
+                                       atol=1e-7 * np.abs(ours).max(), err_msg=f"level {lvl}")
+            bound = 2 * lvl * 2.0**-24 * magnitude + 1e-37
+            assert np.all(np.abs(levels[lvl] - exact) <= bound), f"level {lvl}"
+
+
+def test_cut_is_its_definition(frame):
+    """In the cut: lit, acceptable (a leaf; or at most T = 2 S_w(root)/N of the flux with normals
+    within COHERENT of their mean, or at most T/8), no acceptable ancestor; ABOVE_CUT: no
+    acceptable cluster on the path to the root; slots in cluster-index order, each VSGL the
+    cluster of its slot. Decisions within 1e-5 of a bound may go either way (the GPU's length
+    and numpy's differ in the last bit)."""
+    r, count = frame
+    for clusters, slots, ids, n_lights in pyramids(r):
+        size = rsm_size(clusters)
+        w, wd = clusters[:, SUM_W], clusters[:, SUM_WD]
+        threshold = np.float32(2) * w[-1] / np.float32(count)
+        spread = np.linalg.norm(clusters[:, SUM_WN].astype(np.float64), axis=1)
+        aligned = (wd <= 0) | (spread >= COHERENT * wd)
+        ties = (wd > 0) & (np.abs(spread - COHERENT * wd) <= 1e-5 * wd)
+        ties |= (np.abs(w - threshold) <= 1e-5 * threshold)
+        ties |= (np.abs(8 * w - threshold) <= 1e-5 * threshold)
+        is_leaf = np.arange(len(w)) < size * size
+        acceptable = is_leaf | ((w <= threshold) & (aligned | (w <= threshold / 8)))
+        # an acceptable ancestor, level by level from the top
+        acc = levels_of(acceptable, size)
+        above = [np.zeros_like(a) for a in acc]
+        for lvl in range(len(acc) - 2, -1, -1):
+            parent = acc[lvl + 1] | above[lvl + 1]
+            above[lvl] = np.repeat(np.repeat(parent, 2, 0), 2, 1)
+        covered = np.concatenate([a.reshape(-1) for a in above])
+        in_cut = (w > 0) & acceptable & ~covered
+        gpu_in = slots < ABOVE_CUT
+        assert np.count_nonzero(ties) < len(w) // 100
+        assert not np.any((gpu_in != in_cut) & ~ties), np.nonzero(gpu_in != in_cut)
+        assert n_lights == np.count_nonzero(gpu_in) and n_lights > count // 2
+        members = np.nonzero(gpu_in)[0]
+        assert np.array_equal(slots[members], np.arange(n_lights))  # cluster-index order
+        assert np.array_equal(ids[:n_lights], members)
+        open_path = ~acceptable & ~covered
+        assert not np.any(((slots == ABOVE_CUT) != open_path) & ~ties)
+        assert np.all((slots == NOT_IN_CUT) == ~gpu_in & (slots != ABOVE_CUT))
