@@ -75,6 +75,12 @@ OUTLIERS = 0.02  # compute passes: fraction of texels allowed beyond tolerance (
 # like their bits), compared in ulps: Chromium's depths differ from lavapipe's by one ulp
 # (fused multiply-adds); a counter or a list must match exactly instead.
 FLOAT_BITS = {"ism.depth": 4}
+# Left out of the whole-frame comparison (each pass's own comparison checks it exactly): the
+# cut's per-block member counts, turned into prefix sums by cut_scan (vsgl_build.wgsl). In the
+# whole frame upstream raster differences move a few clusters of the cut across its threshold
+# (measured: 504 against 498 lights), which shifts every later sum of the 86 blocks; vsgl.cut
+# and vsgl.lights, which they summarise, are compared.
+FRAME_SKIP = {"vsgl.cut_blocks"}
 
 
 def is_integer(fmt: str) -> bool:
@@ -373,6 +379,8 @@ def test_whole_frame_in_the_browser(page, exported):
                 label = m["buffers"][rid]["label"] or rid
                 pys = [buffer_values(ty, (out / meth / f).read_bytes())]
                 brs = [buffer_values(ty, blobs[f"frame/{rid}"])]
+            if label in FRAME_SKIP:
+                continue
             if label in FLOAT_BITS:  # depths as floats: upstream raster differences move them
                 fmt = "r32float"
                 pys, brs = [a.view(np.float32) for a in pys], [a.view(np.float32) for a in brs]
