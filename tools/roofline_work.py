@@ -64,12 +64,16 @@ REFINE_LISTING = Ops(atomics=4)  # atomicAdd on the count, 3 atomicMax on the di
 # rsm_mips.wgsl: a leaf from 3 RSM texels (normalize, the VPL's area), a parent from 4 children
 # (80-byte clusters loaded lane by lane; the merged lobe's sharpness from its mean cosine)
 MIP_LEAF = Ops(rsqrt=3, alu=80, near_texels=3)
-MIP_PARENT = Ops(exp=2, rsqrt=4, alu=120, storage_loads=80, iterations=4)
+MIP_PARENT_REGISTERS = Ops(exp=2, rsqrt=4, alu=120, iterations=4)
 # vsgl_build.wgsl cut_mark: a cluster's test (flux, normal spread: 5 floats, a length), its
 # parent's (the walk stops at the first parent that fails, mostly the first), parent_of's loop
 # (bound `params.levels` re-read every iteration; a leaf leaves it at once)
-CUT_MARK = Ops(rsqrt=2, alu=60, storage_loads=10, iterations=3, bound_loads=3)
-CUT_SCAN_ENTRY = Ops(alu=4, storage_loads=2, iterations=2)  # summed, then slotted
+# vsgl_build.wgsl cut_mark, top-down: every cluster reads its parent's mark; only those under
+# a cluster above the cut read their own (sum_w, sum_wd, sum_wn) to test it
+CUT_MARK = Ops(alu=8, storage_loads=1, iterations=1)
+CUT_TEST = Ops(rsqrt=1, alu=30, storage_loads=5)
+CUT_BLOCK = 64  # vsgl_build.wgsl BLOCK: clusters per block, counted, scanned and built as one
+CUT_SCAN_ENTRY = Ops(alu=4, storage_loads=2, iterations=2)  # a block's count summed, then slotted
 BUILD_CLUSTER = Ops(alu=10, storage_loads=1)
 BUILD_LIGHT = Ops(exp=2, rsqrt=4, alu=80, storage_loads=20)
 FIS_LEVEL = Ops(exp=1, rsqrt=2, alu=60, storage_loads=80, iterations=1)  # a kernel, per level
@@ -256,9 +260,15 @@ def _blur(f, p):
 
 
 def _rsm_mips(f, p):
+    # rsm_mips.wgsl: levels 1 and 2 are summed in registers from each invocation's 4×4 leaves;
+    # the levels above read their four children back (80 floats a parent)
     r = f.rsm_size(p)
-    parents = sum(4**k for k in range(int(r).bit_length() - 1))
-    return r * r * MIP_LEAF + parents * MIP_PARENT, f"{r}² leaves + {parents} parents"
+    levels = int(r).bit_length()
+    in_registers = sum((r >> k) ** 2 for k in (1, 2) if k < levels)
+    read_back = sum((r >> k) ** 2 for k in range(3, levels))
+    ops = (r * r * MIP_LEAF + in_registers * MIP_PARENT_REGISTERS
+           + read_back * (MIP_PARENT_REGISTERS + Ops(storage_loads=80)))
+    return ops, f"{r}² leaves + {in_registers} parents in registers + {read_back} read back"
 
 
 def _cluster_count(r: int) -> int:
@@ -268,22 +278,28 @@ def _cluster_count(r: int) -> int:
 
 
 def _cut_mark(f, p):
-    n = _cluster_count(f.s.rsm_size)
-    return n * CUT_MARK, f"{n} clusters"
+    # the clusters tested are the children of those above the cut: the cut's own and their
+    # siblings, about 4 per VSGL (an estimate; the marks are not read back)
+    n, lights = _cluster_count(f.s.rsm_size), f.word(p, "vsgl.cut")
+    tested = min(n, 4 * lights)
+    return n * CUT_MARK + tested * CUT_TEST, f"{n} clusters, ~{tested} tested"
 
 
 def _cut_scan(f, p):
-    n = _cluster_count(f.s.rsm_size)
-    return n * CUT_SCAN_ENTRY, f"{n} flags, one workgroup", {"rsm.clusters": 0}
+    blocks = -(-_cluster_count(f.s.rsm_size) // CUT_BLOCK)
+    return blocks * CUT_SCAN_ENTRY, f"{blocks} block counts, one workgroup", {"rsm.clusters": 0}
 
 
 def _vsgl_build(f, p):
     lights = f.word(p, "vsgl.cut")
     if f.s.vsgl.placement == "level":
         return lights * BUILD_LIGHT, f"{lights} VSGLs", {"vsgl.lights": 80 * lights}
+    # only blocks with members are walked: at most one per VSGL
     n = _cluster_count(f.s.rsm_size)
-    return (n * BUILD_CLUSTER + lights * BUILD_LIGHT, f"{n} clusters, {lights} VSGLs",
-            {"vsgl.lights": 80 * lights, "rsm.clusters": 80 * lights})
+    walked = min(n, CUT_BLOCK * min(lights, -(-n // CUT_BLOCK)))
+    return (walked * BUILD_CLUSTER + lights * BUILD_LIGHT, f"≤ {walked} clusters walked, "
+            f"{lights} VSGLs", {"vsgl.lights": 80 * lights, "rsm.clusters": 80 * lights,
+                                "vsgl.cut": 16 + 4 * walked})
 
 
 def _vsgl_fis(f, p):
