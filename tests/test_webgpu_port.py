@@ -252,8 +252,13 @@ def write_pngs(name: str, py: np.ndarray, br: np.ndarray, bad: np.ndarray) -> No
     a, b = py[..., :3], br[..., :3]
     if a.shape[-1] == 1:
         a, b = np.repeat(a, 3, -1), np.repeat(b, 3, -1)
-    lo, hi = min(a.min(), b.min()), max(a.max(), b.max())
-    norm = lambda x: (np.clip((x - lo) / (hi - lo + 1e-30), 0, 1) * 255).astype(np.uint8)  # noqa: E731
+    # sentinels (an empty ISM texel, a cut's marks read as floats) are not finite: scaled
+    # over the finite values, shown at the ends of the range
+    both = np.concatenate([a.ravel(), b.ravel()]).astype(np.float64)
+    both = both[np.isfinite(both)]
+    lo, hi = (both.min(), both.max()) if both.size else (0.0, 1.0)
+    norm = lambda x: (np.clip(np.nan_to_num((x - lo) / (hi - lo + 1e-30), nan=0.0, posinf=1.0,  # noqa: E731
+                                            neginf=0.0), 0, 1) * 255).astype(np.uint8)
     mk = np.zeros(a.shape, np.uint8)
     mk[bad] = (255, 0, 0)
     row = np.concatenate([norm(a), norm(b), mk], 1)
