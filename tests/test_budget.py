@@ -1,5 +1,6 @@
 """`render --budget-ms / --budget-error`: the choice from measured fronts (vsgl_wgpu/apps/budget.py),
-its fallback when nothing was measured for the scene/adapter, and the CLI wiring."""
+its fallback when nothing was measured for the scene/adapter and no device is given, the
+calibration on an unseen scene, and the CLI wiring."""
 
 import json
 
@@ -73,8 +74,9 @@ def test_target_error_picks_the_cheapest_meeting_it(measured):
     assert c.method == "rsm" and c.config["samples"] == 256  # 23 ms beats vsgl's 120 ms
     c = choose(measured, target_error=0.08)
     assert c.method == "vsgl" and c.config["count"] == 16  # 7.5 ms, error 0.07
-    c = choose(measured, target_error=0.02, budget_ms=20)
-    assert not c.measured and "nothing measured meets" in c.message
+    c = choose(measured, target_error=0.02, budget_ms=20)  # none meets both: said, and the
+    assert c.measured and c.config["samples"] == 64  # most accurate within 20 ms (not direct)
+    assert "NO measured configuration meets indirect relMSE ≤ 0.02" in c.message
     c = choose(measured, target_error=0.05, metric="total")
     assert c.method == "rsm" and c.config["samples"] == 32  # total errors are half
 
@@ -109,11 +111,15 @@ def test_cli_budget(gpu, measured, tmp_path, monkeypatch, capsys):
     text = capsys.readouterr().out
     assert "budget: chose rsm" in text and any(x.startswith("rsm 64x64") for x in text.splitlines())
     monkeypatch.setenv("VSGL_SWEEP_DIR", str(tmp_path / "empty"))
+    # unmeasured: timed on the scene, errors predicted by the family's model (test_budget_model.py)
     assert main(["render", str(path), "--size", "32x32", "--out", str(out), "--budget-error",
-                 "0.01", "--method", "vsgl", "--budget-no-calibrate"]) == 0
+                 "0.5", "--method", "direct", "--budget-no-calibrate"]) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert lines[0].startswith("budget: no sweep measurement") and "falling back to --method vsgl" in lines[0]
-    assert any(x.startswith("vsgl 32x32") for x in lines)
+    assert lines[0].startswith("budget: timing 7 configurations on the scene"), lines
+    chose = next(x for x in lines if x.startswith("budget: chose"))
+    assert "predicted" in chose and "no sweep measurement" in chose
+    method = chose.removeprefix("budget: chose ").split()[0]
+    assert method != "direct" and any(x.startswith(f"{method} 32x32") for x in lines)
 
 
 def test_unseen_scene_is_calibrated_not_left_without_indirect_light(gpu, write_scene):

@@ -13,10 +13,15 @@ larger image's time slightly and under-estimates a smaller one's) and error is t
 corrected relMSE of the chosen `metric` (indirect image by default), silhouettes masked.
 Measurements count only for the same scene content (hash of the JSON and its triangles) and the
 same adapter description. Without one (a scene of the user's, another adapter), the candidate
-configurations are measured on the scene itself first (`calibrate`: a few frames each and a
-short reference at a small size; the CLI's default, `--budget-no-calibrate` skips it), so an
-unseen scene gets indirect light chosen for it rather than none; without calibration `choose`
-says so in one line and keeps the settings given.
+configurations (CALIBRATION) are timed on the scene itself at the requested size and their
+errors predicted by what the scene family teaches (budget_model.py: a fit of each
+configuration's error to cheap features of the scene, view and lights, checked on held-out
+instances; docs/budget_model.md): `--budget-no-calibrate` chooses from those predictions; the
+default also measures the errors against a short reference at a small size (`calibrate`) and
+chooses from the measurements, reporting both. So an unseen scene gets indirect light chosen
+for it rather than none. Where no configuration meets the target error, the most accurate
+within the budget is chosen and the message says that none meets it; only where none fits the
+budget (or no device is given) are the given settings kept, and the message says so.
 """
 
 from __future__ import annotations
@@ -98,42 +103,44 @@ def _error(row: dict, metric: str) -> float:
     return math.inf if v is None else float(v)
 
 
-def _pick(rows, scale, budget_ms, target_error, metric):
+def _pick(rows, scale, budget_ms, target_error, metric, how="measured"):
     """(time, error, row, why) of the cheapest row meeting the target (and the budget), or the
-    most accurate within the budget; (None, message) when none does."""
-    cand = []
-    for r in rows:
-        t = r["gpu_ms"] * scale
-        e = _error(r, metric)
-        if budget_ms is not None and t > budget_ms:
-            continue
-        if target_error is not None and not e <= target_error:
-            continue
-        cand.append((t, e, r))
-    what = " and ".join(x for x in (
-        f"≤ {budget_ms:g} ms" if budget_ms is not None else "",
-        f"{metric} relMSE ≤ {target_error:g}" if target_error is not None else "") if x)
-    if not cand:
+    most accurate within the budget — also when none within it meets the target, and `why`
+    says so; (None, message) when no row is within the budget. `how`: what the errors are."""
+    within = [(r["gpu_ms"] * scale, _error(r, metric), r) for r in rows
+              if budget_ms is None or r["gpu_ms"] * scale <= budget_ms]
+    budget = f"≤ {budget_ms:g} ms" if budget_ms is not None else ""
+    target = f"{metric} relMSE ≤ {target_error:g}" if target_error is not None else ""
+    what = " and ".join(x for x in (budget, target) if x)
+    if not within:
         best_t = min(rows, key=lambda r: r["gpu_ms"])
         best_e = min(rows, key=lambda r: _error(r, metric))
-        return None, (f"nothing measured meets {what}: fastest {best_t['label']} "
+        return None, (f"nothing {how} meets {what}: fastest {best_t['label']} "
                       f"{best_t['gpu_ms'] * scale:.3g} ms, most accurate {best_e['label']} "
                       f"relMSE {_error(best_e, metric):.3g}")
     if target_error is not None:  # cheapest that meets the target (and the budget)
-        t, e, r = min(cand, key=lambda c: (c[0], c[1]))
-        return (t, e, r, f"the cheapest of {len(cand)} measured configurations with {what}"), None
-    t, e, r = min(cand, key=lambda c: (c[1], c[0]))  # most accurate within the budget
-    return (t, e, r, f"the most accurate of {len(cand)} measured configurations with {what}"), None
+        cand = [c for c in within if c[1] <= target_error]
+        if cand:
+            t, e, r = min(cand, key=lambda c: (c[0], c[1]))
+            return (t, e, r, f"the cheapest of {len(cand)} {how} configurations with {what}"), None
+    t, e, r = min(within, key=lambda c: (c[1], c[0]))  # most accurate within the budget
+    if target_error is not None:
+        return (t, e, r, f"NO {how} configuration meets {target}; the most accurate of "
+                f"{len(within)}" + (f" within {budget}" if budget else "")), None
+    return (t, e, r, f"the most accurate of {len(within)} {how} configurations with {what}"), None
 
 
 def choose(scene, scene_path, adapter: str, width: int, height: int, *, budget_ms=None,
            target_error=None, metric: str = "indirect", methods=None, base=None,
            sweep_dir: Path = SWEEP_DIR, fallback_method: str = "direct",
-           calibrate_on=None) -> Choice:
+           calibrate_on=None, gpu=None, model=None) -> Choice:
     """The cheapest measured configuration meeting the budget and/or target (see the module).
-    Without a sweep measurement of this scene on this adapter: with `calibrate_on` (a Gpu), the
-    configurations are measured on the scene itself first (`calibrate`); without, the given
-    settings are kept and the message says so."""
+    Without a sweep measurement of this scene on this adapter, the candidates (CALIBRATION)
+    are timed on the scene itself at the requested size on `gpu` (or `calibrate_on`) and their
+    errors predicted by the scene family's model (`model`, default the shipped one:
+    budget_model.py) from the scene's features; with `calibrate_on` (a Gpu) their errors are
+    also measured against a short reference (`calibrate`) and the choice rests on those, the
+    message giving both. With neither, the given settings are kept and the message says so."""
     if budget_ms is None and target_error is None:
         raise ValueError("choose: give budget_ms and/or target_error")
     if metric not in METRICS:
@@ -150,14 +157,28 @@ def choose(scene, scene_path, adapter: str, width: int, height: int, *, budget_m
         return Choice(fallback_method, {}, None, f"budget: {why}; falling back to --method "
                       f"{fallback_method} with the given settings", False)
 
+    how = "measured"
     if not docs_here:
         why = (f"no sweep measurement of scene {stem!r} (this content) in {sweep_dir}" if not docs
                else f"scene {stem!r} measured only on "
                f"{', '.join(sorted({d.get('adapter', '?') for d in docs}))}, not on {adapter}")
+        device = calibrate_on or gpu
+        if model is None and device is not None:
+            from .budget_model import load_model
+
+            model = load_model()
+        if device is None or (calibrate_on is None and model is None):
+            return fallback(why + ("" if device is None else "; no error model shipped"))
+        doc = calibrate(device, scene, width, height, methods=methods, model=model,
+                        reference=calibrate_on is not None)
+        if not doc["rows"]:
+            return fallback(f"{why}; the error model knows none of the methods {', '.join(methods)}")
         if calibrate_on is None:
-            return fallback(why)
-        doc = calibrate(calibrate_on, scene, width, height, methods=methods)
-        doc["_file"] = f"a calibration on the scene ({why})"
+            how = "predicted"
+            doc["_file"] = (f"errors predicted by the scene-family model ({model.accuracy()}) "
+                            f"from the scene's features, times measured on it ({why})")
+        else:
+            doc["_file"] = f"a calibration on the scene ({why})"
     else:
         doc = max(docs_here, key=lambda d: d.get("date", ""))
     w0, h0 = doc["size"]
@@ -166,13 +187,16 @@ def choose(scene, scene_path, adapter: str, width: int, height: int, *, budget_m
     src = (doc["_file"] if doc.get("calibrated") else
            f"{Path(doc['_file']).name} ({doc.get('date', '?')}, {w0}x{h0}, time ×{scale:.3g} "
            f"for {width}x{height})")
-    picked, failure = _pick(rows, scale, budget_ms, target_error, metric)
+    picked, failure = _pick(rows, scale, budget_ms, target_error, metric, how)
     if picked is None:
         return fallback(f"{failure} in {src}")
     t, e, r, why = picked
     settings = render_settings(r["method"], r["config"], base)
-    msg = (f"budget: chose {r['label']} ({t:.3g} ms, {metric} relMSE {e:.3g}): {why}; "
-           f"from {src}")
+    err = f"{metric} relMSE {e:.3g}" + ("" if how == "measured" and not doc.get("calibrated")
+                                        else f" {how}")
+    if how == "measured" and "predicted" in r:
+        err += f", {r['predicted'][metric]:.3g} predicted"
+    msg = f"budget: chose {r['label']} ({t:.3g} ms, {err}): {why}; from {src}"
     return Choice(r["method"], dict(r["config"]), settings, msg, True)
 
 
@@ -181,54 +205,104 @@ CALIBRATION = (("rsm", {}), ("vsgl", {"count": 16}), ("vsgl", {"count": 64}), ("
                ("vsgl", {"count": 1024}), ("vsgl", {"visibility": "ism"}), ("ism", {}))
 
 
-def calibrate(gpu, scene, width: int, height: int, *, methods=None, error_height: int = 48,
-              spp: int = 64, frames: int = 3, progress=print) -> dict:
-    """Measure CALIBRATION on the scene itself, as a sweep would: each configuration's frame
-    time at width×height (median of `frames` after one warm-up; GPU timestamps where the
-    adapter has them), and its error at a small size (error_height rows, same aspect) against
-    a short reference WITH y→x visibility (`spp` samples; its noise subtracted): the error of
-    the small image stands for the large one's. A doc like a sweep's, marked calibrated."""
-    import time
+def time_configuration(gpu, scene, width: int, height: int, method: str, config: dict,
+                       frames: int = 3) -> float:
+    """Frame time (ms) of one configuration at width×height: median of `frames` after one
+    warm-up; GPU timestamps where the adapter has them, else the host's time."""
+    from ..frame.renderer import Renderer
 
+    r = Renderer(gpu, scene, width, height, method, render_settings(method, config))
+    r.frame()
+    return _median_ms(r, frames)
+
+
+def _median_ms(renderer, frames: int) -> float:
     import numpy as np
 
+    runs = [renderer.frame() for _ in range(frames)]
+    return float(np.median([f.gpu_ms if f.gpu_ms is not None else f.host_ms for f in runs]))
+
+
+def configuration_error(gpu, scene, ref, method: str, config: dict, frames: int = 0) -> dict:
+    """{"indirect": {...}, "total": {...}}: relMSE of one configuration against a reference
+    (truth/reference.py ReferenceResult, WITH y→x visibility) at the reference's size,
+    silhouettes masked, and the same less the part the reference's own noise explains; with
+    `frames`, also "gpu_ms" as `time_configuration` at that size (the same renderer)."""
     from ..frame.renderer import Renderer
     from ..truth.metrics import noise_relmse, relmse, silhouette_mask
+
+    h, w = ref.indirect.shape[:2]
+    small = Renderer(gpu, scene, w, h, method, render_settings(method, config))
+    small.frame()
+    img = small.images()
+    mask = silhouette_mask(small.graph.read_texture(small.gbuffer.position),
+                           small.graph.read_texture(small.gbuffer.normal))
+    out = {}
+    if frames:
+        out["gpu_ms"] = _median_ms(small, frames)
+    for name in METRICS:
+        e = relmse(getattr(img, name), getattr(ref, name), mask)
+        out[name] = {"relmse": e, "relmse_corrected": max(
+            e - noise_relmse(ref.variance[name], getattr(ref, name), mask), 0.0)}
+    return out
+
+
+def calibrate(gpu, scene, width: int, height: int, *, methods=None, error_height: int = 36,
+              spp: int = 16, frames: int = 3, reference: bool = True, model=None,
+              progress=print) -> dict:
+    """Measure CALIBRATION on the scene itself, as a sweep would: each configuration's frame
+    time at width×height (`time_configuration`) and, with `reference`, its error at a small
+    size (error_height rows, same aspect) against a short reference WITH y→x visibility (`spp`
+    samples; its noise subtracted): the error of the small image stands for the large one's.
+    With `model` (budget_model.BudgetModel), each row also gets the error the model predicts
+    from the scene's features at that small size (cheap: two frames, no reference); without a
+    reference that prediction is the row's error. A doc like a sweep's, marked calibrated."""
+    import time
+
     from ..truth.reference import ReferenceRenderer, ReferenceSettings
 
     t0 = time.perf_counter()
     eh = min(error_height, height)
     ew = max(1, round(width * eh / height))
     cand = [(m, c) for m, c in CALIBRATION if methods is None or m in methods]
-    progress(f"budget: calibrating {len(cand)} configurations on the scene: a reference at "
-             f"{ew}x{eh}, {spp} spp, then each at {width}x{height} ({frames} frames) and {ew}x{eh}")
-    ref = ReferenceRenderer(gpu, scene, ew, eh, ReferenceSettings(spp=spp, seed=1)).render()
+    if model is not None and not reference:  # nothing else would give their errors
+        cand = [(m, c) for m, c in cand if model.knows(config_label(m, c))]
+    plan = [f"a reference at {ew}x{eh}, {spp} spp"] if reference else []
+    if model is not None:
+        plan.append(f"the scene's features at {ew}x{eh}")
+    plan.append(f"each at {width}x{height} ({frames} frames)" + (f" and {ew}x{eh}" if reference else ""))
+    progress(f"budget: {'calibrating' if reference else 'timing'} {len(cand)} configurations "
+             f"on the scene: {', then '.join(plan)}")
+    predicted = {}
+    if model is not None:
+        from .budget_model import scene_features
+
+        predicted = model.predict(scene_features(gpu, scene, ew, eh))
+    ref = (ReferenceRenderer(gpu, scene, ew, eh, ReferenceSettings(spp=spp, seed=1)).render()
+           if reference else None)
     rows = []
     for i, (m, c) in enumerate(cand):
-        s = render_settings(m, c)
-        r = Renderer(gpu, scene, width, height, m, s)
-        r.frame()
-        runs = [r.frame() for _ in range(frames)]
-        ms = float(np.median([f.gpu_ms if f.gpu_ms is not None else f.host_ms for f in runs]))
-        del r
-        small = Renderer(gpu, scene, ew, eh, m, s)
-        small.frame()
-        img = small.images()
-        mask = silhouette_mask(small.graph.read_texture(small.gbuffer.position),
-                               small.graph.read_texture(small.gbuffer.normal))
-        row = {"method": m, "config": c, "label": _label(m, c), "gpu_ms": ms}
-        for name, test, key in (("indirect", img.indirect, "indirect"), ("total", img.total, "total")):
-            e = relmse(test, getattr(ref, key), mask)
-            row[name] = {"relmse": e, "relmse_corrected": max(
-                e - noise_relmse(ref.variance[key], getattr(ref, key), mask), 0.0)}
+        label = config_label(m, c)
+        row = {"method": m, "config": c, "label": label,
+               "gpu_ms": time_configuration(gpu, scene, width, height, m, c, frames)}
+        if label in predicted:
+            row["predicted"] = predicted[label]
+        if ref is not None:
+            row.update(configuration_error(gpu, scene, ref, m, c))
+        elif label in predicted:
+            row.update({k: {"relmse_corrected": v} for k, v in predicted[label].items()})
         rows.append(row)
-        progress(f"budget: calibration {i + 1}/{len(cand)}: {row['label']} {ms:.3g} ms, indirect "
-                 f"relMSE {row['indirect']['relmse_corrected']:.3g}")
+        err = "".join(f", {k} indirect relMSE {v:.3g}" for k, v in (
+            ("predicted", row.get("predicted", {}).get("indirect")),
+            ("measured", row["indirect"]["relmse_corrected"] if ref is not None else None))
+            if v is not None)
+        progress(f"budget: {'calibration' if reference else 'timing'} {i + 1}/{len(cand)}: "
+                 f"{label} {row['gpu_ms']:.3g} ms{err}")
     return {"rows": rows, "size": [width, height], "calibrated": True,
-            "seconds": time.perf_counter() - t0}
+            "reference": reference, "seconds": time.perf_counter() - t0}
 
 
-def _label(method: str, config: dict) -> str:
+def config_label(method: str, config: dict) -> str:
     return " ".join([method] + [f"{k}={v}" for k, v in config.items()]) if config else f"{method} defaults"
 
 
@@ -248,8 +322,9 @@ def add_budget_arguments(parser) -> None:
     g.add_argument("--budget-metric", choices=METRICS, default="indirect",
                    help="the image whose relMSE --budget-error and the choice refer to (default indirect)")
     g.add_argument("--budget-no-calibrate", action="store_true",
-                   help="on a scene without sweep measurements, keep --method and its settings "
-                   "instead of measuring the candidate configurations on the scene first")
+                   help="on a scene without sweep measurements, choose from the errors the scene "
+                   "family's model predicts (and frame times measured on the scene) instead of "
+                   "also measuring the errors against a short reference")
 
 
 def apply_cli(args, scene, gpu, width: int, height: int, settings):
@@ -262,6 +337,6 @@ def apply_cli(args, scene, gpu, width: int, height: int, settings):
                target_error=args.budget_error, metric=args.budget_metric, base=settings,
                fallback_method=args.method,
                sweep_dir=Path(os.environ.get("VSGL_SWEEP_DIR", SWEEP_DIR)),
-               calibrate_on=None if args.budget_no_calibrate else gpu)
+               gpu=gpu, calibrate_on=None if args.budget_no_calibrate else gpu)
     print(c.message)
     return (c.method, c.settings) if c.measured else (args.method, settings)
