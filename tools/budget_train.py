@@ -34,9 +34,10 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tools"))
 
 from vsgl_wgpu.apps import budget
-from vsgl_wgpu.apps.budget_model import MODEL_PATH, BudgetModel, SceneFeatures
+from vsgl_wgpu.apps.budget_model import ERROR_FLOOR, MODEL_PATH, BudgetModel, SceneFeatures
 
-TARGETS = (0.02, 0.05, 0.1, 0.2, 0.5)  # indirect relMSE targets of the regret check
+# indirect relMSE targets of the regret check: the range the family's errors span at 48×36
+TARGETS = (1e-3, 3e-3, 1e-2, 3e-2, 0.1)
 
 
 def held_out_seed(seed: int) -> bool:
@@ -78,7 +79,7 @@ def _arrays(instances: list[dict]):
 
 def evaluate(model: BudgetModel, test: list[dict]) -> dict:
     """Held-out accuracy and choice regret (see the module)."""
-    floor = 1e-4
+    floor = ERROR_FLOOR
     log_ratios, per_config = [], {}
     choices = {t: {"cases": 0, "met": 0, "feasible": 0, "met_feasible": 0, "time_ratio": []}
                for t in TARGETS}
@@ -115,15 +116,16 @@ def constant_baseline(train: list[dict], test: list[dict]) -> float:
     """Median |log ratio| of predicting every configuration's training median: what the
     features must beat to be worth computing."""
     _, labels, err = _arrays(train)
-    med = {lab: float(np.median(np.log(np.maximum(err[lab]["indirect"], 1e-4)))) for lab in labels}
-    return float(np.median([abs(med[lab] - math.log(max(r["configs"][lab]["indirect"], 1e-4)))
+    med = {lab: float(np.median(np.log(np.maximum(err[lab]["indirect"], ERROR_FLOOR)))) for lab in labels}
+    return float(np.median([abs(med[lab] - math.log(max(r["configs"][lab]["indirect"], ERROR_FLOOR)))
                             for r in test for lab in labels]))
 
 
 def write_docs(doc: dict, out: Path) -> None:
     h = doc["model"]["held_out"]
     L = ["# The budget chooser's error model", "",
-         f"Written by `{doc['command']}` ({doc['machine']}, {doc['seconds']:.0f} s). "
+         f"Measured by `{doc['command']}` ({doc['machine']}, {doc['seconds']:.0f} s)"
+         + (f", fitted by `{doc['fit_command']}`. " if "fit_command" in doc else ". ") +
          f"{len(doc['instances'])} instances of `tools/scene_family.py` at {doc['size'][0]}×{doc['size'][1]}, "
          f"reference {doc['spp']} spp with y→x visibility; {len(doc['train_seeds'])} to fit, "
          f"{h['instances']} held out (seeds ≡ 3 mod 4: {', '.join(map(str, h['seeds']))}).", "",
@@ -131,10 +133,12 @@ def write_docs(doc: dict, out: Path) -> None:
          "relMSE (indirect and total image, silhouettes masked) on a scene it has never seen, "
          "from `SceneFeatures` (vsgl_wgpu/apps/budget_model.py: one RSM and one ISM frame at the "
          "error size, no reference): log(relMSE) linear in the standardised features, ridge "
-         f"λ = {doc['ridge']}. The budget chooser uses it on scenes without sweep measurements "
+         f"λ = {doc['ridge']:g}" + (" (chosen by leave-one-out on the training instances)" if "leave_one_out" in doc else "") + ". The budget chooser uses it on scenes without sweep measurements "
          "(apps/budget.py `choose`): `--budget-no-calibrate` chooses from the predicted errors, "
          "the default also measures them against a short reference and reports both.", "",
          "## Held-out accuracy (indirect relMSE)", "",
+         f"Errors below {ERROR_FLOOR:g} (noise-corrected ones reach 0) count as {ERROR_FLOOR:g} in the "
+         "fit and here: below it the reference's own noise decides, and no target that small is useful.", "",
          f"Median |log(predicted / measured)| over every held-out instance and configuration: "
          f"**{h['median_abs_log_ratio']:.2f}** (a factor ×{math.exp(h['median_abs_log_ratio']):.2f}); "
          f"90th percentile {h['p90_abs_log_ratio']:.2f} (×{math.exp(h['p90_abs_log_ratio']):.2f}). "
@@ -164,11 +168,34 @@ def write_docs(doc: dict, out: Path) -> None:
     out.write_text("\n".join(L) + "\n")
 
 
-def fit(doc: dict, ridge: float) -> dict:
+RIDGES = (0.1, 0.3, 1.0, 3.0, 10.0, 30.0, 100.0, 300.0, 1000.0)  # the candidates of the leave-one-out choice
+
+
+def leave_one_out(train: list[dict], ridge: float) -> float:
+    """Median |log ratio| of each training instance predicted by a fit to the others."""
+    out = []
+    for i in range(len(train)):
+        rest = train[:i] + train[i + 1:]
+        x, _, err = _arrays(rest)
+        m = BudgetModel.fit(x, err, ridge)
+        p = m.predict(SceneFeatures(**train[i]["features"]))
+        out += [abs(math.log(max(p[lab]["indirect"], ERROR_FLOOR) / max(c["indirect"], ERROR_FLOOR)))
+                for lab, c in train[i]["configs"].items()]
+    return float(np.median(out))
+
+
+def fit(doc: dict, ridge: float | None) -> dict:
+    """The model on the training instances, `ridge` chosen by leave-one-out on them where not
+    given (the held-out instances play no part in it), checked on the held-out ones."""
     train = [r for r in doc["instances"] if not held_out_seed(r["seed"])]
     test = [r for r in doc["instances"] if held_out_seed(r["seed"])]
-    if not train or not test:
-        raise SystemExit(f"need training and held-out instances (have {len(train)} and {len(test)})")
+    if len(train) < 3 or not test:
+        raise SystemExit(f"need ≥ 3 training and ≥ 1 held-out instances (have {len(train)} and {len(test)})")
+    if ridge is None:
+        loo = {lam: leave_one_out(train, lam) for lam in RIDGES}
+        ridge = min(loo, key=loo.get)
+        doc["leave_one_out"] = {str(k): v for k, v in loo.items()}
+        print("ridge by leave-one-out: " + ", ".join(f"{k:g} → {v:.2f}" for k, v in loo.items()))
     x, _, err = _arrays(train)
     model = BudgetModel.fit(x, err, ridge)
     model.held_out = {**evaluate(model, test), "constant_baseline": constant_baseline(train, test)}
@@ -182,7 +209,8 @@ def main(argv=None) -> int:
     ap.add_argument("--first-seed", type=int, default=0)
     ap.add_argument("--size", default="48x36")
     ap.add_argument("--spp", type=int, default=64, help="reference samples per pixel")
-    ap.add_argument("--ridge", type=float, default=1.0)
+    ap.add_argument("--ridge", type=float, default=None,
+                    help="ridge weight (default: the best of RIDGES by leave-one-out on the training instances)")
     ap.add_argument("--time-limit", type=float, default=None, metavar="S",
                     help="start no new instance after S seconds")
     ap.add_argument("--refit", action="store_true", help="refit the instances in --out, measure nothing")
@@ -192,6 +220,7 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     if a.refit:
         doc = json.loads(a.out.read_text())
+        doc["fit_command"] = "tools/budget_train.py " + " ".join(argv if argv is not None else sys.argv[1:])
     else:
         from sweep import machine_line
 

@@ -26,7 +26,9 @@ import numpy as np
 from ..core.data import shipped_path
 
 MODEL_PATH = shipped_path("data", "budget_model.json")
-ERROR_FLOOR = 1e-4  # relMSE below this (noise-corrected to 0) is fitted as this: log(0) is −∞
+# relMSE below this is fitted as this: noise-corrected errors reach 0 (log(0) is −∞), and below
+# it a 64-spp reference's own noise (docs/budget_model.md) leaves the figure meaningless
+ERROR_FLOOR = 1e-4
 
 
 @dataclass(frozen=True)
