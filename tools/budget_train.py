@@ -9,6 +9,10 @@ model, its held-out accuracy and every instance's numbers) and docs/budget_model
 
     .venv/bin/python tools/budget_train.py --instances 40 --time-limit 1800
     .venv/bin/python tools/budget_train.py --refit      # refit the instances already measured
+    .venv/bin/python tools/budget_train.py --resume --first-seed 40 --instances 10   # add some
+
+The measuring process's memory grows by about 0.5 GB per instance on lavapipe (it was killed at
+21 GB after 31 instances): measure in chunks of ~25 with --resume.
 
 Held-out checks: the median |log(predicted / measured)| per configuration and over all; and for
 each target relMSE in TARGETS, on each held-out instance, the configuration the model picks (the
@@ -123,12 +127,16 @@ def constant_baseline(train: list[dict], test: list[dict]) -> float:
 
 def write_docs(doc: dict, out: Path) -> None:
     h = doc["model"]["held_out"]
+    seeds = [r["seed"] for r in doc["instances"]]
+    missing = sorted(set(range(min(seeds), max(seeds) + 1)) - set(seeds))
     L = ["# The budget chooser's error model", "",
          f"Measured by `{doc['command']}` ({doc['machine']}, {doc['seconds']:.0f} s)"
          + (f", fitted by `{doc['fit_command']}`. " if "fit_command" in doc else ". ") +
          f"{len(doc['instances'])} instances of `tools/scene_family.py` at {doc['size'][0]}×{doc['size'][1]}, "
          f"reference {doc['spp']} spp with y→x visibility; {len(doc['train_seeds'])} to fit, "
          f"{h['instances']} held out (seeds ≡ 3 mod 4: {', '.join(map(str, h['seeds']))}).", "",
+         *([f"Seeds not measured in {min(seeds)}–{max(seeds)}: {', '.join(map(str, missing))}"
+            + (f" ({doc['notes']})" if doc.get("notes") else "") + ".", ""] if missing else []),
          "What it predicts: for each configuration of `budget.CALIBRATION`, the noise-corrected "
          "relMSE (indirect and total image, silhouettes masked) on a scene it has never seen, "
          "from `SceneFeatures` (vsgl_wgpu/apps/budget_model.py: one RSM and one ISM frame at the "
@@ -214,6 +222,7 @@ def main(argv=None) -> int:
     ap.add_argument("--time-limit", type=float, default=None, metavar="S",
                     help="start no new instance after S seconds")
     ap.add_argument("--refit", action="store_true", help="refit the instances in --out, measure nothing")
+    ap.add_argument("--resume", action="store_true", help="add instances to those measured in --out")
     ap.add_argument("--out", type=Path, default=MODEL_PATH)
     ap.add_argument("--docs", type=Path, default=ROOT / "docs" / "budget_model.md")
     a = ap.parse_args(argv)
@@ -228,9 +237,16 @@ def main(argv=None) -> int:
 
         gpu = get_gpu()
         w, h = (int(v) for v in a.size.lower().split("x"))
-        doc = {"command": "tools/budget_train.py " + " ".join(argv if argv is not None else sys.argv[1:]),
-               "machine": machine_line(gpu), "size": [w, h], "spp": a.spp, "instances": []}
-        for seed in range(a.first_seed, a.first_seed + a.instances):
+        command = "tools/budget_train.py " + " ".join(argv if argv is not None else sys.argv[1:])
+        doc = {"command": command, "machine": machine_line(gpu), "size": [w, h], "spp": a.spp,
+               "instances": []}
+        if a.resume:  # more instances for a measurement a stop cut short (same size and spp)
+            doc = json.loads(a.out.read_text())
+            doc["command"] += f"; {command}"
+            w, h = doc["size"]
+            a.spp, t0 = doc["spp"], t0 - doc["seconds"]
+        done = {r["seed"] for r in doc["instances"]}
+        for seed in (s for s in range(a.first_seed, a.first_seed + a.instances) if s not in done):
             if a.time_limit is not None and time.perf_counter() - t0 > a.time_limit:
                 print(f"time limit: stopping after {len(doc['instances'])} instances", flush=True)
                 break
@@ -240,6 +256,7 @@ def main(argv=None) -> int:
                   + ", ".join(f"{k} {c['indirect']:.3g}" for k, c in r["configs"].items()), flush=True)
             doc["seconds"] = time.perf_counter() - t0
             a.out.write_text(json.dumps(doc, indent=1))  # what is measured survives a stop
+    doc["instances"].sort(key=lambda r: r["seed"])  # a resumed measurement may fill gaps
     doc = fit(doc, a.ridge)
     a.out.parent.mkdir(parents=True, exist_ok=True)
     a.out.write_text(json.dumps(doc, indent=1))
