@@ -141,6 +141,7 @@ def test_unseen_scene_is_calibrated_not_left_without_indirect_light(gpu, write_s
                       sweep_dir=path.parent / "none", calibrate_on=gpu)
     assert c.measured and c.method == "rsm", c.message
     assert "calibration on the scene" in c.message and "no sweep measurement" in c.message
+    assert "measured, " in c.message and " predicted" in c.message  # both errors of the choice
     doc = budget.calibrate(gpu, scene, 32, 24, methods=("vsgl",), error_height=16, spp=16,
                            frames=1, progress=lines.append)
     assert doc["calibrated"] and [r["label"] for r in doc["rows"]] == [
