@@ -16,10 +16,9 @@ about half of it per pass rather than per dispatch. State a pass sets twice in a
 pipeline, the same bind group at an index) is issued once.
 
 Errors: the replayed calls skip wgpu-py's error capture; wgpu-native validates a command
-encoder's commands when it is finished, and `finish` goes through wgpu-py, which raises. The
-graph replays the recording once into an encoder it finishes and drops, so a wrong command fails
-where the graph is first used, with wgpu's message. The C functions and the `_internal` handles
-are wgpu-py 0.32's (pyproject pins wgpu < 0.33).
+encoder's commands when it is finished, and `finish` goes through wgpu-py, which raises: a wrong
+command fails in the graph's first frame, with wgpu's message. The C functions and the
+`_internal` handles are wgpu-py 0.32's (pyproject pins wgpu < 0.33).
 """
 
 from __future__ import annotations

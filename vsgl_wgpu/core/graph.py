@@ -239,8 +239,7 @@ class FrameGraph:
 
     @property
     def commands(self) -> Commands:
-        """The frame's commands, recorded from the passes' `encode` on first use, then checked:
-        replayed into an encoder that is finished (wgpu validates there) and dropped."""
+        """The frame's commands, recorded from the passes' `encode` on first use."""
         if self._commands is None:
             if not self.compiled:
                 raise RuntimeError("compile the graph before encoding a frame")
@@ -253,11 +252,11 @@ class FrameGraph:
                 rec.copy_buffer_to_buffer(self.query_resolve, 0, self.query_read, 0, 8 * n)
             else:
                 rec.copy_buffer_to_buffer(self._fence, 0, self._fence_read, 0, 4)
-            commands = rec.commands()
-            check = self.device.create_command_encoder(label="frame.check")
-            commands.replay(check)
-            check.finish()
-            self._commands = commands
+            # not replayed into a throw-away encoder to validate it: a finished command buffer
+            # that is never submitted keeps the graph's resources alive in wgpu-native 0.32
+            # (~13 MiB per ISM renderer at 64×48, measured); the first frame's `finish` (through
+            # wgpu-py) validates and raises instead
+            self._commands = rec.commands()
         return self._commands
 
     def encode_frame(self) -> wgpu.GPUCommandBuffer:
