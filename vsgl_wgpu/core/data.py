@@ -3,8 +3,8 @@ writes the repository's folders by path.
 
 Shipped: the repository's `wgsl/`, `scenes/` and the sweep's measurements (`docs/sweep/*.json`)
 are installed as the packages `vsgl_wgpu.wgsl`, `vsgl_wgpu.scenes` and `vsgl_wgpu.sweep`
-(`pyproject.toml` maps them) and read through `importlib.resources`, in an editable install
-as in a wheel. Cached: reference images and the like go to the user's cache directory
+(`pyproject.toml` maps them), the budget chooser's error model lives in `vsgl_wgpu/data/`;
+all are read through `importlib.resources`, in an editable install as in a wheel. Cached: reference images and the like go to the user's cache directory
 (`platformdirs`), or to `$VSGL_CACHE_DIR`.
 """
 
