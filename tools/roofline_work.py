@@ -80,7 +80,7 @@ VSGL_PAIR = Ops(exp=1, rsqrt=3, alu=75)
 VSGL_LIGHT_LOAD = Ops(storage_loads=10, iterations=1)  # per invocation (a 4×8 block) and VSGL
 # vsgl_shade_visible.wgsl: every VSGL's id hashed per pixel, its fields for the pixel's class
 VISIBLE_VISIT = Ops(alu=12, storage_loads=1, iterations=1)
-VISIBLE_PAIR = Ops(exp=1, rsqrt=3, alu=75, storage_loads=20 + 16)  # + the tile's origin, normal
+VISIBLE_PAIR = Ops(exp=1, rsqrt=3, alu=75, storage_loads=20 + 6)  # + the tile's origin, normal
 # common/ism_lookup.wgsl ism_visibility: 2 lengths, sqrt, 2 divisions, the basis, paraboloid
 # coordinates, 4 depth words compared
 ISM_LOOKUP = Ops(rsqrt=6, alu=90, storage_loads=4)

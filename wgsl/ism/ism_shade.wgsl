@@ -34,6 +34,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let stride = il * il;
     let c = (gid.y % il) * il + gid.x % il;
     let n = ism.vpl_count;
+    let k = ism_lookup_settings();
     for (var i = c; i < n; i += stride) {
       let p = vpls[i];
       if (p.area <= 0.0) {
@@ -50,7 +51,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
       vpl.area = p.area;
       let l = vpl_radiance(vpl, light_dir_at(frame, vpl.position), s, v, g);
       if (any(l > vec3<f32>(0.0))) {
-        radiance += l * ism_visibility(i, p.position, p.normal, s.position, s.normal);
+        radiance += l * ism_visibility(k, i, p.position, p.normal, s.position, s.normal);
       }
     }
     if (c < n) {

@@ -48,6 +48,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let il = ism.interleave;
     let stride = il * il;
     let cls = (gid.y % il) * il + gid.x % il;
+    let k = ism_lookup_settings();
     var in_class = 0u;
     for (var j = 0u; j < count; j++) {
       if (pcg_hash(vsgls[j].id) % stride != cls) {
@@ -56,8 +57,8 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
       in_class++;
       var c = vsgl_light(vsgls[j], r);
       if (j < shadowed && any(c > vec3<f32>(0.0))) {
-        let t = tiles[j];
-        c *= ism_visibility(j, t.position, t.normal, r.s.position, r.s.normal);
+        // the two fields, not the 16-word IsmVpl: loads are lane by lane on lavapipe
+        c *= ism_visibility(k, j, tiles[j].position, tiles[j].normal, r.s.position, r.s.normal);
       }
       radiance += c;
     }
