@@ -107,3 +107,36 @@ def flicker_steps(frames: list[np.ndarray], mask: np.ndarray, scale: float | Non
     m = np.asarray(frames, np.float64).mean(-1)[:, mask]
     s = m[:-1].mean(-1) if scale is None else np.full(len(m) - 1, scale)
     return np.abs(np.diff(m, axis=0)).mean(-1) / np.maximum(s, 1e-30)
+
+
+def contact_band(position: np.ndarray, normal: np.ndarray, eye: np.ndarray, fov_y_deg: float,
+                 k: int = 4, crease_cos: float = 0.7071, gap: float = 3.0) -> np.ndarray:
+    """True within k pixels (Chebyshev) of a contact or corner, on pixels whose 3×3 shows one
+    surface (silhouette_mask): where two surfaces meet at a crease (neighbouring normals turn
+    by more than acos(crease_cos), 45°) without a depth jump (the two points lie within `gap`
+    pixel footprints |p − eye|·2·tan(fov_y/2)/H of each other, where a silhouette's lie far
+    apart). The crease pixels themselves mix both surfaces in the reference's pixel-area
+    average, hence the silhouette mask. position, normal: (H, W, 4) G-buffer."""
+    p = position[..., :3].astype(np.float64)
+    n = normal[..., :3].astype(np.float64)
+    covered = position[..., 3] > 0
+    h = covered.shape[0]
+    foot = np.linalg.norm(p - np.asarray(eye, np.float64), axis=-1) * 2 * np.tan(
+        np.radians(fov_y_deg) / 2) / h
+    crease = np.zeros_like(covered)
+    for axis in (0, 1):
+        a = [slice(None)] * 2
+        b = [slice(None)] * 2
+        a[axis], b[axis] = slice(0, -1), slice(1, None)
+        a, b = tuple(a), tuple(b)
+        turn = np.sum(n[a] * n[b], -1) < crease_cos
+        near = np.linalg.norm(p[a] - p[b], axis=-1) < gap * np.maximum(foot[a], foot[b])
+        c = turn & near & covered[a] & covered[b]
+        crease[a] |= c
+        crease[b] |= c
+    band = np.zeros_like(crease)
+    pad = np.pad(crease, k)
+    for dy in range(-k, k + 1):
+        for dx in range(-k, k + 1):
+            band |= pad[k + dy : k + dy + h, k + dx : k + dx + crease.shape[1]]
+    return band & silhouette_mask(position, normal)

@@ -1,0 +1,85 @@
+#!/usr/bin/env python3
+"""Error at contacts and corners (issue #14): relMSE of the indirect image in the band within k
+pixels of a crease (truth/metrics.py contact_band), less the reference's own noise there, for
+ISM, VSGL with ISM visibility (against the reference WITH y→x visibility) and the paper's VSGL
+(against the reference without it); the same outside the band for scale. Optionally writes
+crops of the problem area next to the reference's.
+
+    .venv/bin/python tools/contacts.py --size 96 --spp 256
+    .venv/bin/python tools/contacts.py --size 256 --spp 64 --png docs/contacts/after.png
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from vsgl_wgpu.core.device import get_gpu  # noqa: E402
+from vsgl_wgpu.frame.renderer import Renderer, RenderSettings  # noqa: E402
+from vsgl_wgpu.methods.vsgl.settings import VsglSettings  # noqa: E402
+from vsgl_wgpu.scene.loader import load_scene  # noqa: E402
+from vsgl_wgpu.truth.metrics import (  # noqa: E402
+    contact_band, noise_relmse, relmse, silhouette_mask)
+from vsgl_wgpu.truth.reference import ReferenceRenderer, ReferenceSettings  # noqa: E402
+
+# label, method, settings, which reference image it is measured against
+CASES = (("ism", "ism", {}, "indirect"),
+         ("vsgl+ism", "vsgl", {"vsgl": VsglSettings(visibility="ism")}, "indirect"),
+         ("vsgl", "vsgl", {}, "indirect_novis"))
+
+
+def measure(gpu, scene, size: int, spp: int, k: int, rsm_size: int = 256):
+    """{label: (band excess relMSE, outside excess relMSE)}, the band, and the images."""
+    ref = ReferenceRenderer(gpu, scene, size, size, ReferenceSettings(spp=spp, seed=5)).render()
+    out, images = {}, {"reference": ref.indirect}
+    band = None
+    for label, method, extra, against in CASES:
+        r = Renderer(gpu, scene, size, size, method, RenderSettings(rsm_size=rsm_size, **extra))
+        r.frame()
+        img = r.images().indirect
+        pos, nrm = r.graph.read_texture("gbuffer.position"), r.graph.read_texture("gbuffer.normal")
+        band = contact_band(pos, nrm, scene.camera.eye, scene.camera.fov_y_deg, k)
+        rest = silhouette_mask(pos, nrm) & ~band
+        target, var = getattr(ref, against), ref.variance[against]
+        out[label] = tuple(relmse(img, target, m) - noise_relmse(var, target, m)
+                           for m in (band, rest))
+        images[label] = img
+    return out, band, images
+
+
+def _tone(img: np.ndarray, scale: float) -> np.ndarray:
+    return (np.clip(img[..., :3] / scale, 0, 1) ** (1 / 2.2) * 255).astype(np.uint8)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scene", default=str(ROOT / "scenes" / "cornell_box.json"))
+    ap.add_argument("--size", type=int, default=96)
+    ap.add_argument("--spp", type=int, default=256)
+    ap.add_argument("--k", type=int, default=4, help="band half-width in pixels")
+    ap.add_argument("--png", help="write reference | ism | vsgl+ism | vsgl, lower half, here")
+    args = ap.parse_args()
+    scene = load_scene(Path(args.scene))
+    out, band, images = measure(get_gpu(), scene, args.size, args.spp, args.k)
+    print(f"band: {band.mean():.1%} of the pixels (k = {args.k})")
+    for label, (b, o) in out.items():
+        print(f"{label:9s} relMSE − noise: band {b:.4f}  outside {o:.4f}")
+    if args.png:
+        from PIL import Image
+
+        scale = np.percentile(images["reference"], 99)
+        half = args.size // 2
+        row = np.concatenate([_tone(images[n][half:], scale)
+                              for n in ("reference", "ism", "vsgl+ism", "vsgl")], 1)
+        Path(args.png).parent.mkdir(parents=True, exist_ok=True)
+        Image.fromarray(row).save(args.png)
+
+
+if __name__ == "__main__":
+    main()
