@@ -347,8 +347,9 @@ def test_whole_frame_in_the_browser(page, exported):
     the top of the tall block, next to the light), and edge pixels see other surfaces. So every
     output gets the compute tolerance plus 0.1 × its local pixel step, and at most 5 % of its
     pixels may be beyond that; 8 % after a blur of binary visibility tests (ISM lookups flip at
-    shadow edges where a position moved, measured 1.95 % of ism.raw, and the 4×4 blur spreads
-    each flip to its neighbours: 5.7 % of ism_blur.out)."""
+    shadow edges where a position moved, measured 1.73 % of ism.raw, and the blur spreads
+    each flip to its neighbours: 5.7 % of ism_blur.out with the 4×4 window, 7.3 % since it
+    fills classes from a 6×6 window near creases)."""
     out, manifests = exported
     problems = []
     for meth, m in manifests.items():

@@ -56,7 +56,8 @@ VERTEX = Ops(alu=40)  # a 4×4 transform, the shading attributes
 RSM_SAMPLE = Ops(sin_cos=2, rsqrt=8, alu=110, texel_loads=3, iterations=1, bound_loads=1)
 # gather_full: every lane walks the same texels in order, 4 per iteration
 RSM_TEXEL = Ops(rsqrt=6, alu=100, near_texels=3, iterations=0.25)
-# rsm_blur.wgsl: 4×4 neighbours, 2-3 textureLoads and two dots each
+# rsm_blur.wgsl: 6×6 neighbours (the outer ones fill classes a crease cuts off), 3
+# textureLoads and two dots each, then 16 classes summed
 BLUR_TAP = Ops(alu=20, near_texels=3, iterations=1)
 # rsm_interpolate.wgsl: 4 low-resolution neighbours (position, normal, radiance each)
 INTERPOLATE_TAP = Ops(rsqrt=1, alu=25, near_texels=3, iterations=1)
@@ -252,7 +253,7 @@ def _rsm_interpolate(f, p):
 
 
 def _blur(f, p):
-    return f.pixels * 16 * BLUR_TAP, "px × 16 taps"
+    return f.pixels * (36 * BLUR_TAP + Ops(alu=4 * 16)), "px × 36 taps"
 
 
 def _rsm_mips(f, p):
