@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 from conftest import SCENES, plane_scene
-from hypothesis import HealthCheck, assume, event, given, settings
+from hypothesis import HealthCheck, assume, event, example, given, settings
 from hypothesis import strategies as st
 
 from vsgl_wgpu.core.errors import SceneError
@@ -180,9 +180,21 @@ def _in_box(scene, u) -> np.ndarray:
     return lo + np.asarray(u) * (hi - lo)
 
 
+# A placement the generator found in a full-suite run (it walks a different tree there): the
+# light_leak box's spot 17 cm (4 % of the box) from the x = 0 wall, dimmed, aimed across the room;
+# VSGL's indirect light is 3.7× the reference's (RSM 1.07×, ISM 0.99× of theirs). Open in
+# issue #14 (VSGL near walls); strict: it fails the test once VSGL holds there.
+NEAR_WALL_SPOT = ("light_leak", (0.6176233556022853, 0.5388900405375422, 0.27597240740488),
+                  (0.35024001568294155, 0.0, 0.47999866982193995),
+                  (0.0423756549057051, 0.5221257574000912, 0.42871689758510667),
+                  (1.0, 0.9046915549892494, 0.0), 0.005902106089922155)
+
+
 @settings(max_examples=10, suppress_health_check=[HealthCheck.too_slow,
                                                  HealthCheck.filter_too_much])
 @given(placements())
+@example(NEAR_WALL_SPOT).xfail(raises=AssertionError, reason="VSGL 3.7× the reference with a "
+                               "spot near a wall aimed across the room (issue #14)")
 def test_placements_in_shipped_scenes(gpu, placement):
     from vsgl_wgpu.frame.renderer import Renderer
     from vsgl_wgpu.truth.reference import ReferenceRenderer, ReferenceSettings
