@@ -11,8 +11,9 @@ model, its held-out accuracy and every instance's numbers) and docs/budget_model
     .venv/bin/python tools/budget_train.py --refit      # refit the instances already measured
     .venv/bin/python tools/budget_train.py --resume --first-seed 40 --instances 10   # add some
 
-The measuring process's memory grows by about 0.5 GB per instance on lavapipe (it was killed at
-21 GB after 31 instances): measure in chunks of ~25 with --resume.
+The shipped model's run grew by about 0.5 GB per instance and was killed at 21 GB, hence its
+--resume chunks: every dropped renderer kept its resources in wgpu-native (fixed in
+core/graph.py; tests/test_frame_loop.py test_renderers_release_their_gpu_memory).
 
 Held-out checks: the median |log(predicted / measured)| per configuration and over all; and for
 each target relMSE in TARGETS, on each held-out instance, the configuration the model picks (the
