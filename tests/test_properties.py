@@ -182,11 +182,11 @@ def _in_box(scene, u) -> np.ndarray:
 
 
 # A placement the generator found in a full-suite run (it walks a different tree there): the
-# light_leak box's spot 17 cm (4 % of the box) from the x = 0 wall, dimmed, aimed across the room;
-# VSGL's indirect light is 3.7× the reference's (RSM 1.07×, ISM 0.99× of theirs). Open in
-# issue #14 (VSGL near walls): VSGL's energy bound is checked for lights at least VSGL_INSIDE of
-# the box inside, and test_vsgl_spot_near_a_wall (strict xfail) keeps the case.
-VSGL_INSIDE = 0.05
+# light_leak box's spot 17 cm from room A's outer wall, dimmed, aimed across the room at the
+# divider and through the door at the far wall. Blocks of RSM texels across that depth edge
+# (the divider's face beside the far wall, both facing −x) made clusters with their means in
+# the air of room B, which lit the divider's other face: VSGL 3.7× the reference (RSM 1.07×, ISM
+# 0.99×) until the cut took only clusters whose VPLs lie about one plane (vsgl_build.wgsl `flat`).
 NEAR_WALL_SPOT = ("light_leak", (0.6176233556022853, 0.5388900405375422, 0.27597240740488),
                   (0.35024001568294155, 0.0, 0.47999866982193995),
                   (0.0423756549057051, 0.5221257574000912, 0.42871689758510667),
@@ -244,17 +244,13 @@ def test_placements_in_shipped_scenes(gpu, placement):
         for image in ("direct", "indirect", "total"):
             a = getattr(img, image)
             assert np.isfinite(a).all() and (a >= 0).all(), (method, image)
-        near_wall = hasattr(light, "position") and not all(
-            VSGL_INSIDE <= u <= 1 - VSGL_INSIDE for u in light_pos)
-        if inside and not (method == "vsgl" and near_wall):
+        if inside:
             lo, hi = BOUNDS[method]
             got = float(img.indirect.mean())
             assert lo * novis - noise <= got <= hi * novis + noise, (method, got, novis, noise)
 
 
-@pytest.mark.xfail(strict=True, reason="VSGL 3.7× the reference with a spot near a wall aimed "
-                   "across the room (issue #14)")
-def test_vsgl_spot_near_a_wall(gpu):
+def test_vsgl_spot_aimed_through_a_door(gpu):
     from vsgl_wgpu.frame.renderer import Renderer
     from vsgl_wgpu.truth.reference import ReferenceRenderer, ReferenceSettings
 

@@ -7,6 +7,8 @@ import numpy as np
 import pytest
 from conftest import SCENES, mask_of, plane_scene, render_method
 
+from vsgl_wgpu.methods.vsgl.rsm_mips import CLUSTER
+from vsgl_wgpu.methods.vsgl.vsgl_build import VSGL
 from vsgl_wgpu.scene.loader import load_scene
 from vsgl_wgpu.truth.metrics import energy_ratio, noise_relmse, relmse
 from vsgl_wgpu.truth.reference import ReferenceRenderer, ReferenceSettings
@@ -40,14 +42,17 @@ def test_one_vpl_per_vsgl_equals_rsm_full_gather(gpu, cornell):
 
 
 @pytest.mark.parametrize("placement,count,bias,energy", [
-    ("level", 1024, 4e-3, 0.02), ("level", 256, 3e-2, 0.05), ("cut", 256, 8e-3, 0.02),
-    ("fis", 1024, 7e-3, 0.02)])
+    ("level", 1024, 4e-3, 0.03), ("level", 256, 1e-2, 0.06), ("cut", 256, 4e-3, 0.02),
+    ("fis", 1024, 6e-3, 0.045)])
 def test_cornell_agrees_with_reference_without_visibility(gpu, cornell, cornell_ref, placement,
                                                           count, bias, energy):
-    """Measured at 64², RSM 128², 1024 spp (noise 4.8e-4): relMSE 3.3e-3 at 1024 VSGLs of one
-    level, 1.9e-2 at 256, and 6.0e-3 with the cut at 256 (312 lights); energy −0.9 %, −2.5 %,
-    −0.9 %. FIS kernels (Tokuyoshi 2016), at 48², 256 spp (noise 2.0e-3): relMSE 6.7e-3 at 1024,
-    energy −0.1 to −1.1 %. Bounds: the reference's noise plus that bias."""
+    """Measured at 48², RSM 128², 256 spp (noise 2.0e-3 of relMSE): relMSE 3.3e-3 at 1024 VSGLs
+    of one level, 7.5e-3 at 256, 2.6e-3 with the cut at 256, 4.8e-3 with FIS kernels (Tokuyoshi
+    2016) at 1024; energy −2.5 %, −4.8 %, −1.2 %, −3.6 %. Before the receiver-plane share
+    (vsgl_receive.wgsl in_front) relMSE was 5.0e-3, 2.3e-2, 3.2e-3, 7.1e-3 and energy −0.8 to
+    −1.7 %: the blocks' faces took 1.19× the reference's light from floor clusters spread σ in
+    front of them (now 1.04×), which hid a deficit elsewhere. Bounds: the reference's noise plus
+    that bias; energy a little beyond the measured."""
     r, img = render(gpu, cornell, "vsgl", (48, 48), rsm_size=128, count=count,
                     placement=placement)
     m = mask_of(r)
@@ -59,14 +64,16 @@ def test_cornell_agrees_with_reference_without_visibility(gpu, cornell, cornell_
 
 def test_face_on_gaussian_matches_reference_and_cos_factor_does_not(gpu, cornell, cornell_ref):
     """The seed document's 1/|ω·n| against the author's face-on Gaussian: the reference
-    settles it (measured energy ×0.98 face-on, ×1.8 with the factor; ×3.3-4.4 with SG lobes)."""
+    settles it (measured energy ×0.945 face-on, ×1.7 with the factor; ×3.3-4.4 with SG lobes;
+    face-on was ×0.98 before the receiver-plane share took the blocks' excess away, see
+    test_cornell_agrees_with_reference_without_visibility)."""
     ref = cornell_ref.indirect_novis
     ratios = {}
     for fs in ("none", "cos"):
         r, img = render(gpu, cornell, "vsgl", (48, 48), count=256, foreshortening=fs,
                         placement="level")
         ratios[fs] = energy_ratio(img.indirect, ref, mask_of(r)).mean()
-    assert abs(ratios["none"] - 1) < 0.05 and ratios["cos"] > 1.5, ratios
+    assert abs(ratios["none"] - 1) < 0.07 and ratios["cos"] > 1.5, ratios
 
 
 def test_glossy_scene_agrees_with_reference_within_the_sg_error(gpu):
@@ -96,7 +103,8 @@ def test_cut_partitions_the_vpls_and_beats_one_level(gpu, cornell, cornell_ref):
 
     r, img = render(gpu, cornell, "vsgl", (48, 48), rsm_size=RSM, count=64)
     cut = np.frombuffer(r.graph.read_buffer("vsgl.cut").tobytes(), np.uint32)
-    clusters = np.frombuffer(r.graph.read_buffer("rsm.clusters").tobytes(), np.float32).reshape(-1, 20)
+    clusters = np.frombuffer(r.graph.read_buffer("rsm.clusters").tobytes(), np.float32).reshape(
+        -1, CLUSTER.size // 4)
     n_lights, slots = int(cut[0]), cut[4:]
     assert 0.8 * 64 <= n_lights <= 4 * 64
     cover = np.zeros((RSM, RSM), int)
@@ -108,7 +116,7 @@ def test_cut_partitions_the_vpls_and_beats_one_level(gpu, cornell, cornell_ref):
             cover[y * block:(y + 1) * block, x * block:(x + 1) * block] += 1
         offset += size * size
         size //= 2
-    lit = clusters[: RSM * RSM, 3].reshape(RSM, RSM) > 0  # sum_w of the leaves
+    lit = clusters[: RSM * RSM, CLUSTER.offset("sum_w") // 4].reshape(RSM, RSM) > 0
     assert np.all(cover[lit] == 1) and np.all(cover[~lit] <= 1)
     assert sorted(slots[slots < ABOVE_CUT].tolist()) == list(range(n_lights))
     m = mask_of(r)
@@ -121,18 +129,23 @@ def test_cut_partitions_the_vpls_and_beats_one_level(gpu, cornell, cornell_ref):
 def vsgl_flux(r, count):
     """Each VSGL's diffuse flux S_Φd (RGB, W) back from its radiance scale S_Φd/π/(2πσ²)."""
 
-    v = np.frombuffer(r.graph.read_buffer("vsgl.lights").tobytes(), np.float32).reshape(-1, 20)[:count]
-    assert np.all(v[:, 8:11] == 0)  # no glossy reflectors in the scene: no SG-lobe flux
-    return v[:, 16:19] * (np.pi * 2 * np.pi) * v[:, 3:4]
+    v = np.frombuffer(r.graph.read_buffer("vsgl.lights").tobytes(), np.float32).reshape(
+        -1, VSGL.size // 4)[:count]
+    glossy, diffuse = (VSGL.offset(f) // 4 for f in ("glossy", "diffuse"))
+    inv_variance = VSGL.offset("inv_variance") // 4
+    assert np.all(v[:, glossy:glossy + 3] == 0)  # no glossy reflectors: no SG-lobe flux
+    return v[:, diffuse:diffuse + 3] * (np.pi * 2 * np.pi) / v[:, inv_variance:inv_variance + 1]
 
 
 def rsm_root(r):
     """The root cluster of the RSM pyramid: (Σ w, Σ Φ_d RGB) of every VPL."""
     from vsgl_wgpu.methods.vsgl.rsm_mips import mip_levels
 
-    clusters = np.frombuffer(r.graph.read_buffer("rsm.clusters").tobytes(), np.float32).reshape(-1, 20)
+    clusters = np.frombuffer(r.graph.read_buffer("rsm.clusters").tobytes(), np.float32).reshape(
+        -1, CLUSTER.size // 4)
     root = clusters[sum(4**k for k in range(mip_levels(RSM))) - 1]
-    return root[3], root[8:11]
+    flux = CLUSTER.offset("flux_diffuse") // 4
+    return root[CLUSTER.offset("sum_w") // 4], root[flux:flux + 3]
 
 
 @pytest.mark.parametrize("count,colour,fis_filter", [(16, 0.07, "bilinear"),
@@ -229,3 +242,46 @@ def test_spot_grazing_the_ceiling(gpu, tmp_path, gap):
     peak = img.indirect[m].max() / ref.indirect_novis[m].max()
     print(f"grazing spot {gap * 1e3:g} mm: VSGL mean × {ratio:.3f}, max × {peak:.2f}")
     assert 0.9 < ratio < 1.1 and peak < 1.3, (ratio, peak)
+
+
+def test_glossy_face_lights_only_the_side_it_faces(gpu, write_scene):
+    """A glossy panel standing on a floor, sunlit on its −z face, seen from behind (+z): its
+    VPLs mirror the sun down onto the floor in front of it, never behind. An SG lobe is not
+    clipped to its reflectors' hemisphere, so a cut of 64 VSGLs lit the floor behind the panel
+    through it: 1.37× the per-texel limit's indirect light (1.11× at 256). With each lobe's
+    light scaled by the share of its VPLs that face the receiver (vsgl_receive.wgsl
+    facing_share): 0.985 (0.992). Bound: within 5 % of the limit (4096 one-texel VSGLs, which
+    agree with the RSM full gather, test_one_vpl_per_vsgl_equals_rsm_full_gather)."""
+    scene = load_scene(write_scene(plane_scene(
+        light={"type": "directional", "direction": [0, -0.8, 0.6], "irradiance": [3, 3, 3]},
+        camera={"eye": [0, 2.2, 3.0], "target": [0, 0, 0.9], "up": [0, 1, 0], "fov_y_deg": 50},
+        extra_meshes=[{"name": "panel", "albedo": [0.9, 0.9, 0.9], "roughness": 0.3, "quad": {
+            "corners": [[-1, 0, 0], [1, 0, 0], [1, 1.5, 0], [-1, 1.5, 0]]}}])))
+    _, limit = render(gpu, scene, "vsgl", (32, 32), count=RSM * RSM, placement="level")
+    for count in (64, 256):
+        r, img = render(gpu, scene, "vsgl", (32, 32), count=count)
+        m = mask_of(r)
+        ratio = img.indirect[m].mean() / limit.indirect[m].mean()
+        assert abs(ratio - 1) < 0.05, (count, ratio)
+
+
+def test_floor_clusters_do_not_light_a_table_top_from_below(gpu, write_scene):
+    """A table top 30 cm above a floor under a spot: everything that could light the top lies
+    below its plane, so the one-bounce light there is 0 (RSM: exactly 0). The paper's isotropic
+    Gaussian spreads a floor cluster σ upward too, and the top's clamped cosine let that in:
+    2.9 % of the direct light with 16 VSGLs of one level, 2.7e-4 with a cut of 64. Scaled by how
+    far the VPLs stand in front of the receiver's plane relative to the Gaussian
+    (vsgl_receive.wgsl in_front): 1.6e-4 and 2.5e-8."""
+    scene = load_scene(write_scene(plane_scene(
+        light={"type": "spot", "position": [0, 3, 0], "target": [0, 0, 0],
+               "intensity": [5, 5, 5], "cutoff_deg": 50, "beam_width_deg": 40},
+        camera={"eye": [0, 2.0, 1.2], "target": [0, 0.3, 0], "up": [0, 1, 0], "fov_y_deg": 30},
+        extra_meshes=[{"name": "table", "albedo": [0.8, 0.8, 0.8], "roughness": None,
+                       "box": {"min": [-0.4, 0.28, -0.4], "max": [0.4, 0.3, 0.4]}}])))
+    r, direct = render(gpu, scene, "direct", (32, 32))
+    top = np.abs(r.graph.read_texture("gbuffer.position")[..., 1] - 0.3) < 1e-3
+    assert top.sum() > 300
+    for placement, count, bound in (("level", 16, 1e-3), ("cut", 64, 1e-5)):
+        _, img = render(gpu, scene, "vsgl", (32, 32), count=count, placement=placement)
+        share = img.indirect[top].mean() / direct.direct[top].mean()
+        assert share < bound, (placement, count, share)

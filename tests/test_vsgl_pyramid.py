@@ -6,13 +6,23 @@ import numpy as np
 import pytest
 from conftest import SCENES, render_method
 
-from vsgl_wgpu.methods.vsgl.rsm_mips import mip_levels
-from vsgl_wgpu.methods.vsgl.vsgl_build import ABOVE_CUT, NOT_IN_CUT
+from vsgl_wgpu.methods.vsgl.rsm_mips import CLUSTER, mip_levels
+from vsgl_wgpu.methods.vsgl.vsgl_build import ABOVE_CUT, NOT_IN_CUT, VSGL
 from vsgl_wgpu.scene.loader import load_scene
 
-SUM_W, SUM_WN, SUM_WD = 3, slice(12, 15), 15  # struct Cluster, in floats (cluster.wgsl)
-VSGL_ID = 15  # struct Vsgl, in words (vsgl.wgsl)
+
+def field(layout, name: str, n: int = 1):
+    """A struct field's words (cluster.wgsl, vsgl.wgsl): an index, or a slice for a vector."""
+    i = layout.offset(name) // 4
+    return i if n == 1 else slice(i, i + n)
+
+
+SUM_W, SUM_WD, SUM_WN = field(CLUSTER, "sum_w"), field(CLUSTER, "sum_wd"), field(CLUSTER, "sum_wn", 3)
+SUM_WY, SUM_WYY = field(CLUSTER, "sum_wy", 3), field(CLUSTER, "sum_wyy", 3)
+SUM_WYY_XY, SUM_WYY_YZ, SUM_WYY_ZX = (field(CLUSTER, f"sum_wyy_{k}") for k in ("xy", "yz", "zx"))
+VSGL_ID = field(VSGL, "id")
 COHERENT = np.float32(0.95)  # vsgl_build.wgsl
+FLAT = 0.1
 
 
 def levels_of(flat: np.ndarray, r: int) -> list[np.ndarray]:
@@ -36,14 +46,15 @@ def quad_sum(c: np.ndarray) -> np.ndarray:
 
 
 def pyramids(r):
-    """(clusters (N, 20) float32, cut (N,) uint32 slots, VSGL ids, VSGL count) per light view."""
+    """(clusters (N, words) float32, cut (N,) uint32 slots, VSGL ids, VSGL count) per light view."""
     names = sorted(n for n in r.graph.buffers if n.startswith("rsm.clusters"))
     for name in names:
         suffix = name[len("rsm.clusters"):]
         cut = np.frombuffer(r.graph.read_buffer("vsgl.cut" + suffix).tobytes(), np.uint32)
         lights = np.frombuffer(r.graph.read_buffer("vsgl.lights" + suffix).tobytes(), np.uint32)
-        clusters = np.frombuffer(r.graph.read_buffer(name).tobytes(), np.float32).reshape(-1, 20)
-        yield clusters, cut[4:], lights.reshape(-1, 20)[:, VSGL_ID], int(cut[0])
+        clusters = np.frombuffer(r.graph.read_buffer(name).tobytes(), np.float32).reshape(
+            -1, CLUSTER.size // 4)
+        yield clusters, cut[4:], lights.reshape(-1, VSGL.size // 4)[:, VSGL_ID], int(cut[0])
 
 
 CASES = [("cornell_box", 64, 64, "cosine"), ("two_lights", 64, 256, "cosine"),
@@ -65,7 +76,7 @@ def test_pyramid_is_the_sum_of_its_leaves(frame):
     summation bound (levels × 2⁻²⁴ × the sum of the magnitudes)."""
     r, _ = frame
     for clusters, *_ in pyramids(r):
-        levels = levels_of(clusters[:, :19], rsm_size(clusters))
+        levels = levels_of(clusters, rsm_size(clusters))  # its padding sums zeros
         leaves = levels[0]
         assert np.count_nonzero(leaves[..., SUM_W] > 0) > 100
         ours, exact, magnitude = leaves, leaves.astype(np.float64), np.abs(leaves.astype(np.float64))
@@ -77,9 +88,33 @@ def test_pyramid_is_the_sum_of_its_leaves(frame):
             assert np.all(np.abs(levels[lvl] - exact) <= bound), f"level {lvl}"
 
 
+def _flat(c: np.ndarray):
+    """vsgl_build.wgsl `flat` in float64: the VPLs' spread along their mean normal at most FLAT/2
+    of the trace of their covariance; and where that is within float32 rounding of the bound
+    (the GPU's spread cancels against (n·μ)², ~|y|² × 2⁻²⁴)."""
+    c = c.astype(np.float64)
+    w, wd = c[:, SUM_W], c[:, SUM_WD]
+    n = c[:, SUM_WN] / np.maximum(np.linalg.norm(c[:, SUM_WN], axis=1), 1e-300)[:, None]
+    rw = 1 / np.where(w > 0, w, 1)
+    mu = c[:, SUM_WY] * rw[:, None]
+    s = np.zeros((len(c), 3, 3))
+    s[:, [0, 1, 2], [0, 1, 2]] = c[:, SUM_WYY]
+    s[:, 0, 1] = s[:, 1, 0] = c[:, SUM_WYY_XY]
+    s[:, 1, 2] = s[:, 2, 1] = c[:, SUM_WYY_YZ]
+    s[:, 2, 0] = s[:, 0, 2] = c[:, SUM_WYY_ZX]
+    raw = np.einsum("ni,nij,nj->n", n, s, n) * rw
+    along = raw - np.einsum("ni,ni->n", n, mu) ** 2
+    trace = c[:, SUM_WYY].sum(1) * rw - np.einsum("ni,ni->n", mu, mu)
+    bound = FLAT * 0.5 * trace
+    flat = (wd <= 0) | (w <= 0) | (along <= bound)
+    near = (wd > 0) & (w > 0) & (np.abs(along - bound) <= 1e-6 * (raw + c[:, SUM_WYY].sum(1) * rw))
+    return flat, near
+
+
 def test_cut_is_its_definition(frame):
     """In the cut: lit, acceptable (a leaf; or at most T = 2 S_w(root)/N of the flux with normals
-    within COHERENT of their mean, or at most T/8), no acceptable ancestor; ABOVE_CUT: no
+    within COHERENT of their mean and VPLs about one plane, or at most T/8), no acceptable
+    ancestor; ABOVE_CUT: no
     acceptable cluster on the path to the root; slots in cluster-index order, each VSGL the
     cluster of its slot. Decisions within 1e-5 of a bound may go either way (the GPU's length
     and numpy's differ in the last bit)."""
@@ -93,8 +128,10 @@ def test_cut_is_its_definition(frame):
         ties = (wd > 0) & (np.abs(spread - COHERENT * wd) <= 1e-5 * wd)
         ties |= (np.abs(w - threshold) <= 1e-5 * threshold)
         ties |= (np.abs(8 * w - threshold) <= 1e-5 * threshold)
+        flat, near = _flat(clusters)
         is_leaf = np.arange(len(w)) < size * size
-        acceptable = is_leaf | ((w <= threshold) & (aligned | (w <= threshold / 8)))
+        ties |= near & aligned & ~is_leaf
+        acceptable = is_leaf | ((w <= threshold) & ((aligned & flat) | (w <= threshold / 8)))
         # an acceptable ancestor, level by level from the top
         acc = levels_of(acceptable, size)
         above = [np.zeros_like(a) for a in acc]

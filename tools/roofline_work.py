@@ -23,6 +23,8 @@ from roofline import Ops, Work
 from vsgl_wgpu.core.graph import Buffer, Pass, Texture
 from vsgl_wgpu.core.shaders import load_shader
 from vsgl_wgpu.methods.ism.settings import scene_area
+from vsgl_wgpu.methods.vsgl.rsm_mips import CLUSTER_BYTES
+from vsgl_wgpu.methods.vsgl.vsgl_build import VSGL_BYTES
 
 TEXEL_BYTES = {"rgba32float": 16, "rgba16float": 8, "rgba8unorm": 4, "r32float": 4,
                "r32uint": 4, "depth32float": 4}
@@ -63,29 +65,31 @@ BLUR_TAP = Ops(alu=20, near_texels=3, iterations=1)
 INTERPOLATE_TAP = Ops(rsqrt=1, alu=25, near_texels=3, iterations=1)
 REFINE_LISTING = Ops(atomics=4)  # atomicAdd on the count, 3 atomicMax on the dispatch size
 # rsm_mips.wgsl: a leaf from 3 RSM texels (normalize, the VPL's area), a parent from 4 children
-# (80-byte clusters loaded lane by lane; the merged lobe's sharpness from its mean cosine)
-MIP_LEAF = Ops(rsqrt=3, alu=80, near_texels=3)
-MIP_PARENT_REGISTERS = Ops(exp=2, rsqrt=4, alu=120, iterations=4)
+# (112-byte clusters loaded lane by lane; the merged lobe's sharpness from its mean cosine;
+# the leaf's second moments and lobe normal: ~25 more)
+MIP_LEAF = Ops(rsqrt=3, alu=105, near_texels=3)
+MIP_PARENT_REGISTERS = Ops(exp=2, rsqrt=4, alu=150, iterations=4)
 # vsgl_build.wgsl cut_mark: a cluster's test (flux, normal spread: 5 floats, a length), its
 # parent's (the walk stops at the first parent that fails, mostly the first), parent_of's loop
 # (bound `params.levels` re-read every iteration; a leaf leaves it at once)
 # vsgl_build.wgsl cut_mark, top-down: every cluster reads its parent's mark; only those under
 # a cluster above the cut read their own (sum_w, sum_wd, sum_wn) to test it
 CUT_MARK = Ops(alu=8, storage_loads=1, iterations=1)
-CUT_TEST = Ops(rsqrt=1, alu=30, storage_loads=5)
+CUT_TEST = Ops(rsqrt=3, alu=60, storage_loads=14)  # + `flat`: the moments along the normal
 CUT_BLOCK = 64  # vsgl_build.wgsl BLOCK: clusters per block, counted, scanned and built as one
 CUT_SCAN_ENTRY = Ops(alu=4, storage_loads=2, iterations=2)  # a block's count summed, then slotted
 BUILD_CLUSTER = Ops(alu=10, storage_loads=1)
-BUILD_LIGHT = Ops(exp=2, rsqrt=4, alu=80, storage_loads=20)
-FIS_LEVEL = Ops(exp=1, rsqrt=2, alu=60, storage_loads=80, iterations=1)  # a kernel, per level
+BUILD_LIGHT = Ops(exp=2, rsqrt=6, alu=115, storage_loads=28)  # + covariance, lobe normal
+FIS_LEVEL = Ops(exp=1, rsqrt=2, alu=70, storage_loads=112, iterations=1)  # a kernel, per level
 # vsgl_shade.wgsl add_diffuse per pixel-VSGL pair: the offset, d², inverseSqrt, two cosines,
 # vsgl_delta_scale4 (a division), sg_unit_clamped_cosine4 (exp, a division, inverseSqrt, the
-# Horner series, Hill's fit), the RGB accumulation
-VSGL_PAIR = Ops(exp=1, rsqrt=3, alu=75)
-VSGL_LIGHT_LOAD = Ops(storage_loads=10, iterations=1)  # per invocation (a 4×8 block) and VSGL
+# Horner series, Hill's fit), in_front4 (nᵀCn, two softplus heights: 2 exp, 2 log, a
+# division, a sqrt), the RGB accumulation
+VSGL_PAIR = Ops(exp=5, rsqrt=5, alu=105)
+VSGL_LIGHT_LOAD = Ops(storage_loads=16, iterations=1)  # per invocation (a 4×8 block) and VSGL
 # vsgl_shade_visible.wgsl: every VSGL's id hashed per pixel, its fields for the pixel's class
 VISIBLE_VISIT = Ops(alu=12, storage_loads=1, iterations=1)
-VISIBLE_PAIR = Ops(exp=1, rsqrt=3, alu=75, storage_loads=20 + 6)  # + the tile's origin, normal
+VISIBLE_PAIR = Ops(exp=5, rsqrt=5, alu=105, storage_loads=26 + 6)  # + the tile's origin, normal
 # common/ism_lookup.wgsl ism_visibility: 2 lengths, sqrt, 2 divisions, the basis, paraboloid
 # coordinates, 4 depth words compared
 ISM_LOOKUP = Ops(rsqrt=6, alu=90, storage_loads=4)
@@ -262,13 +266,13 @@ def _blur(f, p):
 
 def _rsm_mips(f, p):
     # rsm_mips.wgsl: levels 1 and 2 are summed in registers from each invocation's 4×4 leaves;
-    # the levels above read their four children back (80 floats a parent)
+    # the levels above read their four children back (4 × 28 floats a parent)
     r = f.rsm_size(p)
     levels = int(r).bit_length()
     in_registers = sum((r >> k) ** 2 for k in (1, 2) if k < levels)
     read_back = sum((r >> k) ** 2 for k in range(3, levels))
     ops = (r * r * MIP_LEAF + in_registers * MIP_PARENT_REGISTERS
-           + read_back * (MIP_PARENT_REGISTERS + Ops(storage_loads=80)))
+           + read_back * (MIP_PARENT_REGISTERS + Ops(storage_loads=4 * (CLUSTER_BYTES // 4))))
     return ops, f"{r}² leaves + {in_registers} parents in registers + {read_back} read back"
 
 
@@ -294,25 +298,25 @@ def _cut_scan(f, p):
 def _vsgl_build(f, p):
     lights = f.word(p, "vsgl.cut")
     if f.s.vsgl.placement == "level":
-        return lights * BUILD_LIGHT, f"{lights} VSGLs", {"vsgl.lights": 80 * lights}
+        return lights * BUILD_LIGHT, f"{lights} VSGLs", {"vsgl.lights": VSGL_BYTES * lights}
     # only blocks with members are walked: at most one per VSGL
     n = _cluster_count(f.s.rsm_size)
     walked = min(n, CUT_BLOCK * min(lights, -(-n // CUT_BLOCK)))
     return (walked * BUILD_CLUSTER + lights * BUILD_LIGHT, f"≤ {walked} clusters walked, "
-            f"{lights} VSGLs", {"vsgl.lights": 80 * lights, "rsm.clusters": 80 * lights,
+            f"{lights} VSGLs", {"vsgl.lights": VSGL_BYTES * lights, "rsm.clusters": CLUSTER_BYTES * lights,
                                 "vsgl.cut": 16 + 4 * walked})
 
 
 def _vsgl_fis(f, p):
     lights, levels = f.word(p, "vsgl.cut"), int(f.s.rsm_size).bit_length()
     return (lights * levels * FIS_LEVEL, f"{lights} kernels × {levels} levels",
-            {"vsgl.lights": 80 * lights})
+            {"vsgl.lights": VSGL_BYTES * lights})
 
 
 def _vsgl_touched(n: int) -> dict[str, int]:
     """The VSGL list and the cut are allocated for every pyramid cluster; shading reads the
-    header and the first n lights (methods/vsgl/vsgl_build.py: 80 bytes a light)."""
-    return {"vsgl.lights": 80 * n, "vsgl.cut": 16}
+    header and the first n lights (methods/vsgl/vsgl_build.py VSGL_BYTES a light)."""
+    return {"vsgl.lights": VSGL_BYTES * n, "vsgl.cut": 16}
 
 
 def _vsgl_shade(f, p):
@@ -333,7 +337,7 @@ def _vsgl_shade_visible(f, p):
 
 def _vsgl_visibility_vpls(f, p):
     n = f.ism_count()
-    return n * ISM_VISIBILITY_VPL, f"{n} maps", {"vsgl.lights": 80 * n, "vsgl.cut": 16}
+    return n * ISM_VISIBILITY_VPL, f"{n} maps", {"vsgl.lights": VSGL_BYTES * n, "vsgl.cut": 16}
 
 
 def _ism_points(f, p):

@@ -9,12 +9,19 @@ struct Cluster {
   sum_wy: vec3<f32>,     // S_y = Σ w y            (w = Φ.r + Φ.g + Φ.b; y relative to the light)
   sum_w: f32,            // S_w = Σ w
   sum_wra: vec3<f32>,    // S_a = Σ w_g r a        (the SG lobes: axis a, mean cosine r)
-  sum_wyy: f32,          // S_yy = Σ w (|y|² + the texel's own spread)
-  flux_diffuse: vec3<f32>,  // Σ Φ_d  [W, RGB]
   sum_wg: f32,           // Σ w_g: the SG lobes' weight
+  flux_diffuse: vec3<f32>,  // Σ Φ_d  [W, RGB]
+  sum_wyy_xy: f32,       // S_yy's off-diagonal (below)
   sum_wn: vec3<f32>,     // Σ w_d n                (w_d = the diffuse part's luminance weight)
   sum_wd: f32,           // Σ w_d
   flux_glossy: vec3<f32>,   // Σ Φ_g  [W, RGB]
+  sum_wyy_yz: f32,
+  // S_yy = Σ w (y yᵀ + the texel's own spread): its diagonal here, xy/yz/zx in the slots above.
+  // The trace gives the paper's isotropic σ²; the whole matrix the cluster's spread along a
+  // receiver's normal (vsgl_receive.wgsl `in_front`)
+  sum_wyy: vec3<f32>,
+  sum_wyy_zx: f32,
+  sum_wgn: vec3<f32>,    // Σ w_g n: which side the SG lobes' VPLs face (vsgl_receive.wgsl)
   _pad: f32,
 }
 
@@ -25,6 +32,10 @@ fn cluster_add_scaled(a: Cluster, b: Cluster, t: f32) -> Cluster {
   c.sum_w += t * b.sum_w;
   c.sum_wra += t * b.sum_wra;
   c.sum_wyy += t * b.sum_wyy;
+  c.sum_wyy_xy += t * b.sum_wyy_xy;
+  c.sum_wyy_yz += t * b.sum_wyy_yz;
+  c.sum_wyy_zx += t * b.sum_wyy_zx;
+  c.sum_wgn += t * b.sum_wgn;
   c.flux_diffuse += t * b.flux_diffuse;
   c.sum_wg += t * b.sum_wg;
   c.sum_wn += t * b.sum_wn;

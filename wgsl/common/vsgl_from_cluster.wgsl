@@ -9,16 +9,20 @@
 fn vsgl_from_cluster(c: Cluster, light_pos: vec3<f32>, id: u32) -> Vsgl {
   var v: Vsgl;
   v.id = id;
-  v.variance = 1.0;  // an empty cluster: zero flux, finite everything else
-  v.inv_variance = 1.0;
+  v.inv_variance = 1.0;  // an empty cluster: zero flux, finite everything else
   if (c.sum_w > 0.0) {
-    let mu = c.sum_wy / c.sum_w;
+    let rw = 1.0 / c.sum_w;
+    let mu = c.sum_wy * rw;
     let d2_light = dot(mu, mu);
     v.mean = mu + light_pos;
+    v.cov = c.sum_wyy * rw - mu * mu;
+    v.cov_xy = c.sum_wyy_xy * rw - mu.x * mu.y;
+    v.cov_yz = c.sum_wyy_yz * rw - mu.y * mu.z;
+    v.cov_zx = c.sum_wyy_zx * rw - mu.z * mu.x;
     // σ² ≥ |μ|²·2⁻⁴¹ (the author's clamp): numerically never a delta
-    v.variance = max(0.5 * (c.sum_wyy / c.sum_w - d2_light), d2_light * 4.5e-13);
-    v.inv_variance = 1.0 / v.variance;
-    let spatial = 1.0 / (2.0 * PI * v.variance);
+    let variance = max(0.5 * (v.cov.x + v.cov.y + v.cov.z), d2_light * 4.5e-13);
+    v.inv_variance = 1.0 / variance;
+    let spatial = 1.0 / (2.0 * PI * variance);
     let len_a = length(c.sum_wra);
     v.axis = select(vec3<f32>(0.0, 1.0, 0.0), c.sum_wra / len_a, len_a > 0.0);
     v.sharpness = sharpness_from_mean_cosine(len_a / max(c.sum_wg, 1e-30));
@@ -26,6 +30,11 @@ fn vsgl_from_cluster(c: Cluster, light_pos: vec3<f32>, id: u32) -> Vsgl {
     v.glossy = c.flux_glossy * spatial / sg_unit_integral(v.sharpness);
     v.normal = c.sum_wn / max(c.sum_wd, 1e-30);
     v.diffuse = c.flux_diffuse * spatial / PI;
+    let len_gn = length(c.sum_wgn);
+    if (len_gn > 0.0) {
+      v.lobe_normal = c.sum_wgn / len_gn;
+      v.lobe_spread = spread_along(v, v.lobe_normal);
+    }
   }
   return v;
 }

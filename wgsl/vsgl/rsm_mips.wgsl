@@ -51,9 +51,15 @@ fn leaf_cluster(texel: vec2<u32>) -> Cluster {
     let w_in = light_dir_at(frame, vpl.position);
     c.sum_w = w;
     c.sum_wy = w * y;
-    // a VPL is a texel-sized patch, not a point: a uniform square of area A has variance A/6
-    // (both axes), which keeps a single-VPL cluster's Gaussian finite (no 1/d² singularity)
-    c.sum_wyy = w * (dot(y, y) + vpl.area / 6.0);
+    // a VPL is a texel-sized patch, not a point: a uniform square of area A has variance A/12
+    // along each axis in its plane, (A/12)(I − n nᵀ), none along n; its trace A/6 keeps a
+    // single-VPL cluster's Gaussian finite (no 1/d² singularity)
+    let n = vpl.normal;
+    let spread = vpl.area / 12.0;
+    c.sum_wyy = w * (y * y + spread * (1.0 - n * n));
+    c.sum_wyy_xy = w * (y.x * y.y - spread * n.x * n.y);
+    c.sum_wyy_yz = w * (y.y * y.z - spread * n.y * n.z);
+    c.sum_wyy_zx = w * (y.z * y.x - spread * n.z * n.x);
     // the diffuse part: a clamped cosine (exact for any cluster of coplanar VPLs), or with
     // `lobes` = 1 an SG lobe like the glossy part (Tokuyoshi 2015)
     let d = vpl.shape.diffuse_weight;
@@ -76,6 +82,7 @@ fn leaf_cluster(texel: vec2<u32>) -> Cluster {
     c.flux_diffuse = flux_d;
     c.sum_wd = w_d;
     c.sum_wn = w_d * vpl.normal;
+    c.sum_wgn = w_g * vpl.normal;
   }
   return c;
 }

@@ -56,10 +56,32 @@ fn level(@builtin(global_invocation_id) gid: vec3<u32>) {
   vsgls[gid.x] = vsgl_from_cluster(clusters[index], frame.light_pos.xyz, index);
 }
 
-// A cluster may stand for its VPLs if it carries little enough flux and its VPLs face about one
+// A cluster may stand for its VPLs if it carries little enough flux, its VPLs face about one
 // way (a large cluster across a box's edge has its mean in the air and lights both faces'
-// neighbours as if from there); a leaf (level 0) always may.
+// neighbours as if from there) and lie about one plane: a block of RSM texels across a depth
+// edge (a wall's face beside the far wall seen through a door, normals alike) has its mean in
+// the air between them and lights whatever is near there as if every VPL were (a 4 × 2 m room's
+// spot 17 cm from a wall: 3.7× the reference's indirect light, tests/test_vsgl.py). A leaf
+// (level 0) always may.
 const COHERENT: f32 = 0.95;  // |Σ w_d n| / Σ w_d: normals within ~18° of their mean
+// (thickness along the mean normal / σ)², σ² = tr C / 2: tan² 18°, the coherence test's angle
+// (a spherical cap whose normals pass that test has about α²/12 < 0.02)
+const FLAT: f32 = 0.1;
+
+fn flat(c: Cluster) -> bool {
+  if (c.sum_wd <= 0.0 || c.sum_w <= 0.0) {
+    return true;  // a glossy cluster keeps no normals: its lobes' coherence is the test
+  }
+  let n = normalize(c.sum_wn);
+  let rw = 1.0 / c.sum_w;
+  let mu = c.sum_wy * rw;
+  // nᵀ S_yy n / S_w − (n·μ)²: the spread of the VPLs along n
+  let s = c.sum_wyy * n * n;
+  let along = (s.x + s.y + s.z + 2.0 * (c.sum_wyy_xy * n.x * n.y + c.sum_wyy_yz * n.y * n.z
+              + c.sum_wyy_zx * n.z * n.x)) * rw - dot(n, mu) * dot(n, mu);
+  let trace = (c.sum_wyy.x + c.sum_wyy.y + c.sum_wyy.z) * rw - dot(mu, mu);
+  return along <= FLAT * 0.5 * trace;
+}
 
 fn acceptable(index: u32, threshold: f32) -> bool {
   let c = clusters[index];
@@ -67,7 +89,7 @@ fn acceptable(index: u32, threshold: f32) -> bool {
   let leaf = index < u32(frame.rsm.x) * u32(frame.rsm.x);
   // small clusters may mix faces: their Gaussian is small, and splitting every cluster along an
   // edge of the RSM down to its texels would multiply the lights
-  return leaf || (c.sum_w <= threshold && (aligned || c.sum_w <= 0.125 * threshold));
+  return leaf || (c.sum_w <= threshold && ((aligned && flat(c)) || c.sum_w <= 0.125 * threshold));
 }
 
 // In the cut: acceptable, with no acceptable ancestor — so exactly one cluster on every path

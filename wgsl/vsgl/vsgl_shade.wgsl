@@ -75,10 +75,11 @@ fn add_diffuse(acc: Rgb4, l: Vsgl, q: Row) -> Rgb4 {
   let d2 = tx * tx + ty * ty + tz * tz;
   let rd = inverseSqrt(d2);
   let emit = max(-(tx * l.normal.x + ty * l.normal.y + tz * l.normal.z), vec4<f32>(0.0)) * rd;
-  let cos_n = (tx * q.nx + ty * q.ny + tz * q.nz) * rd;
+  let m = tx * q.nx + ty * q.ny + tz * q.nz;
   let lambda = d2 * l.inv_variance;
   let f = emit * vsgl_delta_scale4(lambda)
-        * sg_unit_clamped_cosine4(cos_n, min(lambda, vec4<f32>(SG_MAX_SHARPNESS)));
+        * sg_unit_clamped_cosine4(m * rd, min(lambda, vec4<f32>(SG_MAX_SHARPNESS)))
+        * in_front4(m, spread_along4(l, q.nx, q.ny, q.nz), l.inv_variance);
   return Rgb4(acc.r + l.diffuse.r * f, acc.g + l.diffuse.g * f, acc.b + l.diffuse.b * f);
 }
 
@@ -260,7 +261,7 @@ fn shade_blocks(@builtin(global_invocation_id) gid: vec3<u32>) {
 // tests too (measured: 64 000 lights lost 0.7 %, as L + 2⌈L/64⌉ iterations predicts), and one
 // loop keeps the block shape's limit. One loop over the pairs of lobes too (vsgl_light): the
 // untaken lobes' branches are coherent per warp on GPUs.
-const BATCH: u32 = 64u;  // the workgroup's invocations; 64 VSGLs × 64 B = 4 KiB of the 16 KiB
+const BATCH: u32 = 64u;  // the workgroup's invocations; 64 VSGLs × 112 B = 7 KiB of the 16 KiB
 var<workgroup> batch: array<Vsgl, BATCH>;
 
 @compute @workgroup_size(8, 8)

@@ -9,10 +9,12 @@ from dataclasses import dataclass
 
 from ...core.graph import Buffer, FrameGraph
 from ...core.passes import add_compute
+from ...core.shaders import struct_layout
 from .level_steps import Step, add_level_steps
 from .rsm_mips import cluster_count, mip_levels
 
-VSGL_BYTES = 80  # struct Vsgl
+VSGL = struct_layout("common/vsgl.wgsl", "Vsgl")
+VSGL_BYTES = VSGL.size
 CUT_HEADER = 16  # [VSGL count, 0, 0, 0]
 NOT_IN_CUT, ABOVE_CUT = 0xFFFFFFFF, 0xFFFFFFFE  # a cluster outside the cut: below it, above it
 BLOCK = 64  # clusters per block of the cut (vsgl_build.wgsl)
