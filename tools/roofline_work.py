@@ -83,13 +83,13 @@ BUILD_LIGHT = Ops(exp=2, rsqrt=6, alu=115, storage_loads=28)  # + covariance, lo
 FIS_LEVEL = Ops(exp=1, rsqrt=2, alu=70, storage_loads=112, iterations=1)  # a kernel, per level
 # vsgl_shade.wgsl add_diffuse per pixel-VSGL pair: the offset, d², inverseSqrt, two cosines,
 # vsgl_delta_scale4 (a division), sg_unit_clamped_cosine4 (exp, a division, inverseSqrt, the
-# Horner series, Hill's fit), in_front4 (nᵀCn, two softplus heights: 2 exp, 2 log, a
-# division, a sqrt), the RGB accumulation
-VSGL_PAIR = Ops(exp=5, rsqrt=5, alu=105)
-VSGL_LIGHT_LOAD = Ops(storage_loads=16, iterations=1)  # per invocation (a 4×8 block) and VSGL
+# Horner series, Hill's fit), in_front4 (the spread along the receiver's normal from the
+# VSGL's plane, two heights: 2 square roots, 4 divisions), the RGB accumulation
+VSGL_PAIR = Ops(exp=1, rsqrt=9, alu=100)
+VSGL_LIGHT_LOAD = Ops(storage_loads=14, iterations=1)  # per invocation (a 4×8 block) and VSGL
 # vsgl_shade_visible.wgsl: every VSGL's id hashed per pixel, its fields for the pixel's class
 VISIBLE_VISIT = Ops(alu=12, storage_loads=1, iterations=1)
-VISIBLE_PAIR = Ops(exp=5, rsqrt=5, alu=105, storage_loads=26 + 6)  # + the tile's origin, normal
+VISIBLE_PAIR = Ops(exp=1, rsqrt=9, alu=100, storage_loads=14 + 6)  # + the tile's origin, normal
 # common/ism_lookup.wgsl ism_visibility: 2 lengths, sqrt, 2 divisions, the basis, paraboloid
 # coordinates, 4 depth words compared
 ISM_LOOKUP = Ops(rsqrt=6, alu=90, storage_loads=4)

@@ -49,6 +49,17 @@ fn cluster_scaled(c: Cluster, t: f32) -> Cluster {
   return cluster_add_scaled(zero, c, t);
 }
 
+// nᵀCn, C = S_yy/S_w − μμᵀ the covariance of the cluster's VPL positions (S_w > 0): their
+// spread along the unit direction n.
+fn cluster_spread_along(c: Cluster, n: vec3<f32>) -> f32 {
+  let rw = 1.0 / c.sum_w;
+  let s = c.sum_wyy * n * n;
+  let nsn = s.x + s.y + s.z + 2.0 * (c.sum_wyy_xy * n.x * n.y + c.sum_wyy_yz * n.y * n.z
+                                     + c.sum_wyy_zx * n.z * n.x);
+  let along_mu = dot(n, c.sum_wy) * rw;
+  return nsn * rw - along_mu * along_mu;
+}
+
 // Level `mip` of the pyramid over an R×R map starts at this cluster index. (Not `level`: the
 // binding check follows identifiers, and vsgl_build.wgsl has an entry point of that name.)
 fn level_offset(rsm_size: u32, mip: u32) -> u32 {

@@ -2,7 +2,7 @@
 // around its flux-weighted mean, emitting through one SG lobe. Needs sg.wgsl.
 struct Vsgl {
   mean: vec3<f32>,       // μ = S_y / S_w (world space)
-  inv_variance: f32,     // 1/σ², σ² = (tr S_yy / S_w − |μ|²) / 2: per axis of the (planar) cluster
+  inv_variance: f32,     // 1/σ², σ² = tr C / 2 (C below): per axis of the (planar) cluster
   axis: vec3<f32>,       // ξ = S_a / |S_a|: the SG lobe
   sharpness: f32,        // λ from r̄ = |S_a| / Σ w_g
   glossy: vec3<f32>,     // S_Φg / ∫G(λ) / (2πσ²): the SG lobe's radiance scale, RGB
@@ -10,26 +10,27 @@ struct Vsgl {
                          // own point window and interleave class (vsgl_shade_visible.wgsl)
   normal: vec3<f32>,     // Σ w_d n / Σ w_d, NOT normalised: Σ Φ_i/π max(0, n_i·ω) =
                          // S_Φd/π (n̄·ω) wherever every VPL faces ω (shrinks as normals spread)
-  cov_xy: f32,           // the covariance's off-diagonal (below)
+  _pad0: f32,
   diffuse: vec3<f32>,    // S_Φd / π / (2πσ²): the clamped cosine's radiance scale, RGB
-  cov_yz: f32,
-  // C = S_yy / S_w − μμᵀ (about the light), the VPLs' spread: its diagonal here, xy/yz/zx in
-  // the slots above. The isotropic Gaussian has σ² along every direction; a cluster on a wall
-  // has almost none along the wall's normal (vsgl_receive.wgsl `in_front`)
-  cov: vec3<f32>,
-  cov_zx: f32,
-  lobe_normal: vec3<f32>,  // Σ w_g n normalised (0 without an SG lobe): the side it emits to
-  lobe_spread: f32,        // its VPLs' spread along it, nᵀCn
+  _pad1: f32,
+  // The VPLs' plane: p̂ = Σ w n / |Σ w n| (0 if they face every way) and the spread of their
+  // positions along it, t = p̂ᵀCp̂, C = S_yy/S_w − μμᵀ. The isotropic Gaussian has σ² along
+  // every direction; a cluster on a wall has almost none along the wall's normal
+  // (vsgl_receive.wgsl in_front, facing_share).
+  plane: vec3<f32>,
+  thickness: f32,
+  lobe_plane: vec3<f32>,  // the same for the VPLs of the SG lobe only: Σ w_g n normalised
+  lobe_thickness: f32,    // (0 without a lobe), the side the lobe emits to (facing_share)
 }
 
-// nᵀCn for four normals (components side by side)
+// nᵀCn for four receiver normals (components side by side), C taken as the VPLs' plane: t
+// along p̂, the rest of tr C = 2σ² spread evenly within the plane (one float more to load per
+// VSGL than none, against six for C itself; the plane is what in_front needs)
 fn spread_along4(l: Vsgl, nx: vec4<f32>, ny: vec4<f32>, nz: vec4<f32>) -> vec4<f32> {
-  return l.cov.x * nx * nx + l.cov.y * ny * ny + l.cov.z * nz * nz
-       + 2.0 * (l.cov_xy * nx * ny + l.cov_yz * ny * nz + l.cov_zx * nz * nx);
-}
-
-fn spread_along(l: Vsgl, n: vec3<f32>) -> f32 {
-  return spread_along4(l, vec4<f32>(n.x), vec4<f32>(n.y), vec4<f32>(n.z)).x;
+  let c = nx * l.plane.x + ny * l.plane.y + nz * l.plane.z;
+  let c2 = c * c;
+  let within = max(1.0 / l.inv_variance - 0.5 * l.thickness, 0.0);
+  return within * (1.0 - c2) + l.thickness * c2;
 }
 
 struct VsglParams {

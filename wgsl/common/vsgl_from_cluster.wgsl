@@ -11,16 +11,12 @@ fn vsgl_from_cluster(c: Cluster, light_pos: vec3<f32>, id: u32) -> Vsgl {
   v.id = id;
   v.inv_variance = 1.0;  // an empty cluster: zero flux, finite everything else
   if (c.sum_w > 0.0) {
-    let rw = 1.0 / c.sum_w;
-    let mu = c.sum_wy * rw;
+    let mu = c.sum_wy / c.sum_w;
     let d2_light = dot(mu, mu);
     v.mean = mu + light_pos;
-    v.cov = c.sum_wyy * rw - mu * mu;
-    v.cov_xy = c.sum_wyy_xy * rw - mu.x * mu.y;
-    v.cov_yz = c.sum_wyy_yz * rw - mu.y * mu.z;
-    v.cov_zx = c.sum_wyy_zx * rw - mu.z * mu.x;
     // σ² ≥ |μ|²·2⁻⁴¹ (the author's clamp): numerically never a delta
-    let variance = max(0.5 * (v.cov.x + v.cov.y + v.cov.z), d2_light * 4.5e-13);
+    let trace = (c.sum_wyy.x + c.sum_wyy.y + c.sum_wyy.z) / c.sum_w - d2_light;
+    let variance = max(0.5 * trace, d2_light * 4.5e-13);
     v.inv_variance = 1.0 / variance;
     let spatial = 1.0 / (2.0 * PI * variance);
     let len_a = length(c.sum_wra);
@@ -30,10 +26,16 @@ fn vsgl_from_cluster(c: Cluster, light_pos: vec3<f32>, id: u32) -> Vsgl {
     v.glossy = c.flux_glossy * spatial / sg_unit_integral(v.sharpness);
     v.normal = c.sum_wn / max(c.sum_wd, 1e-30);
     v.diffuse = c.flux_diffuse * spatial / PI;
+    let sum_n = c.sum_wn + c.sum_wgn;  // Σ w n (w = w_d + w_g)
+    let len_n = length(sum_n);
+    if (len_n > 0.0) {
+      v.plane = sum_n / len_n;
+      v.thickness = clamp(cluster_spread_along(c, v.plane), 0.0, 2.0 * variance);
+    }
     let len_gn = length(c.sum_wgn);
     if (len_gn > 0.0) {
-      v.lobe_normal = c.sum_wgn / len_gn;
-      v.lobe_spread = spread_along(v, v.lobe_normal);
+      v.lobe_plane = c.sum_wgn / len_gn;
+      v.lobe_thickness = clamp(cluster_spread_along(c, v.lobe_plane), 0.0, 2.0 * variance);
     }
   }
   return v;

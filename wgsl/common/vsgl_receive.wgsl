@@ -40,50 +40,53 @@ fn spatial_sg(l: Vsgl, s: Surface) -> SG {
 // How far the VSGL's VPLs stand in front of the receiver's tangent plane, relative to how far
 // its isotropic Gaussian puts them, at most 1. Near the plane a receiver's cosine grows with
 // the height of what lights it, and the paper's Gaussian spreads σ along every direction: a
-// cluster on a floor lights the floor around it from σ above it (a glossy floor's highlight
-// 2.3× the reference's in a generated room, tests/test_vsgl.py), one on a wall's face lights
-// the other face through the wall. With m the signed distance of the mean in front of the
-// plane and σ_n² = nᵀCn the VPLs' spread along the receiver's normal n, the expected height
-// above the plane of N(m, s²) is h(m, s) = m Φ(m/s) + s φ(m/s), and the ratio is
-// h(m, σ_n)/h(m, σ): 1 far in front, σ_n/σ on the cluster's own plane, → 0 behind it. h as a
-// softplus, s·ln(1 + e^{km/s})/k with k = ln 2 / φ(0) = 1.7376, exact at m = 0 and in front
-// (the tails behind differ, where both are small). σ_n ≥ σ/100 keeps float rounding of C (a
-// cancellation against |μ|²) from deciding coplanar receivers.
-const RAMP_K: f32 = 1.7376;
+// cluster on a floor lights what stands on it from σ behind its faces (the Cornell blocks'
+// faces 1.19× the reference, tests/test_vsgl.py), one on a wall's face lights the other face
+// through the wall, one under a table its top. With m the signed distance of the mean in front
+// of the plane and σ_n² = nᵀCn the VPLs' spread along the receiver's normal n, the expected
+// height above the plane of N(m, s²), h = m Φ(m/s) + s φ(m/s), gives the ratio
+// h(m, σ_n)/h(m, σ): 1 far in front, σ_n/σ on the cluster's own plane, → 0 behind it. h as
+// (m + √(m² + c²s²))/2 with c = 2φ(0): exact at m = 0, → m in front and → 0 behind (as
+// c²s²/(4|m|), not as fast: where both heights are small), within 0.06 s elsewhere; two square
+// roots and divisions, a fifth of the softplus's time on lavapipe. σ_n ≥ σ/100 keeps float
+// rounding of C (a cancellation against |μ|²) from deciding coplanar receivers.
+const HEIGHT_C2: f32 = 0.63662;  // (2φ(0))² = 2/π
 
-// h(m, s)·k (the ratio drops k); e^{−|y|} kept out of denormals
-fn height4(m: vec4<f32>, s: vec4<f32>) -> vec4<f32> {
-  let y = RAMP_K * m / s;
-  return s * max(y, vec4<f32>(0.0)) + s * log(1.0 + exp(-min(abs(y), vec4<f32>(80.0))));
+// 2h(m, s), written without cancellation on either side: m + q, or c²s²/(q − m) behind
+fn height4(m: vec4<f32>, s2: vec4<f32>) -> vec4<f32> {
+  let a2 = HEIGHT_C2 * s2;
+  let q = sqrt(m * m + a2);
+  return select(a2 / (q - m), m + q, m > vec4<f32>(0.0));
 }
 
 fn in_front4(m: vec4<f32>, spread_n: vec4<f32>, inv_variance: f32) -> vec4<f32> {
-  let sigma = vec4<f32>(inverseSqrt(inv_variance));
-  let sigma_n = sqrt(max(spread_n, vec4<f32>(1e-4 / inv_variance)));
-  return min(height4(m, sigma_n) / height4(m, sigma), vec4<f32>(1.0));
+  let variance = 1.0 / inv_variance;
+  let ratio = height4(m, max(spread_n, vec4<f32>(1e-4 * variance)))
+            / height4(m, vec4<f32>(variance));
+  return min(ratio, vec4<f32>(1.0));
 }
 
 fn in_front(l: Vsgl, s: Surface) -> f32 {
   let n = s.normal;
-  return in_front4(vec4<f32>(dot(l.mean - s.position, n)), vec4<f32>(spread_along(l, n)),
+  return in_front4(vec4<f32>(dot(l.mean - s.position, n)),
+                   spread_along4(l, vec4<f32>(n.x), vec4<f32>(n.y), vec4<f32>(n.z)),
                    l.inv_variance).x;
 }
 
 // The share of an SG lobe's VPLs that face the receiver. A lobe is not clipped to its
-// reflectors' hemisphere: a glossy box's face mirroring the sun down onto a floor lit the
-// floor behind the face as well (a generated room's glossy floor, 2.3× the reference's,
-// tests/test_vsgl.py). VPL i faces x where x stands in front of its plane, so with m the
-// receiver's height above the lobe's mean plane and σ_e² its VPLs' spread along the lobe
-// normal the share is about Φ(m/σ_e), Φ(t) ≈ 1/(1 + e^{−t(1.5976 + 0.070566t²)}) (|error|
-// < 1.4e-4; the argument clamped so that e^{−g} neither overflows nor goes denormal); σ_e ≥
-// σ/100 as in in_front4.
+// reflectors' hemisphere: a glossy panel mirroring the sun down onto a floor lit the floor
+// behind it as well (1.37× the per-texel limit, tests/test_vsgl.py). VPL i faces x where x
+// stands in front of its plane, so with m the receiver's height above the lobe's VPLs' mean
+// plane and t their spread along its normal the share is about Φ(m/√t), Φ(z) ≈ 1/(1 + e^{−z(1.5976 +
+// 0.070566z²)}) (|error| < 1.4e-4; the argument clamped so that e^{−g} neither overflows nor
+// goes denormal); √t ≥ σ/100 as in in_front4.
 fn facing_share(l: Vsgl, s: Surface) -> f32 {
-  if (dot(l.lobe_normal, l.lobe_normal) == 0.0) {
+  if (dot(l.lobe_plane, l.lobe_plane) == 0.0) {
     return 1.0;
   }
-  let t = dot(s.position - l.mean, l.lobe_normal)
-        * inverseSqrt(max(l.lobe_spread, 1e-4 / l.inv_variance));
-  return 1.0 / (1.0 + exp(-clamp(t * (1.5976 + 0.070566 * t * t), -80.0, 40.0)));
+  let z = dot(s.position - l.mean, l.lobe_plane)
+        * inverseSqrt(max(l.lobe_thickness, 1e-4 / l.inv_variance));
+  return 1.0 / (1.0 + exp(-clamp(z * (1.5976 + 0.070566 * z * z), -80.0, 40.0)));
 }
 
 // The seed document's 1/|ω·n| (`foreshortening`), 1 otherwise (the author's face-on Gaussian).

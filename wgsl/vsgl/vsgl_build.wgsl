@@ -72,15 +72,9 @@ fn flat(c: Cluster) -> bool {
   if (c.sum_wd <= 0.0 || c.sum_w <= 0.0) {
     return true;  // a glossy cluster keeps no normals: its lobes' coherence is the test
   }
-  let n = normalize(c.sum_wn);
-  let rw = 1.0 / c.sum_w;
-  let mu = c.sum_wy * rw;
-  // nᵀ S_yy n / S_w − (n·μ)²: the spread of the VPLs along n
-  let s = c.sum_wyy * n * n;
-  let along = (s.x + s.y + s.z + 2.0 * (c.sum_wyy_xy * n.x * n.y + c.sum_wyy_yz * n.y * n.z
-              + c.sum_wyy_zx * n.z * n.x)) * rw - dot(n, mu) * dot(n, mu);
-  let trace = (c.sum_wyy.x + c.sum_wyy.y + c.sum_wyy.z) * rw - dot(mu, mu);
-  return along <= FLAT * 0.5 * trace;
+  let trace = (c.sum_wyy.x + c.sum_wyy.y + c.sum_wyy.z) / c.sum_w
+            - dot(c.sum_wy, c.sum_wy) / (c.sum_w * c.sum_w);
+  return cluster_spread_along(c, normalize(c.sum_wn)) <= FLAT * 0.5 * trace;
 }
 
 fn acceptable(index: u32, threshold: f32) -> bool {
