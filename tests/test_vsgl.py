@@ -116,7 +116,8 @@ def test_cut_partitions_the_vpls_and_beats_one_level(gpu, cornell, cornell_ref):
             cover[y * block:(y + 1) * block, x * block:(x + 1) * block] += 1
         offset += size * size
         size //= 2
-    lit = clusters[: RSM * RSM, CLUSTER.offset("sum_w") // 4].reshape(RSM, RSM) > 0
+    flux = CLUSTER.offset("flux_diffuse") // 4  # no glossy reflectors: the VPLs' whole flux
+    lit = clusters[: RSM * RSM, flux:flux + 3].sum(1).reshape(RSM, RSM) > 0
     assert np.all(cover[lit] == 1) and np.all(cover[~lit] <= 1)
     assert sorted(slots[slots < ABOVE_CUT].tolist()) == list(range(n_lights))
     m = mask_of(r)
@@ -145,7 +146,7 @@ def rsm_root(r):
         -1, CLUSTER.size // 4)
     root = clusters[sum(4**k for k in range(mip_levels(RSM))) - 1]
     flux = CLUSTER.offset("flux_diffuse") // 4
-    return root[CLUSTER.offset("sum_w") // 4], root[flux:flux + 3]
+    return root[flux:flux + 3].sum(), root[flux:flux + 3]
 
 
 @pytest.mark.parametrize("count,colour,fis_filter", [(16, 0.07, "bilinear"),

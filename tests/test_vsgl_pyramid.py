@@ -17,12 +17,20 @@ def field(layout, name: str, n: int = 1):
     return i if n == 1 else slice(i, i + n)
 
 
-SUM_W, SUM_WD, SUM_WN = field(CLUSTER, "sum_w"), field(CLUSTER, "sum_wd"), field(CLUSTER, "sum_wn", 3)
+FLUX_D, FLUX_G = field(CLUSTER, "flux_diffuse", 3), field(CLUSTER, "flux_glossy", 3)
+SUM_WN, SUM_WGN = field(CLUSTER, "sum_wn", 3), [field(CLUSTER, f"sum_wgn_{k}") for k in "xyz"]
 SUM_WY, SUM_WYY = field(CLUSTER, "sum_wy", 3), field(CLUSTER, "sum_wyy", 3)
 SUM_WYY_XY, SUM_WYY_YZ, SUM_WYY_ZX = (field(CLUSTER, f"sum_wyy_{k}") for k in ("xy", "yz", "zx"))
 VSGL_ID = field(VSGL, "id")
 COHERENT = np.float32(0.95)  # vsgl_build.wgsl
 FLAT = 0.1
+
+
+def weights(c: np.ndarray):
+    """S_w and Σ w n of each cluster (cluster.wgsl cluster_w: the fluxes' r + g + b, in float32
+    as the GPU sums them)."""
+    w = (c[:, FLUX_D].sum(1, dtype=np.float32) + c[:, FLUX_G].sum(1, dtype=np.float32))
+    return w, c[:, SUM_WN].astype(np.float64) + c[:, SUM_WGN].astype(np.float64)
 
 
 def levels_of(flat: np.ndarray, r: int) -> list[np.ndarray]:
@@ -78,7 +86,7 @@ def test_pyramid_is_the_sum_of_its_leaves(frame):
     for clusters, *_ in pyramids(r):
         levels = levels_of(clusters, rsm_size(clusters))  # its padding sums zeros
         leaves = levels[0]
-        assert np.count_nonzero(leaves[..., SUM_W] > 0) > 100
+        assert np.count_nonzero(weights(clusters[: rsm_size(clusters) ** 2])[0] > 0) > 100
         ours, exact, magnitude = leaves, leaves.astype(np.float64), np.abs(leaves.astype(np.float64))
         for lvl in range(1, len(levels)):
             ours, exact, magnitude = quad_sum(ours), quad_sum(exact), quad_sum(magnitude)
@@ -92,9 +100,9 @@ def _flat(c: np.ndarray):
     """vsgl_build.wgsl `flat` in float64: the VPLs' spread along their mean normal at most FLAT/2
     of the trace of their covariance; and where that is within float32 rounding of the bound
     (the GPU's spread cancels against (n·μ)², ~|y|² × 2⁻²⁴)."""
-    c = c.astype(np.float64)
-    w, wd = c[:, SUM_W], c[:, SUM_WD]
-    n = c[:, SUM_WN] / np.maximum(np.linalg.norm(c[:, SUM_WN], axis=1), 1e-300)[:, None]
+    w, wn = weights(c)
+    c, w = c.astype(np.float64), w.astype(np.float64)
+    n = wn / np.maximum(np.linalg.norm(wn, axis=1), 1e-300)[:, None]
     rw = 1 / np.where(w > 0, w, 1)
     mu = c[:, SUM_WY] * rw[:, None]
     s = np.zeros((len(c), 3, 3))
@@ -106,26 +114,25 @@ def _flat(c: np.ndarray):
     along = raw - np.einsum("ni,ni->n", n, mu) ** 2
     trace = c[:, SUM_WYY].sum(1) * rw - np.einsum("ni,ni->n", mu, mu)
     bound = FLAT * 0.5 * trace
-    flat = (wd <= 0) | (w <= 0) | (along <= bound)
-    near = (wd > 0) & (w > 0) & (np.abs(along - bound) <= 1e-6 * (raw + c[:, SUM_WYY].sum(1) * rw))
+    flat = (w <= 0) | (along <= bound)
+    near = (w > 0) & (np.abs(along - bound) <= 1e-6 * (raw + c[:, SUM_WYY].sum(1) * rw))
     return flat, near
 
 
 def test_cut_is_its_definition(frame):
-    """In the cut: lit, acceptable (a leaf; or at most T = 2 S_w(root)/N of the flux with normals
-    within COHERENT of their mean and VPLs about one plane, or at most T/8), no acceptable
-    ancestor; ABOVE_CUT: no
-    acceptable cluster on the path to the root; slots in cluster-index order, each VSGL the
+    """In the cut: lit, acceptable (a leaf; or at most T = 2 S_w(root)/N of the flux with every
+    VPL's normal within COHERENT of their mean and the VPLs about one plane, or at most T/8), no
+    acceptable ancestor; ABOVE_CUT: no acceptable cluster on the path to the root; slots in cluster-index order, each VSGL the
     cluster of its slot. Decisions within 1e-5 of a bound may go either way (the GPU's length
     and numpy's differ in the last bit)."""
     r, count = frame
     for clusters, slots, ids, n_lights in pyramids(r):
         size = rsm_size(clusters)
-        w, wd = clusters[:, SUM_W], clusters[:, SUM_WD]
+        w, wn = weights(clusters)
         threshold = np.float32(2) * w[-1] / np.float32(count)
-        spread = np.linalg.norm(clusters[:, SUM_WN].astype(np.float64), axis=1)
-        aligned = (wd <= 0) | (spread >= COHERENT * wd)
-        ties = (wd > 0) & (np.abs(spread - COHERENT * wd) <= 1e-5 * wd)
+        spread = np.linalg.norm(wn, axis=1)
+        aligned = (w <= 0) | (spread >= COHERENT * w)
+        ties = (w > 0) & (np.abs(spread - COHERENT * w) <= 1e-5 * w)
         ties |= (np.abs(w - threshold) <= 1e-5 * threshold)
         ties |= (np.abs(8 * w - threshold) <= 1e-5 * threshold)
         flat, near = _flat(clusters)

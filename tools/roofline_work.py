@@ -65,7 +65,7 @@ BLUR_TAP = Ops(alu=20, near_texels=3, iterations=1)
 INTERPOLATE_TAP = Ops(rsqrt=1, alu=25, near_texels=3, iterations=1)
 REFINE_LISTING = Ops(atomics=4)  # atomicAdd on the count, 3 atomicMax on the dispatch size
 # rsm_mips.wgsl: a leaf from 3 RSM texels (normalize, the VPL's area), a parent from 4 children
-# (112-byte clusters loaded lane by lane; the merged lobe's sharpness from its mean cosine;
+# (96-byte clusters loaded lane by lane; the merged lobe's sharpness from its mean cosine;
 # the leaf's second moments and lobe normal: ~25 more)
 MIP_LEAF = Ops(rsqrt=3, alu=105, near_texels=3)
 MIP_PARENT_REGISTERS = Ops(exp=2, rsqrt=4, alu=150, iterations=4)
@@ -73,9 +73,9 @@ MIP_PARENT_REGISTERS = Ops(exp=2, rsqrt=4, alu=150, iterations=4)
 # parent's (the walk stops at the first parent that fails, mostly the first), parent_of's loop
 # (bound `params.levels` re-read every iteration; a leaf leaves it at once)
 # vsgl_build.wgsl cut_mark, top-down: every cluster reads its parent's mark; only those under
-# a cluster above the cut read their own (sum_w, sum_wd, sum_wn) to test it
+# a cluster above the cut read their own (fluxes, normals, moments) to test it
 CUT_MARK = Ops(alu=8, storage_loads=1, iterations=1)
-CUT_TEST = Ops(rsqrt=3, alu=60, storage_loads=14)  # + `flat`: the moments along the normal
+CUT_TEST = Ops(rsqrt=3, alu=60, storage_loads=21)  # + `flat`: the moments along the normal
 CUT_BLOCK = 64  # vsgl_build.wgsl BLOCK: clusters per block, counted, scanned and built as one
 CUT_SCAN_ENTRY = Ops(alu=4, storage_loads=2, iterations=2)  # a block's count summed, then slotted
 BUILD_CLUSTER = Ops(alu=10, storage_loads=1)
@@ -266,7 +266,7 @@ def _blur(f, p):
 
 def _rsm_mips(f, p):
     # rsm_mips.wgsl: levels 1 and 2 are summed in registers from each invocation's 4×4 leaves;
-    # the levels above read their four children back (4 × 28 floats a parent)
+    # the levels above read their four children back (4 × 24 floats a parent)
     r = f.rsm_size(p)
     levels = int(r).bit_length()
     in_registers = sum((r >> k) ** 2 for k in (1, 2) if k < levels)

@@ -49,7 +49,6 @@ fn leaf_cluster(texel: vec2<u32>) -> Cluster {
     // scenes far from the origin
     let y = vpl.position - frame.light_pos.xyz;
     let w_in = light_dir_at(frame, vpl.position);
-    c.sum_w = w;
     c.sum_wy = w * y;
     // a VPL is a texel-sized patch, not a point: a uniform square of area A has variance A/12
     // along each axis in its plane, (A/12)(I − n nᵀ), none along n; its trace A/6 keeps a
@@ -77,12 +76,13 @@ fn leaf_cluster(texel: vec2<u32>) -> Cluster {
     let w_d = flux_d.r + flux_d.g + flux_d.b;
     let w_g = flux_g.r + flux_g.g + flux_g.b;
     c.sum_wra = w * lobe;
-    c.sum_wg = w_g;
     c.flux_glossy = flux_g;
     c.flux_diffuse = flux_d;
-    c.sum_wd = w_d;
     c.sum_wn = w_d * vpl.normal;
-    c.sum_wgn = w_g * vpl.normal;
+    let wgn = w_g * vpl.normal;
+    c.sum_wgn_x = wgn.x;
+    c.sum_wgn_y = wgn.y;
+    c.sum_wgn_z = wgn.z;
   }
   return c;
 }

@@ -63,27 +63,25 @@ fn level(@builtin(global_invocation_id) gid: vec3<u32>) {
 // the air between them and lights whatever is near there as if every VPL were (a 4 × 2 m room's
 // spot 17 cm from a wall: 3.7× the reference's indirect light, tests/test_vsgl.py). A leaf
 // (level 0) always may.
-const COHERENT: f32 = 0.95;  // |Σ w_d n| / Σ w_d: normals within ~18° of their mean
+const COHERENT: f32 = 0.95;  // |Σ w n| / Σ w: normals within ~18° of their mean
 // (thickness along the mean normal / σ)², σ² = tr C / 2: tan² 18°, the coherence test's angle
 // (a spherical cap whose normals pass that test has about α²/12 < 0.02)
 const FLAT: f32 = 0.1;
 
-fn flat(c: Cluster) -> bool {
-  if (c.sum_wd <= 0.0 || c.sum_w <= 0.0) {
-    return true;  // a glossy cluster keeps no normals: its lobes' coherence is the test
-  }
-  let trace = (c.sum_wyy.x + c.sum_wyy.y + c.sum_wyy.z) / c.sum_w
-            - dot(c.sum_wy, c.sum_wy) / (c.sum_w * c.sum_w);
-  return cluster_spread_along(c, normalize(c.sum_wn)) <= FLAT * 0.5 * trace;
+fn flat(c: Cluster, w: f32) -> bool {
+  let trace = (c.sum_wyy.x + c.sum_wyy.y + c.sum_wyy.z) / w - dot(c.sum_wy, c.sum_wy) / (w * w);
+  return cluster_spread_along(c, normalize(c.sum_wn + cluster_wgn(c))) <= FLAT * 0.5 * trace;
 }
 
 fn acceptable(index: u32, threshold: f32) -> bool {
   let c = clusters[index];
-  let aligned = c.sum_wd <= 0.0 || length(c.sum_wn) >= COHERENT * c.sum_wd;
+  let w = cluster_w(c);
+  // every VPL's normal, the glossy ones' too (a glossy panel's VPLs beside the floor's)
+  let aligned = w <= 0.0 || length(c.sum_wn + cluster_wgn(c)) >= COHERENT * w;
   let leaf = index < u32(frame.rsm.x) * u32(frame.rsm.x);
   // small clusters may mix faces: their Gaussian is small, and splitting every cluster along an
   // edge of the RSM down to its texels would multiply the lights
-  return leaf || (c.sum_w <= threshold && ((aligned && flat(c)) || c.sum_w <= 0.125 * threshold));
+  return leaf || (w <= threshold && ((aligned && (w <= 0.0 || flat(c, w))) || w <= 0.125 * threshold));
 }
 
 // In the cut: acceptable, with no acceptable ancestor — so exactly one cluster on every path
@@ -99,7 +97,7 @@ fn cut_mark(@builtin(global_invocation_id) gid: vec3<u32>) {
   if (first >= max(r >> mark_levels.bottom, 1u) * max(r >> mark_levels.bottom, 1u)) {
     return;
   }
-  let root = clusters[params.clusters - 1u].sum_w;
+  let root = cluster_w(clusters[params.clusters - 1u]);
   let threshold = 2.0 * root / f32(params.count);
   var members = 0u;
   for (var above = mark_levels.top + 1u; above > mark_levels.bottom; above--) {
@@ -117,7 +115,7 @@ fn cut_mark(@builtin(global_invocation_id) gid: vec3<u32>) {
       if (parent == ABOVE_CUT) {
         mark = ABOVE_CUT;
         if (acceptable(offset + j, threshold)) {
-          mark = select(NOT_IN_CUT, IN_CUT, clusters[offset + j].sum_w > 0.0);
+          mark = select(NOT_IN_CUT, IN_CUT, cluster_w(clusters[offset + j]) > 0.0);
         }
       }
       cut[VSGL_CUT_HEADER + offset + j] = mark;

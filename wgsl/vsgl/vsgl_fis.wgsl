@@ -58,10 +58,10 @@ fn sample_centre(u: vec2<f32>) -> vec2<f32> {
   var cell = vec2<u32>(0u);
   for (var l = params.levels - 1u; l > 0u; l--) {
     let c = cell * 2u;
-    let w00 = cluster_at(l - 1u, c).sum_w;
-    let w10 = cluster_at(l - 1u, c + vec2<u32>(1u, 0u)).sum_w;
-    let w01 = cluster_at(l - 1u, c + vec2<u32>(0u, 1u)).sum_w;
-    let w11 = cluster_at(l - 1u, c + vec2<u32>(1u, 1u)).sum_w;
+    let w00 = cluster_w(cluster_at(l - 1u, c));
+    let w10 = cluster_w(cluster_at(l - 1u, c + vec2<u32>(1u, 0u)));
+    let w01 = cluster_w(cluster_at(l - 1u, c + vec2<u32>(0u, 1u)));
+    let w11 = cluster_w(cluster_at(l - 1u, c + vec2<u32>(1u, 1u)));
     let dx = warp(&ux, (w00 + w01) / max(w00 + w01 + w10 + w11, 1e-30));
     let top = select(w00, w10, dx == 1u);
     let dy = warp(&uy, top / max(top + select(w01, w11, dx == 1u), 1e-30));
@@ -123,12 +123,12 @@ fn level_from_centre_pdf(pdf_at_centre: f32) -> f32 {
 // that brackets it.
 fn level_from_pdf_integral(c: vec2<f32>, total: f32) -> f32 {
   let mass = total / f32(params.count);
-  var below = level_sums(c, 0u).sum_w;
+  var below = cluster_w(level_sums(c, 0u));
   if (below >= mass) {
     return 0.0;
   }
   for (var l = 1u; l < params.levels; l++) {
-    let above = level_sums(c, l).sum_w;
+    let above = cluster_w(level_sums(c, l));
     if (above >= mass) {
       return f32(l - 1u) + clamp((mass - below) / (above - below), 0.0, 1.0);
     }
@@ -145,14 +145,14 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
   if (gid.x >= params.count) {
     return;
   }
-  let total = clusters[params.clusters - 1u].sum_w;
+  let total = cluster_w(clusters[params.clusters - 1u]);
   var sums: Cluster;  // no flux: an empty VSGL
   if (total > 0.0) {
     let c = sample_centre(hammersley(gid.x, params.count));
     var level: f32;
     var pdf_mass: f32;  // p̃(c)·N: what the kernel's sums are divided by
     if (params.fis_kernel == 1u) {
-      let pdf = cluster_at(0u, vec2<u32>(c)).sum_w / total;
+      let pdf = cluster_w(cluster_at(0u, vec2<u32>(c))) / total;
       level = level_from_centre_pdf(pdf);
       let lo = floor(level);
       let area = exp2(2.0 * lo) * (1.0 + 3.0 * (level - lo));
@@ -161,7 +161,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     } else {
       level = level_from_pdf_integral(c, total);
       sums = kernel_sums(c, level);
-      pdf_mass = f32(params.count) * sums.sum_w / total;
+      pdf_mass = f32(params.count) * cluster_w(sums) / total;
     }
     sums = cluster_scaled(sums, 1.0 / max(pdf_mass, 1e-30));
   }
