@@ -287,3 +287,14 @@ def test_floor_clusters_do_not_light_a_table_top_from_below(gpu, write_scene):
         _, img = render(gpu, scene, "vsgl", (32, 32), count=count, placement=placement)
         share = img.indirect[top].mean() / direct.direct[top].mean()
         assert share < bound, (placement, count, share)
+
+
+def test_the_cut_takes_its_largest_rsm(gpu, cornell):
+    """--vsgl-placement cut takes RSMs up to 1024²: its pyramid, 1.4 M clusters of 96 bytes,
+    must fit WebGPU's default 128 MiB storage binding (at 112 bytes it did not: a validation
+    error at bind-group creation)."""
+    from vsgl_wgpu.methods.vsgl.rsm_mips import CLUSTER_BYTES, cluster_count
+
+    assert CLUSTER_BYTES * cluster_count(1024) <= gpu.device.limits["max-storage-buffer-binding-size"]
+    r, img = render(gpu, cornell, "vsgl", (8, 8), rsm_size=1024, count=64)
+    assert np.isfinite(img.indirect).all() and img.indirect.mean() > 0
