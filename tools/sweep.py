@@ -83,6 +83,21 @@ def configs_for(method: str, quick: bool) -> list[dict]:
     return out
 
 
+# VSGL with ISM visibility is its own curve and column: its own time-error trade, not VSGL's
+CURVE_COLOURS = {"vsgl+ism": "#9467bd"}
+
+
+def curve(row: dict) -> str:
+    """The curve a swept row belongs to: its method, or vsgl+ism."""
+    if row["method"] == "vsgl" and row["config"].get("visibility") == "ism":
+        return "vsgl+ism"
+    return row["method"]
+
+
+def curve_colour(name: str):
+    return CURVE_COLOURS.get(name) or (REGISTRY[name].colour if name in REGISTRY else None)
+
+
 def label(method: str, config: dict) -> str:
     short = {"rsm_size": "R", "samples": "s", "low_factor": "k", "count": "n"}
     parts = [method]
@@ -256,11 +271,11 @@ def chart(doc, path, machine):
     fig, axes = plt.subplots(1, 3, figsize=(16, 5.4))
     for ax, (part, key, title) in zip(axes, panels):
         pts = [(r["gpu_ms"], max(r[part][key], 1e-7)) for r in rows]
-        for m in dict.fromkeys(r["method"] for r in rows):
-            ii = [i for i, r in enumerate(rows) if r["method"] == m]
+        for m in dict.fromkeys(curve(r) for r in rows):
+            ii = [i for i, r in enumerate(rows) if curve(r) == m]
             xs = [pts[i] for i in ii]
             own = [ii[j] for j in pareto(xs)]
-            c = REGISTRY[m].colour if m in REGISTRY else None
+            c = curve_colour(m)
             ax.scatter([pts[i][0] for i in ii], [pts[i][1] for i in ii], s=22, color=c, alpha=0.55,
                        label=f"{m} ({len(ii)})")
             ax.plot([pts[i][0] for i in own], [pts[i][1] for i in own], "-", color=c, lw=1.5)
@@ -305,14 +320,14 @@ def equal_time_sheet(doc, images, ref, mask, path, machine):
     import matplotlib.pyplot as plt
 
     rows = doc["rows"]
-    gi = [m for m in dict.fromkeys(r["method"] for r in rows) if m != "direct"]
+    gi = [m for m in dict.fromkeys(curve(r) for r in rows) if m != "direct"]
     if not gi:
         return None
-    T = max(min(r["gpu_ms"] for r in rows if r["method"] == m) for m in gi)
-    T = max(T, float(np.median([r["gpu_ms"] for r in rows if r["method"] in gi])))
+    T = max(min(r["gpu_ms"] for r in rows if curve(r) == m) for m in gi)
+    T = max(T, float(np.median([r["gpu_ms"] for r in rows if curve(r) in gi])))
     pick = {}
     for m in gi:
-        cand = [i for i, r in enumerate(rows) if r["method"] == m and r["gpu_ms"] <= T * 1.0001]
+        cand = [i for i, r in enumerate(rows) if curve(r) == m and r["gpu_ms"] <= T * 1.0001]
         pick[m] = min(cand, key=lambda i: rows[i]["indirect"]["relmse"])
     cols = ["reference", "no-vis"] + gi
     nrow = 5
@@ -446,10 +461,10 @@ def markdown(docs, args_line):
                 f"{fmt(b.get('speedup_reference'))}{one} | {fmt(b.get('speedup_mitsuba'))}")
 
     for doc in docs:
-        for m in dict.fromkeys(r["method"] for r in doc["rows"]):
+        for m in dict.fromkeys(curve(r) for r in doc["rows"]):
             if m == "direct":
                 continue
-            rows = [r for r in doc["rows"] if r["method"] == m]
+            rows = [r for r in doc["rows"] if curve(r) == m]
             acc = min(rows, key=lambda r: (r["indirect"]["relmse_corrected"], r["gpu_ms"]))
             fast = max(rows, key=lambda r: r.get("speedup_reference") or 0)
             L.append(f"| {doc['scene']} | {m} | {cells(acc)} | {cells(fast)} |")
