@@ -96,11 +96,32 @@ def test_renderer_api_validates_lights_and_camera(gpu):
         with pytest.raises(SceneError) as exc:
             call()
         assert needle in str(exc.value) and "\n" not in str(exc.value), str(exc.value)
-    assert scene.light is spot and scene.camera is cam  # a refused value changes nothing
+    assert r.scene.light is spot and r.scene.camera is cam  # a refused value changes nothing
     r.set_light(replace(spot, position=[0.278, 0.5, 0.1]))  # lists are fine, stored as arrays
-    assert isinstance(scene.light.position, np.ndarray)
+    assert isinstance(r.scene.light.position, np.ndarray)
     r.frame()
     assert np.isfinite(r.images().total).all()
+
+
+def test_renderers_move_their_own_lights_and_camera(gpu):
+    """Two renderers of one scene: moving one's light and camera moves neither the scene's nor
+    the other's (both shared the caller's Scene: a tool that stepped one method's light rendered
+    every method after it with the moved light)."""
+    from dataclasses import replace
+
+    from vsgl_wgpu.frame.renderer import Renderer, RenderSettings
+
+    scene = load_scene(SCENES / "cornell_box.json")
+    spot, cam = scene.light, scene.camera
+    a, b = (Renderer(gpu, scene, 16, 16, "direct", RenderSettings(rsm_size=16)) for _ in "ab")
+    b.frame()
+    before = b.images().total
+    a.set_light(replace(spot, position=spot.position + np.float32(0.05)))
+    a.set_camera(replace(cam, fov_y_deg=30.0))
+    assert scene.light is spot and scene.camera is cam
+    assert b.scene.light is spot and b.scene.camera is cam
+    b.frame()
+    assert np.array_equal(b.images().total, before)
 
 
 @pytest.mark.parametrize("kind", ["spot", "point"])

@@ -453,7 +453,7 @@ class Demo:
                         else self.moving_settings.get(self.method, self.settings))
             # frame timing on the host only: compute passes merged (core/graph.py)
             live = self._renderers[key] = _Live(Renderer(
-                self.gpu, replace(self.scene), size[0], size[1], self.method, settings,
+                self.gpu, self.scene, size[0], size[1], self.method, settings,
                 timing=self.pacer is None))
         graph = live.renderer.graph
         if live.camera_version != self._camera_version:
@@ -501,7 +501,7 @@ class Demo:
         return self.scene.lights[self.selected]
 
     def _set_lights(self, lights) -> None:
-        self.scene.lights = list(lights)  # a new list: the renderers' scenes hold the old one
+        self.scene.lights = list(lights)
         self.selected = min(self.selected, len(self.scene.lights) - 1)
         self._lights_version += 1
         self.last_change = time.perf_counter()

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, make_dataclass
+from dataclasses import dataclass, field, make_dataclass, replace
 
 import numpy as np
 import wgpu
@@ -78,6 +78,10 @@ class Renderer:
         limit = gpu.device.limits["max-texture-dimension-2d"]
         if not (1 <= width <= limit and 1 <= height <= limit):
             raise UserError(f"image size {width}x{height} outside 1..{limit}")
+        # its own copy: set_lights and set_camera move this renderer's lights and camera, not
+        # those of the caller's scene or of other renderers made from it (tools/visibility.py's
+        # methods after the first rendered with the lights its flicker steps had moved)
+        scene = replace(scene, lights=list(scene.lights))
         self.gpu, self.scene, self.method, self.settings = gpu, scene, method, settings
         self.width, self.height, self.timing = width, height, timing
         self.gpu_scene = GpuScene.upload(gpu.device, scene)
