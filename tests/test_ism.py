@@ -1,22 +1,23 @@
 """Imperfect shadow maps: one ISM against the exact paraboloid depth map of its VPL (ray traced in
 numpy, Möller–Trumbore over every triangle), receiver-VPL visibility against exact segment tests,
 the convergence limit against the reference's indirect light with visibility, VPL selection
-(energy, stability) and the light-leak scene against RSM and VSGL. PNGs go to out/ism/."""
+(energy, stability), the light-leak scene against RSM and VSGL, and blocked receiver–VPL pairs of
+a room-scale family instance (tools/scene_family.py). PNGs go to out/ism/."""
+
+import sys
 
 import numpy as np
 import pytest
 from conftest import ROOT, SCENES, mask_of, render_method
 
 from vsgl_wgpu.frame.renderer import Renderer, RenderSettings
-from vsgl_wgpu.methods.ism.settings import (
-    IsmSettings,
-    basis,
-    paraboloid_directions,
-    scene_area,
-)
+from vsgl_wgpu.methods.ism.settings import IsmSettings, basis, paraboloid_directions
 from vsgl_wgpu.scene.loader import SpotLight, load_scene
 from vsgl_wgpu.truth.metrics import energy_ratio, noise_relmse, relmse
 from vsgl_wgpu.truth.reference import ReferenceRenderer, ReferenceSettings
+
+sys.path.insert(0, str(ROOT / "tools"))
+import scene_family  # noqa: E402
 
 OUT = ROOT / "out" / "ism"
 SIZE = 48
@@ -129,56 +130,99 @@ def test_ism_against_ray_traced_paraboloid_map(gpu, cornell):
     write_png("atlas.png", (atlas * 255).astype(np.uint8))
 
 
-def test_visibility_agrees_with_exact_segments(gpu, cornell):
-    """Every RSM texel a VPL (32²), T = 64, 8192 points per VPL: 12000 random (receiver pixel,
-    VPL) pairs facing each other, ISM visibility (the shader's test, replayed in numpy on the
-    read-back maps) against exact segment tests. Measured: 73.9 % visible exactly, 68.3 % by the
-    ISM; wrongly occluded 6.7 % (mostly lookups beside the blocks' silhouettes, which splats
-    widen), wrongly lit 1.1 %. (With the slope-scaled depth bias that the
-    normal offset replaced, 2.8 % and 1.0 %: a tolerance that grows as tan φ also let 55 % of the
-    light through a 10 cm wall at room scale, test_room_scale_wall_does_not_leak.)"""
-    s = IsmSettings(selection="texels", tile=64, points_per_vpl=8192, interleave=1)
-    r = Renderer(gpu, cornell, SIZE, SIZE, "ism", RenderSettings(rsm_size=32, ism=s))
-    r.frame()
-    vpls, tiles = ism_state(r)
-    t = s.tile
+def replay_visibility(tiles, vi, y, n, x, nx, bias):
+    """ism_visibility of ism_lookup.wgsl in numpy on read-back level-0 tiles: per pair k, VPL
+    vi[k] at y (normal n), receiver x (normal nx); each texel of the 2×2 filter lit where its
+    depth is at least x's plane's depth along the texel's direction (at most |x − y|) less
+    bias·|x − y|."""
+    t = tiles.shape[1]
+    frame = np.stack([basis(k) for k in n])
+    local = np.einsum("kij,kj->ki", frame, x - y)
+    d = np.linalg.norm(local, axis=1)
+    np_ = np.einsum("kij,kj->ki", frame, nx)
+    h = np.sum(np_ * local, 1)
+    v = local / d[:, None]
+    f = (v[:, :2] / (1 + v[:, 2:3]) * 0.5 + 0.5) * t - 0.5
+    q, a = np.floor(f).astype(int), f - np.floor(f)
+
+    def lit(o):
+        c = np.clip(q + o, 0, t - 1)
+        stored = tiles[vi, c[:, 1], c[:, 0]]
+        uv = (c + 0.5) / t * 2 - 1
+        r2 = np.sum(uv * uv, 1)
+        w = np.concatenate([2 * uv, (1 - r2)[:, None]], 1) / (1 + r2)[:, None]
+        den = np.sum(np_ * w, 1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            plane = np.where(h * den > 0, np.minimum(h / den, d), d)
+        return ((stored == EMPTY) | (plane <= stored.view(np.float32) + bias * d)).astype(float)
+
+    vis = ((lit([0, 0]) * (1 - a[:, 0]) + lit([1, 0]) * a[:, 0]) * (1 - a[:, 1])
+           + (lit([0, 1]) * (1 - a[:, 0]) + lit([1, 1]) * a[:, 0]) * a[:, 1])
+    return np.where(v[:, 2] > 0, vis, 0.0)
+
+
+def facing_pairs(r, count, seed=0):
+    """Of `count` random (VPL, receiver pixel) pairs of an ISM renderer, those that face each
+    other: VPL ids, y, n, x, nx, distance and unit direction y → x."""
+    vpls, _ = ism_state(r)
     pos = r.graph.read_texture("gbuffer.position").reshape(-1, 4).astype(np.float64)
     nrm = r.graph.read_texture("gbuffer.normal").reshape(-1, 4)[:, :3].astype(np.float64)
-    rng = np.random.default_rng(0)
-    vi = rng.choice(np.nonzero(vpls[:, 3] > 0)[0], 20000)
-    pi = rng.choice(np.nonzero(pos[:, 3] > 0)[0], 20000)
+    rng = np.random.default_rng(seed)
+    vi = rng.choice(np.nonzero(vpls[:, 3] > 0)[0], count)
+    pi = rng.choice(np.nonzero(pos[:, 3] > 0)[0], count)
     y, n = vpls[vi, :3].astype(np.float64), vpls[vi, 4:7].astype(np.float64)
     x, nx = pos[pi, :3], nrm[pi] / np.linalg.norm(nrm[pi], axis=1)[:, None]
     d = np.linalg.norm(x - y, axis=1)
     w = (x - y) / d[:, None]
     keep = (np.sum(n * w, 1) > 0) & (np.sum(nx * w, 1) < 0)
-    vi, y, n, x, nx, d, w = (a[keep][:12000] for a in (vi, y, n, x, nx, d, w))
-    # the lookup of ism_lookup.wgsl: x lifted along its normal (towards the VPL) by
-    # sin φ · (normal_offset · d · 4/T + normal_offset_points · r), then a biased depth test
-    cos_phi = np.abs(np.sum(nx * w, 1))
-    lift = np.sqrt(1 - cos_phi**2) * (s.normal_offset * d * (4 / t)
-                                      + s.normal_offset_points * s.point_radius(scene_area(cornell.triangles)))
-    xo = x + nx * lift[:, None]  # nx faces the VPL here (keep: nx·w < 0)
-    do = np.linalg.norm(xo - y, axis=1)
-    local = np.einsum("kij,kj->ki", np.stack([basis(k) for k in n]), xo - y) / do[:, None]
-    f = (local[:, :2] / (1 + local[:, 2:3]) * 0.5 + 0.5) * t - 0.5
-    q, a = np.floor(f).astype(int), f - np.floor(f)
-    tol = s.bias * do
+    return tuple(a[keep] for a in (vi, y, n, x, nx, d, w))
 
-    def lit(o):
-        c = np.clip(q + o, 0, t - 1)
-        stored = tiles[vi, c[:, 1], c[:, 0]]
-        return ((stored == EMPTY) | (do <= stored.view(np.float32) + tol)).astype(float)
 
-    vis = ((lit([0, 0]) * (1 - a[:, 0]) + lit([1, 0]) * a[:, 0]) * (1 - a[:, 1])
-           + (lit([0, 1]) * (1 - a[:, 0]) + lit([1, 1]) * a[:, 0]) * a[:, 1])
+def test_visibility_agrees_with_exact_segments(gpu, cornell):
+    """Every RSM texel a VPL (32²), T = 64, 8192 points per VPL: 12000 random (receiver pixel,
+    VPL) pairs facing each other, ISM visibility (the shader's test, replayed in numpy on the
+    read-back maps) against exact segment tests. Measured: 73.9 % visible exactly, 69.9 % by the
+    ISM; wrongly occluded 5.1 % (mostly lookups beside the blocks' silhouettes, which splats
+    widen), wrongly lit 1.1 %. (With the normal offset that the receiver-plane test replaced,
+    6.7 % and 1.1 %; with the slope-scaled depth bias before it, 2.8 % and 1.0 %, but a
+    tolerance that grows as tan φ also let 55 % of the light through a 10 cm wall at room scale,
+    test_room_scale_wall_does_not_leak.)"""
+    s = IsmSettings(selection="texels", tile=64, points_per_vpl=8192, interleave=1)
+    r = Renderer(gpu, cornell, SIZE, SIZE, "ism", RenderSettings(rsm_size=32, ism=s))
+    r.frame()
+    _, tiles = ism_state(r)
+    vi, y, n, x, nx, d, w = (a[:12000] for a in facing_pairs(r, 20000))
+    vis = replay_visibility(tiles, vi, y, n, x, nx, s.bias)
     exact = ~first_hits(y, w, cornell.triangles.astype(np.float64), t_min=1e-4, t_max=d)
     wrong_dark = np.mean((vis < 0.5) & exact)
     wrong_lit = np.mean((vis >= 0.5) & ~exact)
     print(f"visible: exact {exact.mean():.3f}, ISM {vis.mean():.3f}; "
           f"wrongly occluded {wrong_dark:.3f}, wrongly lit {wrong_lit:.3f}")
-    assert wrong_dark < 0.08 and wrong_lit < 0.02, (wrong_dark, wrong_lit)
+    assert wrong_dark < 0.07 and wrong_lit < 0.02, (wrong_dark, wrong_lit)
     assert abs(vis.mean() - exact.mean()) < 0.07
+
+
+def test_grazing_receivers_behind_a_door_jamb(gpu, tmp_path):
+    """Scene family instance 13 (tools/scene_family.py): three rooms 1.2 m deep in a row 18 m
+    long, 10.5 cm walls, VPLs 8-11 m from the camera's room, most receivers seen at grazing
+    incidence through a door. Over (receiver, VPL) pairs whose segment is blocked, weighted by
+    the unshadowed transfer cos·cos/d², the share the ISM lets through (the leak without the
+    reference's noise: at 64 spp the reference misses the faint light of a sunlit window jamb and
+    calls part of the room unlit: against a 1024-spp reference no method leaks there). Measured
+    over 638 blocked pairs: 0.131 with the normal offset (the lookup lifted 0.3-0.7 m sideways
+    past the jamb), 0.041 with the receiver-plane test."""
+    scene = load_scene(scene_family.instance(13).write(tmp_path / "family13.json"))
+    r = Renderer(gpu, scene, 48, 36, "ism", RenderSettings())
+    r.frame()
+    _, tiles = ism_state(r)
+    vi, y, n, x, nx, d, w = facing_pairs(r, 40000)
+    blocked = first_hits(y, w, scene.triangles.astype(np.float64), t_min=1e-4, t_max=d)
+    transfer = np.sum(n * w, 1) * -np.sum(nx * w, 1) / d**2
+    vis = replay_visibility(tiles, vi, y, n, x, nx, r.settings.ism.bias)
+    leak = float((transfer * vis)[blocked].sum() / transfer[blocked].sum())
+    print(f"{blocked.sum()} blocked pairs of {len(d)}: ISM lets {leak:.3f} of their light through")
+    assert blocked.sum() > 400
+    assert leak < 0.10, leak
 
 
 def test_convergence_limit_equals_reference_with_visibility(gpu, cornell, cornell_ref):
@@ -244,10 +288,11 @@ def test_vpl_selection_energy_and_stability(gpu, cornell):
 
 def test_light_leak_cut_against_rsm_and_vsgl(gpu):
     """scenes/light_leak.json at 64×48, RSM 64²: room B's (x > 0.05) mean indirect light over the
-    reference's. Measured: RSM full gather 15.2×, VSGL 14.9×, ISM (defaults) 2.26×: the leak
-    (excess over the reference) falls 11.3×; room A keeps 0.96 of the reference's light.
-    At T = 32 with 2048 points per VPL it was 6.8×: the texel footprint (4/T rad) and the point
-    radius set the bias, and a 5 cm wall is thin against them in a 4 m room."""
+    reference's. Measured: RSM full gather 15.3×, VSGL 15.2×, ISM (defaults) 1.39×: the leak
+    (excess over the reference) falls 36×. With the normal offset that the receiver-plane test
+    replaced 1.63× (22.8×); at T = 32 with 2048 points per VPL 6.8×: the lift grew with the texel
+    footprint (4/T rad) and the point radius, and a 5 cm wall is thin against them in a 4 m
+    room."""
     scene = load_scene(SCENES / "light_leak.json")
     size = (64, 48)
     ref = ReferenceRenderer(gpu, scene, *size, ReferenceSettings(spp=128, seed=4)).render()
@@ -265,7 +310,7 @@ def test_light_leak_cut_against_rsm_and_vsgl(gpu):
     print("room B / reference:", {k: round(v, 2) for k, v in over.items()}, f"leak cut {cut:.1f}×")
     assert over["rsm"] > 5 and over["vsgl"] > 5
     assert room["ism"] < 0.2 * room["rsm"] and room["ism"] < 0.2 * room["vsgl"]
-    assert over["ism"] < 3.5
+    assert over["ism"] < 1.5
     write_png("light_leak_indirect.png", np.kron(np.concatenate(
         [tone(rsm.indirect, 20), tone(ism.indirect, 20), tone(ref.indirect, 20)], 1),
         np.ones((4, 4, 1), np.uint8)))

@@ -35,6 +35,28 @@ def pcg_hash(v):
     return (w >> np.uint32(22)) ^ w
 
 
+def depth_gradient(v, n, d, t):
+    """ism_depth_gradient of ism_params.wgsl: ∂(distance to the plane through d·v with normal
+    n)/∂(texel coordinates), per row."""
+    uv = v[:, :2] / (1 + v[:, 2:3])
+    s = 1 + np.sum(uv * uv, 1, keepdims=True)
+    dn = (2 * s * n[:, :2] - 4 * uv * (np.sum(n[:, :2] * uv, 1, keepdims=True) + n[:, 2:3])) / s**2
+    nv = np.sum(n * v, 1, keepdims=True)
+    den = np.where(nv >= 0, np.maximum(nv, 1e-3), np.minimum(nv, -1e-3))
+    return -d[:, None] * (2 / t) * dn / den
+
+
+def plane_depth(f, t, n, h, d, reach):
+    """The splat's depth in texel f (ism_splat.wgsl): its disc's plane n·p = h along the texel's
+    direction, within d ± reach (d + reach where the direction never meets the plane)."""
+    uv = f / t * 2 - 1
+    r2 = np.sum(uv * uv, 1)
+    w = np.concatenate([2 * uv, (1 - r2)[:, None]], 1) / (1 + r2)[:, None]
+    den = np.sum(n * w, 1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(h * den > 0, np.clip(h / den, d - reach, d + reach), d + reach)
+
+
 def splat_bounds(r):
     """Per level-0 texel of every tile, (N, T, T) float64: the front-most depth of the points
     whose disc surely covers it (lo) and of those that may cover it within EPS (hi); inf: none."""
@@ -56,10 +78,14 @@ def splat_bounds(r):
         z_margin = 1e-5 * d  # f32 rounding of the projection, relative
         sure_kept = local[:, 2] >= 0.5 * pr + z_margin
         maybe_kept = local[:, 2] >= 0.5 * pr - z_margin
-        cos_b = np.abs(np.sum((pts[j, 1] @ b.T) * v, 1))
+        nl = pts[j, 1] @ b.T
+        cos_b = np.abs(np.sum(nl * v, 1))
         c = (v[:, :2] / (1 + v[:, 2:3]) * 0.5 + 0.5) * t
         rad = np.minimum(s.splat_scale * t * pr * np.sqrt(cos_b) / (2 * d * (1 + v[:, 2])),
                          s.splat_max)
+        h = np.sum(nl * local, 1)
+        reach = np.minimum(np.linalg.norm(depth_gradient(v, nl, d, t), axis=1)
+                           * np.maximum(rad, 0.7072) + s.splat_scale * pr, 0.5 * d)
         centre = np.floor(c)
         centre_sure = np.all(np.floor(c - EPS) == np.floor(c + EPS), 1)
         for dy in range(-int(s.splat_max) - 1, int(s.splat_max) + 2):
@@ -73,8 +99,9 @@ def splat_bounds(r):
                 maybe_centre = np.all((q == np.floor(c - EPS)) | (q == np.floor(c + EPS)), 1)
                 maybe = inside & maybe_kept & (maybe_centre | (dist <= rad + EPS))
                 idx = (q[:, 1] * t + q[:, 0]).astype(np.int64)
-                np.minimum.at(lo[i], idx[sure], d[sure])
-                np.minimum.at(hi[i], idx[maybe], d[maybe])
+                dq = plane_depth(q + 0.5, t, nl, h, d, reach)
+                np.minimum.at(lo[i], idx[sure], dq[sure])
+                np.minimum.at(hi[i], idx[maybe], dq[maybe])
     return lo.reshape(n, t, t), hi.reshape(n, t, t)
 
 
@@ -82,7 +109,8 @@ def splat_bounds(r):
 def test_splat_is_the_disc_definition(gpu, cornell, tile, points):
     """Level 0 of every tile (raw splats, no pull-push) against the splat's definition replayed
     in float64 on the GPU's own points and VPLs: a texel holds the front-most depth (within
-    1e-5 relative) of the points whose disc covers it, EMPTY where none does. Decisions within
+    1e-5 relative) of the planes of the points whose disc covers it, each along the texel's own
+    direction, EMPTY where none does. Decisions within
     EPS of their boundary accept either outcome. T = 128 spans 4 bands of 32 rows (the
     workgroup holds 16 KiB, 4096 words, of a tile at a time); 3001 points: windows that wrap
     around the cloud's end."""

@@ -43,8 +43,10 @@ def two_rooms(gpu, tmp_path_factory):
 def test_room_scale_wall_does_not_leak(gpu, two_rooms):
     """A 10 cm wall between rooms of 3 × 4 m: where the reference's indirect light is 0, ISM and
     VSGL with visibility put ≤ 10 % of the light that RSM puts there. Measured at 64×48: ISM
-    0.048, VSGL (ism) 0.049, VSGL (none) 0.92; with the slope-scaled bias that the normal offset
-    replaced, ISM was 0.55."""
+    0.063, VSGL (ism) 0.096, VSGL (none) 0.935 (with the normal offset that the receiver-plane
+    test replaced 0.055 and 0.052; with the slope-scaled bias before it, ISM was 0.55). VSGL's
+    maps take 4096 points each, whose 13 cm discs leave holes in the wall through which a texel
+    sees room B's own ceiling (ism_lookup.wgsl)."""
     scene, ref = two_rooms
     rsm, mask = _indirect(gpu, scene, "rsm")
     unlit = unlit_mask(ref.indirect, ref.indirect_novis, mask)
@@ -78,8 +80,9 @@ def test_vsgl_visibility_on_the_cornell_box(gpu):
 def test_family_instances_do_not_leak(gpu, tmp_path, seed):
     """Fixed family instances whose camera stands in a room without a light (seed 5: two rooms,
     5.6 cm walls, a spot 2 cm from a wall; seed 7: three rooms, 2 cm walls, a spot 2 cm under the
-    ceiling and one near a wall): ISM and VSGL with visibility leak ≤ 10 % of RSM's light. tools/visibility.py runs the
-    family at full size (docs/visibility.md)."""
+    ceiling and one near a wall): ISM and VSGL with visibility leak ≤ 10 % of RSM's light.
+    Measured: seed 5 0.009 and 0.009, seed 7 0.059 and 0.070 (0.023 and 0.025 with the normal
+    offset). tools/visibility.py runs the family at full size (docs/visibility.md)."""
     inst = scene_family.instance(seed)
     assert not inst.features["camera_in_lit_room"]
     scene, ref = _case(gpu, tmp_path, inst.scene, f"family{seed}")

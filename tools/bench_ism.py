@@ -30,7 +30,7 @@ PASSES = ("ism_points", "ism_vpls", "ism_splat", "ism_pull_push", "ism_shade", "
 BASE = dict(vpls=256, tile=64, points_per_vpl=8192)
 SWEEPS = [("vpls", (64, 256, 1024)), ("tile", (16, 32, 64, 128)),
           ("points_per_vpl", (2048, 8192, 32768)), ("interleave", (1, 4)),
-          ("pull_levels", (0, 2)), ("normal_offset", (0.5, 1.0, 2.0))]
+          ("pull_levels", (0, 2)), ("bias", (0.01, 0.02, 0.05))]
 
 
 def run(gpu, scene, size, frames, rsm, **kw):

@@ -86,9 +86,10 @@ VSGL_LIGHT_LOAD = Ops(storage_loads=10, iterations=1)  # per invocation (a 4×8 
 # vsgl_shade_visible.wgsl: every VSGL's id hashed per pixel, its fields for the pixel's class
 VISIBLE_VISIT = Ops(alu=12, storage_loads=1, iterations=1)
 VISIBLE_PAIR = Ops(exp=1, rsqrt=3, alu=75, storage_loads=20 + 6)  # + the tile's origin, normal
-# common/ism_lookup.wgsl ism_visibility: 2 lengths, sqrt, 2 divisions, the basis, paraboloid
-# coordinates, 4 depth words compared
-ISM_LOOKUP = Ops(rsqrt=6, alu=90, storage_loads=4)
+# common/ism_lookup.wgsl ism_visibility: the basis, a length and a division, paraboloid
+# coordinates; per texel of the 2×2 filter the receiver plane's depth along its direction
+# (ism_plane_depth: a division), 4 depth words compared
+ISM_LOOKUP = Ops(rsqrt=6, alu=120, storage_loads=4)
 ISM_VPL_PAIR = Ops(rsqrt=4, alu=60, storage_loads=16, iterations=1)  # vpl_radiance from IsmVpl
 ISM_POINT = Ops(alu=30, storage_loads=4 + 9 * 3)  # a sample, 3 vertices
 ISM_CDF_TEXEL = Ops(alu=10, near_texels=2, iterations=1)  # a row, texel after texel
@@ -96,11 +97,14 @@ ISM_CDF_ROW = Ops(alu=2, storage_loads=1, iterations=1)
 ISM_SELECT = Ops(rsqrt=5, alu=100, texel_loads=3)  # read_vpl + the IsmVpl fields
 ISM_SEARCH_STEP = Ops(alu=4, storage_loads=1, iterations=1)
 ISM_VISIBILITY_VPL = Ops(rsqrt=2, alu=40, storage_loads=20)  # vsgl_visibility_vpls.wgsl
-# ism_splat.wgsl: a point into the VPL's paraboloid (the basis twice, length, a division, sqrt);
-# the VPL and the settings are read once per workgroup, the point's two vec4s per point
-ISM_SPLAT_POINT = Ops(rsqrt=4, alu=70, storage_loads=8)
+# ism_splat.wgsl: a point into the VPL's paraboloid (the basis twice, length, a division, sqrt),
+# its plane's depth gradient (a division, a length); the VPL and the settings are read once per
+# workgroup, the point's two vec4s per point
+ISM_SPLAT_POINT = Ops(rsqrt=6, alu=100, storage_loads=8)
 ISM_SPLAT_BAND_WORDS = 4096  # ism_splat.wgsl BAND_WORDS: a workgroup's rows of a tile
-ISM_SPLAT_TEXEL = Ops(alu=10, iterations=1)  # one (dx, dy) of the splat's square
+# one (dx, dy) of the splat's square: the disc plane's depth along the texel's direction
+# (ism_plane_depth: a division)
+ISM_SPLAT_TEXEL = Ops(rsqrt=1, alu=25, iterations=1)
 # ism_pull_push.wgsl: 4 children (pull) or parents (push) loaded and one word stored (lane by
 # lane), two 4-step loops over a function-local array, an integer div and mod by the level size
 ISM_PULL_TEXEL = Ops(alu=40, storage_loads=5, iterations=9)

@@ -4,27 +4,30 @@
 // `ism: IsmParams` once per invocation: on lavapipe every storage load is lane by lane (~14 ns
 // per float, tools/roofline.py), and the lookup ran per pixel–light pair on 8 of them.
 //
-// Normal offset (Holbert 2011) instead of a slope-scaled depth bias: the receiver's own surface,
-// splatted into the map, lies within a lateral footprint F of the ray y → x (a texel, d·4/T at
-// the map's centre, plus a splat, ~r) and so up to F·tan φ nearer than x (φ the incidence of
-// the ray on x). A depth tolerance of F·tan φ grows without bound at grazing incidence and lets
-// any occluder within it through (measured: 55 % of RSM's light leaks through a 10 cm wall into
-// the next room). Lifting x by F·sin φ along n_x instead puts the lookup point beyond all of its
-// own surface's splats, while it stays behind any occluder that the segment to x crosses: only
-// occluders within F·sin φ of the receiver (contacts) can be missed.
-//     x' = x + n_x · sin φ · (normal_offset · d · 4/T + normal_offset_points · r)
-// then p' = R(x' − y), d' = |p'|, the texel of v = p'/d' in the VPL's tile (ism_tile_coords);
-// lit if d' ≤ D + bias·d' (D the ISM depth; an empty texel is lit), as a 2×2 bilinear
-// percentage-closer filter inside the tile.
+// Receiver-plane test (after Isidoro 2006's receiver plane depth bias) instead of a normal offset
+// or a slope-scaled bias: the splats store the depth of their own disc's plane along each texel's
+// direction (ism_splat.wgsl), so the receiver's own surface appears in texel c at the depth of
+// x's plane along c's direction, t_c = (n_x·(x − y)) / (n_x·w_c). Each of the 2×2 texels of the
+// bilinear percentage-closer filter is lit where its depth D_c ≥ clamp(t_c, d − F, d) − bias·d
+// (d = |x − y|; t_c = d where w_c never meets the plane; an empty texel is lit): a surface in
+// front of x's plane along c, or nearer than x, occludes. F = d·2(1 + cos θ)/T + splat_scale·r
+// is the lateral footprint of one texel at x (the paraboloid's texel angle at x's direction θ)
+// and a splat: x's own plane counts as itself at most F in front of x. Without that bound, on a
+// receiver seen at grazing incidence one texel spans metres of its plane, and a texel that sees
+// the same wall on the near side of a partition vouched for x behind it (measured: family
+// instance 12's leak 0.29 → 0.23 unbounded, 0.10 bounded).
+// Neither earlier form holds at room scale: a depth tolerance of F·tan φ (φ the incidence on x)
+// let 55 % of RSM's light through a 10 cm wall; lifting x by F·sin φ along n_x (Holbert 2011)
+// moved the lookup of a grazing receiver up to F ≈ d·4/T sideways, 0.3–0.7 m at 6–9 m from the
+// VPL with T = 64, past a door's jamb (family instances 12 and 13: 29 % and 52 % of RSM's light
+// where the 64-spp reference has none; tests/test_ism.py test_grazing_receivers_behind_a_door_jamb).
 
 struct IsmLookup {
   tile: i32,                 // T
   tile_f: f32,
   tile_words: u32,
-  texel_angle: f32,          // 4/T: a texel's angle at the map's centre
-  normal_offset: f32,
-  points_lift: f32,          // normal_offset_points · r
   bias: f32,
+  splat_radius: f32,         // splat_scale · r: a splat's world radius
 }
 
 fn ism_lookup_settings() -> IsmLookup {
@@ -32,41 +35,49 @@ fn ism_lookup_settings() -> IsmLookup {
   k.tile = i32(ism.tile);
   k.tile_f = f32(ism.tile);
   k.tile_words = ism.tile_words;
-  k.texel_angle = 4.0 / k.tile_f;
-  k.normal_offset = ism.normal_offset;
-  k.points_lift = ism.normal_offset_points * ism.point_radius;
   k.bias = ism.bias;
+  k.splat_radius = ism.splat_scale * ism.point_radius;
   return k;
 }
 
-fn ism_lit(k: IsmLookup, base: u32, q: vec2<i32>, d: f32, tolerance: f32) -> f32 {
+// The receiver x in the VPL's frame: at distance d, on the plane n·p = h, which counts as x at
+// most `near` (F) in front of d.
+struct IsmReceiver {
+  d: f32,
+  n: vec3<f32>,
+  h: f32,
+  near: f32,
+  tolerance: f32,
+}
+
+fn ism_lit(k: IsmLookup, base: u32, q: vec2<i32>, x: IsmReceiver) -> f32 {
   let t = k.tile;
   let c = clamp(q, vec2<i32>(0), vec2<i32>(t - 1));
   let stored = depth[base + u32(c.y * t + c.x)];
-  return select(0.0, 1.0, stored == ISM_EMPTY || d <= bitcast<f32>(stored) + tolerance);
+  // x's plane along the texel's direction; a direction that never meets it: x's own depth
+  let pd = ism_plane_depth(x.n, x.h, vec2<f32>(c) + 0.5, k.tile_f);
+  let plane = max(select(x.d, min(pd.x / pd.y, x.d), pd.x * pd.y > 0.0), x.d - x.near);
+  return select(0.0, 1.0, stored == ISM_EMPTY || plane <= bitcast<f32>(stored) + x.tolerance);
 }
 
 fn ism_visibility(k: IsmLookup, i: u32, y: vec3<f32>, n: vec3<f32>, x: vec3<f32>,
                   nx: vec3<f32>) -> f32 {
-  let to_x = x - y;
-  let dist = length(to_x);
-  let cos_phi = min(abs(dot(nx, to_x)) / max(dist, 1e-20), 1.0);
-  let sin_phi = sqrt(1.0 - cos_phi * cos_phi);
-  let side = select(1.0, -1.0, dot(nx, to_x) > 0.0);  // n_x turned towards the VPL
-  let lift = sin_phi * (k.normal_offset * dist * k.texel_angle + k.points_lift);
-  let local = ism_basis(n) * (to_x + side * lift * nx);
+  let frame = ism_basis(n);
+  let local = frame * (x - y);
   let d = length(local);
   let v = local / max(d, 1e-20);
   if (v.z <= 0.0) {
     return 0.0;
   }
+  let np = frame * nx;
+  let footprint = d * 2.0 * (1.0 + v.z) / k.tile_f + k.splat_radius;
+  let r = IsmReceiver(d, np, dot(np, local), footprint, k.bias * d);
   let f = ism_tile_coords(v, k.tile_f) - 0.5;
   let q = vec2<i32>(floor(f));
   let a = f - floor(f);
   let base = i * k.tile_words;
-  let tol = k.bias * d;
-  return mix(mix(ism_lit(k, base, q, d, tol), ism_lit(k, base, q + vec2<i32>(1, 0), d, tol), a.x),
-             mix(ism_lit(k, base, q + vec2<i32>(0, 1), d, tol),
-                 ism_lit(k, base, q + vec2<i32>(1, 1), d, tol), a.x),
+  return mix(mix(ism_lit(k, base, q, r), ism_lit(k, base, q + vec2<i32>(1, 0), r), a.x),
+             mix(ism_lit(k, base, q + vec2<i32>(0, 1), r), ism_lit(k, base, q + vec2<i32>(1, 1), r),
+                 a.x),
              a.y);
 }

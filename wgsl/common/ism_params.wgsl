@@ -17,14 +17,10 @@ struct IsmParams {
   splat_scale: f32,     // splat radius = this × the disc's projected radius ...
   splat_max: f32,       // ... at most this many texels
   pull_threshold: f32,  // pull / push: a surface slope (ism_pull_push.wgsl: δ_l)
-  bias: f32,            // visibility (ism_lookup.wgsl): depth bias × d, normal offsets
-  normal_offset_points: f32,  // ism_lookup.wgsl
-  normal_offset: f32,
+  bias: f32,            // visibility (ism_lookup.wgsl): depth tolerance × d
   vpl_offset: f32,      // VplGuard.offset
   vpl_clamp: f32,       // VplGuard.clamp
   push_threshold: f32,  // push: replace a texel behind the interpolation by this slope (δ_l)
-  _pad3: f32,
-  _pad4: f32,
 }
 
 // Empty depth-buffer texel (positive f32 depths order as their u32 bits; this is above all).
@@ -68,4 +64,28 @@ fn ism_level_offset(level: u32, tile: u32) -> u32 {
     off += s * s;
   }
   return off;
+}
+
+// Distance t = h / (n·w) along the direction w through texel coordinates f of a T×T paraboloid
+// tile (the inverse of ism_tile_coords: uv = 2 f / T − 1, w = (2 uv, 1 − |uv|²) / (1 + |uv|²))
+// to the plane n·p = h (all in the VPL's frame), as (h (1 + |uv|²), (1 + |uv|²) n·w): one
+// division for the caller, which takes it where both have the same sign (w meets the plane).
+fn ism_plane_depth(n: vec3<f32>, h: f32, f: vec2<f32>, tile: f32) -> vec2<f32> {
+  let uv = f / tile * 2.0 - 1.0;
+  let rho2 = dot(uv, uv);
+  return vec2<f32>(h * (1.0 + rho2), 2.0 * dot(n.xy, uv) + n.z * (1.0 - rho2));
+}
+
+// Gradient, in tile texels, of the distance t(w) = h / (n·w) along direction w to the plane
+// n·p = h through the point at distance d in direction v (all in the VPL's frame): with
+// uv = v.xy / (1 + v.z), s = 1 + |uv|², ∂(n·w)/∂uv = (2 s n.xy − 4 uv (n·(uv, 1))) / s² and
+// ∂uv/∂f = 2/T, so ∂t/∂f = −d (2/T) ∂(n·w)/∂uv / (n·v). n·v is kept off 0 (a plane seen
+// edge-on): the caller bounds the offsets it takes from it.
+fn ism_depth_gradient(v: vec3<f32>, n: vec3<f32>, d: f32, tile: f32) -> vec2<f32> {
+  let uv = v.xy / (1.0 + v.z);
+  let s = 1.0 + dot(uv, uv);
+  let dn = (2.0 * s * n.xy - 4.0 * uv * dot(n, vec3<f32>(uv, 1.0))) / (s * s);
+  let nv = dot(n, v);
+  let den = select(min(nv, -1e-3), max(nv, 1e-3), nv >= 0.0);
+  return -d * (2.0 / tile) * dn / den;
 }

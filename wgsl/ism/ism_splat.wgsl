@@ -15,6 +15,13 @@
 // most splat_max). Equal-area splats cover a surface splat_scale² times on average at any angle
 // (holes ≈ e^(−splat_scale²) of it, for pull-push), and do not dilate silhouettes seen edge-on
 // as full discs would (measured: false occlusion near walls next to VPLs).
+// Each texel q of a splat gets the depth of the disc's plane (n_p·p = h) along q's own direction
+// w_q, h / (n_p·w_q), not the point's depth d: a surface is stored at its own depth in every
+// texel, so the lookup can tell a receiver's own plane from an occluder without lifting the
+// receiver (ism_lookup.wgsl). Bounded to d ± (|∇t| × the splat's radius in texels + its world
+// radius), ∇t the plane depth's gradient at the centre (ism_depth_gradient): a disc seen nearly
+// edge-on would otherwise store depths far beyond what it covers (d + that bound where w_q never
+// meets the plane).
 #include "common/random.wgsl"
 #include "common/ism_params.wgsl"
 
@@ -39,6 +46,7 @@ struct Band {
   cull: f32,           // p'.z below this: behind the VPL or on its own plane
   tile: f32,
   scale: f32,          // splat_scale × T × the point radius
+  radius: f32,         // splat_scale × the point radius
   max_radius: f32,
   t: i32,
   y0: i32,             // the band's rows [y0, y0 + rows)
@@ -57,14 +65,18 @@ fn splat_point(b: Band, j: u32) {
   if (local.z < b.cull) {
     return;  // behind the VPL, or on its own plane
   }
-  let cos_b = abs(dot(b.basis * points[2u * j + 1u].xyz, v));
+  let n = b.basis * points[2u * j + 1u].xyz;
+  let cos_b = abs(dot(n, v));
   let c = ism_tile_coords(v, b.tile);
   let r = min(b.scale * sqrt(cos_b) / (2.0 * d * (1.0 + v.z)), b.max_radius);
+  let h = dot(n, local);  // the disc's plane: n·p = h
+  // the centre texel is always written: its centre lies up to √½ texel from c
+  let slope = length(ism_depth_gradient(v, n, d, b.tile));
+  let reach = min(slope * max(r, 0.7072) + b.radius, 0.5 * d);
   let centre = vec2<i32>(floor(c));
-  let reach = i32(ceil(r));
-  let lo = max(centre - reach, vec2<i32>(0, b.y0));
-  let hi = min(centre + reach, vec2<i32>(b.t - 1, b.y0 + b.rows - 1));
-  let bits = bitcast<u32>(d);
+  let texels = i32(ceil(r));
+  let lo = max(centre - texels, vec2<i32>(0, b.y0));
+  let hi = min(centre + texels, vec2<i32>(b.t - 1, b.y0 + b.rows - 1));
   for (var y = lo.y; y <= hi.y; y++) {
     for (var x = lo.x; x <= hi.x; x++) {
       let q = vec2<i32>(x, y);
@@ -72,7 +84,9 @@ fn splat_point(b: Band, j: u32) {
       if (any(q != centre) && dot(off, off) > r * r) {
         continue;
       }
-      atomicMin(&band[u32((y - b.y0) * b.t + x)], bits);
+      let pd = ism_plane_depth(n, h, vec2<f32>(q) + 0.5, b.tile);
+      let depth_q = select(d + reach, clamp(pd.x / pd.y, d - reach, d + reach), pd.x * pd.y > 0.0);
+      atomicMin(&band[u32((y - b.y0) * b.t + x)], bitcast<u32>(depth_q));
     }
   }
 }
@@ -92,7 +106,8 @@ fn splat(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_index) 
   if (vpl.area > 0.0) {  // not a VPL: its tile stays EMPTY
     let tile = f32(t);
     let b = Band(ism_basis(vpl.normal), vpl.position, 0.5 * params.point_radius, tile,
-                 params.splat_scale * tile * params.point_radius, params.splat_max, i32(t),
+                 params.splat_scale * tile * params.point_radius,
+                 params.splat_scale * params.point_radius, params.splat_max, i32(t),
                  i32(wg.x * rows), i32(rows));
     let count = params.points;  // ≥ 1024 > GROUP (IsmSettings.points)
     let m = params.points_per_vpl;

@@ -50,13 +50,9 @@ class IsmSettings:
                                     "it lies behind the coarser level by more than this slope × "
                                     "a texel's footprint (a back surface seen through a hole); "
                                     "0: only empty texels are filled (measured best)", 0, 1000)
-    bias: float = setting(0.02, "ISM visibility: depth bias as a fraction of the VPL-receiver "
-                          "distance d", 0, 1)
-    normal_offset: float = setting(1.0, "ISM visibility: the receiver is lifted along its normal "
-                                   "by this × d × a texel's angle (4/T) × sin of its incidence",
-                                   0, 100)
-    normal_offset_points: float = setting(1.0, "ISM visibility: ... plus this × a point's "
-                                          "radius × sin of the incidence", 0, 100)
+    bias: float = setting(0.02, "ISM visibility: a texel's depth may lie this fraction of the "
+                          "VPL-receiver distance d in front of the receiver's plane and still "
+                          "count as that plane", 0, 1)
     interleave: int = setting(4, "ISM: I×I interleaved sampling (each pixel sums N/I² VPLs) "
                               "followed by a geometry-aware blur (1: off)", choices=(1, 2, 4))
     normal_cos: float = setting(0.9, "ISM blur: neighbours with n·n' ≥ this", -1, 1)
@@ -101,9 +97,7 @@ class IsmSettings:
             "rsm_size": rsm_size, "_pad0": 0, "_pad1": 0,
             "point_radius": self.point_radius(scene_area), "splat_scale": self.splat_scale,
             "splat_max": self.splat_max, "pull_threshold": self.pull_threshold,
-            "bias": self.bias, "normal_offset_points": self.normal_offset_points,
-            "normal_offset": self.normal_offset,
-            "push_threshold": self.push_threshold, "_pad3": 0.0, "_pad4": 0.0,
+            "bias": self.bias, "push_threshold": self.push_threshold,
             "vpl_offset": self.vpl_offset, "vpl_clamp": self.vpl_clamp,
         })
 
