@@ -228,7 +228,8 @@ def test_placements_in_shipped_scenes(gpu, placement):
                    or not hasattr(light, "position")))
     event("energy bound checked" if inside else "light or eye on a face of the box: finite only")
     if inside:
-        ref = ReferenceRenderer(gpu, scene, SIZE, SIZE, ReferenceSettings(spp=64)).render()
+        placed = renderers["rsm"].scene  # the renderers' own copy, with the light and camera set
+        ref = ReferenceRenderer(gpu, placed, SIZE, SIZE, ReferenceSettings(spp=64)).render()
         novis = float(ref.indirect_novis.mean())
         noise = 4 * math.sqrt(float(ref.variance["indirect_novis"].sum())) / ref.indirect_novis.size
         # below 1e-6 of the irradiance scale (I/R², R the scene's radius, or E) counts as none:
