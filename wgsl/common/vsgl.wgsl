@@ -24,8 +24,8 @@ struct Vsgl {
 }
 
 // nᵀCn for four receiver normals (components side by side), C taken as the VPLs' plane: t
-// along p̂, the rest of tr C = 2σ² spread evenly within the plane (one float more to load per
-// VSGL than none, against six for C itself; the plane is what in_front needs)
+// along p̂, the rest of tr C = 2σ² spread evenly within the plane (four floats to load per
+// VSGL, against six for C itself; the plane is what in_front needs)
 fn spread_along4(l: Vsgl, nx: vec4<f32>, ny: vec4<f32>, nz: vec4<f32>) -> vec4<f32> {
   let c = nx * l.plane.x + ny * l.plane.y + nz * l.plane.z;
   let c2 = c * c;

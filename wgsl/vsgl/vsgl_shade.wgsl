@@ -33,8 +33,9 @@
 // Each invocation shades a block of BLOCK_X × BLOCK_Y pixels, so that one load of a VSGL serves
 // BLOCK pairs: Mesa 22.3's llvmpipe loads a storage buffer lane by lane and float by float even
 // at a uniform index (gallivm's emit_load_mem), ~0.6 ns per float per pixel-VSGL pair measured,
-// i.e. 6 ns for the 10 floats of the diffuse loop, 7× the pair's transcendentals. Measured per
-// pair in one run (Cornell box, 128², 1024 VSGLs): 1 pixel 6.5 ns, 4×4 1.5, 4×8 1.3. GPUs
+// i.e. 6 ns for the 10 floats the diffuse loop loaded then (14 since the VSGL's plane), 7× the
+// pair's transcendentals. Measured per pair in one run (Cornell box, 128², 1024 VSGLs): 1 pixel
+// 6.5 ns, 4×4 1.5, 4×8 1.3. GPUs
 // broadcast a uniform-index load, and 32 pixels of registers per invocation would leave them few
 // threads to hide latency with: they take shade_pixels.
 const BLOCK_X: u32 = 4u;  // a row is one vec4 of pixels in the diffuse loop
