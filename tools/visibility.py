@@ -95,9 +95,6 @@ def evaluate(seed: int, width: int, height: int, spp: int, steps: int) -> dict:
             r.set_lights([_moved(light, k * step) for light in lights])
             r.frame()
             frames.append(r.images().indirect.copy())
-        # set_lights moves the scene's own lights, which the next method's renderer (and the
-        # reference the metrics compare with) must see unmoved
-        r.set_lights(lights)
         scale = float(ref.indirect.mean(-1)[mask].mean())
         f = flicker_steps(frames, mask, scale)
         m = np.asarray(frames, np.float64).mean(-1)

@@ -76,6 +76,13 @@ fn cluster_spread_along(c: Cluster, n: vec3<f32>) -> f32 {
   return nsn * rw - along_mu * along_mu;
 }
 
+// tr C: the VPLs' spread summed over the three axes (the paper's σ² is half of it).
+fn cluster_spread(c: Cluster) -> f32 {
+  let rw = 1.0 / cluster_w(c);
+  let mu = c.sum_wy * rw;
+  return (c.sum_wyy.x + c.sum_wyy.y + c.sum_wyy.z) * rw - dot(mu, mu);
+}
+
 // Level `mip` of the pyramid over an R×R map starts at this cluster index. (Not `level`: the
 // binding check follows identifiers, and vsgl_build.wgsl has an entry point of that name.)
 fn level_offset(rsm_size: u32, mip: u32) -> u32 {

@@ -16,8 +16,7 @@ fn vsgl_from_cluster(c: Cluster, light_pos: vec3<f32>, id: u32) -> Vsgl {
     let d2_light = dot(mu, mu);
     v.mean = mu + light_pos;
     // σ² ≥ |μ|²·2⁻⁴¹ (the author's clamp): numerically never a delta
-    let trace = (c.sum_wyy.x + c.sum_wyy.y + c.sum_wyy.z) / w - d2_light;
-    let variance = max(0.5 * trace, d2_light * 4.5e-13);
+    let variance = max(0.5 * cluster_spread(c), d2_light * 4.5e-13);
     v.inv_variance = 1.0 / variance;
     let spatial = 1.0 / (2.0 * PI * variance);
     let len_a = length(c.sum_wra);

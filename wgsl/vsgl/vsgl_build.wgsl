@@ -61,16 +61,16 @@ fn level(@builtin(global_invocation_id) gid: vec3<u32>) {
 // neighbours as if from there) and lie about one plane: a block of RSM texels across a depth
 // edge (a wall's face beside the far wall seen through a door, normals alike) has its mean in
 // the air between them and lights whatever is near there as if every VPL were (a 4 × 2 m room's
-// spot 17 cm from a wall: 3.7× the reference's indirect light, tests/test_vsgl.py). A leaf
+// spot 17 cm from a wall: 3.7× the reference's indirect light, tests/test_properties.py). A leaf
 // (level 0) always may.
 const COHERENT: f32 = 0.95;  // |Σ w n| / Σ w: normals within ~18° of their mean
 // (thickness along the mean normal / σ)², σ² = tr C / 2: tan² 18°, the coherence test's angle
 // (a spherical cap whose normals pass that test has about α²/12 < 0.02)
 const FLAT: f32 = 0.1;
 
-fn flat(c: Cluster, w: f32) -> bool {
-  let trace = (c.sum_wyy.x + c.sum_wyy.y + c.sum_wyy.z) / w - dot(c.sum_wy, c.sum_wy) / (w * w);
-  return cluster_spread_along(c, normalize(c.sum_wn + cluster_wgn(c))) <= FLAT * 0.5 * trace;
+fn flat(c: Cluster) -> bool {
+  return cluster_spread_along(c, normalize(c.sum_wn + cluster_wgn(c)))
+         <= FLAT * 0.5 * cluster_spread(c);
 }
 
 fn acceptable(index: u32, threshold: f32) -> bool {
@@ -81,7 +81,7 @@ fn acceptable(index: u32, threshold: f32) -> bool {
   let leaf = index < u32(frame.rsm.x) * u32(frame.rsm.x);
   // small clusters may mix faces: their Gaussian is small, and splitting every cluster along an
   // edge of the RSM down to its texels would multiply the lights
-  return leaf || (w <= threshold && ((aligned && (w <= 0.0 || flat(c, w))) || w <= 0.125 * threshold));
+  return leaf || (w <= threshold && ((aligned && (w <= 0.0 || flat(c))) || w <= 0.125 * threshold));
 }
 
 // In the cut: acceptable, with no acceptable ancestor — so exactly one cluster on every path

@@ -2,7 +2,7 @@
 // as a limitation). Every VSGL has an imperfect shadow map splatted from the scene's shared
 // point cloud at its mean, facing its mean normal (vsgl_visibility_vpls.wgsl, then the ISM
 // splat and pull-push passes); each pixel–VSGL pair is the analytic light of vsgl_receive.wgsl
-// times the ISM lookup of ism_lookup.wgsl (normal offset, 2×2 percentage-closer filter).
+// times the ISM lookup of ism_lookup.wgsl (receiver-plane test, 2×2 percentage-closer filter).
 // One pixel per invocation: the per-pair lookup indexes each light's own tile, so the block
 // layout of vsgl_shade.wgsl (one light load shared by 32 pixels) buys little here.
 // Interleaved sampling as in ism_shade.wgsl: pixel class c = (y mod I)·I + (x mod I) sums the

@@ -4,8 +4,8 @@ dispatch sees the previous one's writes).
 
 Measured on lavapipe (CPU time of the pass, Cornell box, RSM 512², 2 cores): one dispatch per
 level, each reading the previous level back, cost 64-75 ms, 14 of them the leaves and 38 the
-first 2×2 sums (reading an 80-byte cluster, as it was then, back costs ~3× writing it); this layout 26 ms, the
-level-2 readback 2.6 of them. Tried and measured slower: workgroup reductions (16×16 leaves per
+first 2×2 sums (reading an 80-byte cluster, as they were then, back costs ~3× writing it); this
+layout 26 ms, the level-2 readback 2.6 of them. Tried and measured slower: workgroup reductions (16×16 leaves per
 8×8 workgroup, 5 KiB of workgroup memory) 3× the level-by-level dispatches; 8×8 blocks in
 nested loops (three levels per dispatch) 30 ms, in one Morton-order loop 40 ms (llvmpipe masks
 every register write inside control flow)."""
