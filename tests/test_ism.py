@@ -11,7 +11,7 @@ import pytest
 from conftest import ROOT, SCENES, mask_of, render_method
 
 from vsgl_wgpu.frame.renderer import Renderer, RenderSettings
-from vsgl_wgpu.methods.ism.settings import IsmSettings, basis, paraboloid_directions
+from vsgl_wgpu.methods.ism.settings import IsmSettings, basis, paraboloid_directions, scene_area
 from vsgl_wgpu.scene.loader import SpotLight, load_scene
 from vsgl_wgpu.truth.metrics import energy_ratio, noise_relmse, relmse
 from vsgl_wgpu.truth.reference import ReferenceRenderer, ReferenceSettings
@@ -130,11 +130,12 @@ def test_ism_against_ray_traced_paraboloid_map(gpu, cornell):
     write_png("atlas.png", (atlas * 255).astype(np.uint8))
 
 
-def replay_visibility(tiles, vi, y, n, x, nx, bias):
+def replay_visibility(tiles, vi, y, n, x, nx, s: IsmSettings, area: float):
     """ism_visibility of ism_lookup.wgsl in numpy on read-back level-0 tiles: per pair k, VPL
     vi[k] at y (normal n), receiver x (normal nx); each texel of the 2×2 filter lit where its
-    depth is at least x's plane's depth along the texel's direction (at most |x − y|) less
-    bias·|x − y|."""
+    depth is at least x's plane's depth along the texel's direction, clamped to
+    [d − F, d] (d = |x − y|, F one texel's footprint and a splat), less bias·d; a texel that
+    shows x's own plane more than F in front of x is left out of the filter."""
     t = tiles.shape[1]
     frame = np.stack([basis(k) for k in n])
     local = np.einsum("kij,kj->ki", frame, x - y)
@@ -142,22 +143,33 @@ def replay_visibility(tiles, vi, y, n, x, nx, bias):
     np_ = np.einsum("kij,kj->ki", frame, nx)
     h = np.sum(np_ * local, 1)
     v = local / d[:, None]
+    near = d * 2 * (1 + v[:, 2]) / t + s.splat_scale * s.point_radius(area)
+    tol = s.bias * d
     f = (v[:, :2] / (1 + v[:, 2:3]) * 0.5 + 0.5) * t - 0.5
     q, a = np.floor(f).astype(int), f - np.floor(f)
 
-    def lit(o):
+    def texel(o):
         c = np.clip(q + o, 0, t - 1)
         stored = tiles[vi, c[:, 1], c[:, 0]]
+        depth = stored.view(np.float32).astype(np.float64)
         uv = (c + 0.5) / t * 2 - 1
         r2 = np.sum(uv * uv, 1)
         w = np.concatenate([2 * uv, (1 - r2)[:, None]], 1) / (1 + r2)[:, None]
         den = np.sum(np_ * w, 1)
+        meets = h * den > 0
         with np.errstate(divide="ignore", invalid="ignore"):
-            plane = np.where(h * den > 0, np.minimum(h / den, d), d)
-        return ((stored == EMPTY) | (plane <= stored.view(np.float32) + bias * d)).astype(float)
+            plane = np.where(meets, np.minimum(h / den, d), d)
+        lit = (stored == EMPTY) | (np.maximum(plane, d - near) <= depth + tol)
+        own = ~lit & meets & (np.abs(depth - plane) <= tol)
+        return lit.astype(float), (~own).astype(float)
 
-    vis = ((lit([0, 0]) * (1 - a[:, 0]) + lit([1, 0]) * a[:, 0]) * (1 - a[:, 1])
-           + (lit([0, 1]) * (1 - a[:, 0]) + lit([1, 1]) * a[:, 0]) * a[:, 1])
+    weights = ((1 - a[:, 0]) * (1 - a[:, 1]), a[:, 0] * (1 - a[:, 1]), (1 - a[:, 0]) * a[:, 1],
+               a[:, 0] * a[:, 1])
+    texels = [texel(o) for o in ([0, 0], [1, 0], [0, 1], [1, 1])]
+    lit = sum(wk * tk[0] for wk, tk in zip(weights, texels))
+    counted = sum(wk * tk[1] for wk, tk in zip(weights, texels))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        vis = np.where(counted > 1e-6, lit / counted, 1.0)
     return np.where(v[:, 2] > 0, vis, 0.0)
 
 
@@ -181,9 +193,10 @@ def facing_pairs(r, count, seed=0):
 def test_visibility_agrees_with_exact_segments(gpu, cornell):
     """Every RSM texel a VPL (32²), T = 64, 8192 points per VPL: 12000 random (receiver pixel,
     VPL) pairs facing each other, ISM visibility (the shader's test, replayed in numpy on the
-    read-back maps) against exact segment tests. Measured: 73.9 % visible exactly, 69.9 % by the
-    ISM; wrongly occluded 5.1 % (mostly lookups beside the blocks' silhouettes, which splats
-    widen), wrongly lit 1.1 %. (With the normal offset that the receiver-plane test replaced,
+    read-back maps) against exact segment tests. Measured: 73.9 % visible exactly, 70.8 % by the
+    ISM; wrongly occluded 3.7 % (mostly lookups beside the blocks' silhouettes, which splats
+    widen), wrongly lit 0.9 % (before texels of the receiver's own plane were left out of the
+    filter: 68.6 %, 5.2 %, 0.9 %). (With the normal offset that the receiver-plane test replaced,
     6.7 % and 1.1 %; with the slope-scaled depth bias before it, 2.8 % and 1.0 %, but a
     tolerance that grows as tan φ also let 55 % of the light through a 10 cm wall at room scale,
     test_room_scale_wall_does_not_leak.)"""
@@ -192,7 +205,7 @@ def test_visibility_agrees_with_exact_segments(gpu, cornell):
     r.frame()
     _, tiles = ism_state(r)
     vi, y, n, x, nx, d, w = (a[:12000] for a in facing_pairs(r, 20000))
-    vis = replay_visibility(tiles, vi, y, n, x, nx, s.bias)
+    vis = replay_visibility(tiles, vi, y, n, x, nx, s, scene_area(cornell.triangles))
     exact = ~first_hits(y, w, cornell.triangles.astype(np.float64), t_min=1e-4, t_max=d)
     wrong_dark = np.mean((vis < 0.5) & exact)
     wrong_lit = np.mean((vis >= 0.5) & ~exact)
@@ -210,7 +223,8 @@ def test_grazing_receivers_behind_a_door_jamb(gpu, tmp_path):
     reference's noise: at 64 spp the reference misses the faint light of a sunlit window jamb and
     calls part of the room unlit: against a 1024-spp reference no method leaks there). Measured
     over 638 blocked pairs: 0.131 with the normal offset (the lookup lifted 0.3-0.7 m sideways
-    past the jamb), 0.041 with the receiver-plane test."""
+    past the jamb), 0.027 with the receiver-plane test, 0.028 since texels of the receiver's own
+    plane are left out of the filter."""
     scene = load_scene(scene_family.instance(13).write(tmp_path / "family13.json"))
     r = Renderer(gpu, scene, 48, 36, "ism", RenderSettings())
     r.frame()
@@ -218,7 +232,7 @@ def test_grazing_receivers_behind_a_door_jamb(gpu, tmp_path):
     vi, y, n, x, nx, d, w = facing_pairs(r, 40000)
     blocked = first_hits(y, w, scene.triangles.astype(np.float64), t_min=1e-4, t_max=d)
     transfer = np.sum(n * w, 1) * -np.sum(nx * w, 1) / d**2
-    vis = replay_visibility(tiles, vi, y, n, x, nx, r.settings.ism.bias)
+    vis = replay_visibility(tiles, vi, y, n, x, nx, r.settings.ism, scene_area(scene.triangles))
     leak = float((transfer * vis)[blocked].sum() / transfer[blocked].sum())
     print(f"{blocked.sum()} blocked pairs of {len(d)}: ISM lets {leak:.3f} of their light through")
     assert blocked.sum() > 400

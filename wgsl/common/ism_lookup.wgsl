@@ -15,7 +15,8 @@
 // and a splat: x's own plane counts as itself at most F in front of x. Without that bound, on a
 // receiver seen at grazing incidence one texel spans metres of its plane, and a texel that sees
 // the same wall on the near side of a partition vouched for x behind it (measured: family
-// instance 12's leak 0.29 → 0.23 unbounded, 0.10 bounded).
+// instance 12's leak 0.29 → 0.23 unbounded, 0.10 bounded). But a texel that shows x's own plane
+// beyond that bound is no occluder either: it is left out of the filter (ism_texel).
 // Neither earlier form holds at room scale: a depth tolerance of F·tan φ (φ the incidence on x)
 // let 55 % of RSM's light through a 10 cm wall; lifting x by F·sin φ along n_x (Holbert 2011)
 // moved the lookup of a grazing receiver up to F ≈ d·4/T sideways, 0.3–0.7 m at 6–9 m from the
@@ -50,14 +51,28 @@ struct IsmReceiver {
   tolerance: f32,
 }
 
-fn ism_lit(k: IsmLookup, base: u32, q: vec2<i32>, x: IsmReceiver) -> f32 {
+// Texel q of the 2×2 filter as (lit, weight). A texel that shows x's own plane (its depth within
+// the tolerance of the plane's along q) more than F in front of x says nothing about x: it is
+// left out of the filter (weight 0), where the bound alone called it an occluder. Measured on
+// scenes/glossy_receiver.json, a floor seen at 17° from VSGLs on the wall behind it: the bound
+// alone dimmed 27 % of the pairs, which had nothing between them, to a mean visibility of 0.93
+// (the floor's own splats one texel off x's direction lie several F nearer at that angle).
+fn ism_texel(k: IsmLookup, base: u32, q: vec2<i32>, x: IsmReceiver) -> vec2<f32> {
   let t = k.tile;
   let c = clamp(q, vec2<i32>(0), vec2<i32>(t - 1));
   let stored = depth[base + u32(c.y * t + c.x)];
+  if (stored == ISM_EMPTY) {
+    return vec2<f32>(1.0);
+  }
+  let s = bitcast<f32>(stored);
   // x's plane along the texel's direction; a direction that never meets it: x's own depth
   let pd = ism_plane_depth(x.n, x.h, vec2<f32>(c) + 0.5, k.tile_f);
-  let plane = max(select(x.d, min(pd.x / pd.y, x.d), pd.x * pd.y > 0.0), x.d - x.near);
-  return select(0.0, 1.0, stored == ISM_EMPTY || plane <= bitcast<f32>(stored) + x.tolerance);
+  let meets = pd.x * pd.y > 0.0;
+  let plane = select(x.d, min(pd.x / pd.y, x.d), meets);
+  if (max(plane, x.d - x.near) <= s + x.tolerance) {
+    return vec2<f32>(1.0);
+  }
+  return vec2<f32>(0.0, select(1.0, 0.0, meets && abs(s - plane) <= x.tolerance));
 }
 
 fn ism_visibility(k: IsmLookup, i: u32, y: vec3<f32>, n: vec3<f32>, x: vec3<f32>,
@@ -76,8 +91,13 @@ fn ism_visibility(k: IsmLookup, i: u32, y: vec3<f32>, n: vec3<f32>, x: vec3<f32>
   let q = vec2<i32>(floor(f));
   let a = f - floor(f);
   let base = i * k.tile_words;
-  return mix(mix(ism_lit(k, base, q, r), ism_lit(k, base, q + vec2<i32>(1, 0), r), a.x),
-             mix(ism_lit(k, base, q + vec2<i32>(0, 1), r), ism_lit(k, base, q + vec2<i32>(1, 1), r),
-                 a.x),
-             a.y);
+  let w = vec4<f32>((1.0 - a.x) * (1.0 - a.y), a.x * (1.0 - a.y), (1.0 - a.x) * a.y, a.x * a.y);
+  let t00 = ism_texel(k, base, q, r);
+  let t10 = ism_texel(k, base, q + vec2<i32>(1, 0), r);
+  let t01 = ism_texel(k, base, q + vec2<i32>(0, 1), r);
+  let t11 = ism_texel(k, base, q + vec2<i32>(1, 1), r);
+  let lit = dot(w, vec4<f32>(t00.x, t10.x, t01.x, t11.x));
+  let counted = dot(w, vec4<f32>(t00.y, t10.y, t01.y, t11.y));
+  // every texel x's own plane: nothing stands in front of it
+  return select(1.0, lit / counted, counted > 1e-6);
 }
