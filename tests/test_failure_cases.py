@@ -144,6 +144,30 @@ def test_glossy_receiver_vpl_spikes_against_vsgl(glossy):
     assert p99_fixed > 2.5 and p99_vsgl < 1.6
 
 
+def test_glossy_receiver_with_vsgl_visibility(glossy):
+    """Nothing stands between the wall and the floor, so VSGL with ISM visibility must give the
+    reflection VSGL gives without it. Measured (VSGL 256, reflection pixels, against the
+    reference): before the shadow ratio and the ISM lookup's own-plane rule, with visibility
+    relMSE 0.132, energy 0.88 of VSGL's, p99 of method/reference 3.18 (4×4 blotches: the
+    interleave left each pixel a sixteenth of the VSGLs; the lookup's footprint bound took the
+    floor's own splats seen at 17° for occluders); after: 0.0060, 0.996, 1.25 (VSGL alone
+    relMSE 0.0052, p99 1.30). Bounds: relMSE < 2× VSGL's, energy within 3 % of VSGL's, p99 < 1.6
+    (VSGL's own bound in test_glossy_receiver_vpl_spikes_against_vsgl)."""
+    hot = glossy_floor(glossy)
+    r = glossy.ref.indirect_novis
+    plain = glossy.indirect("vsgl", rsm_size=256, count=256)
+    seen = glossy.indirect("vsgl", rsm_size=256, count=256, visibility="ism")
+    e_plain, e_seen = relmse(plain, r, hot), relmse(seen, r, hot)
+    energy = seen.mean(-1)[hot].mean() / plain.mean(-1)[hot].mean()
+    p99 = np.percentile(seen.mean(-1)[hot] / r.mean(-1)[hot], 99)
+    p99_plain = np.percentile(plain.mean(-1)[hot] / r.mean(-1)[hot], 99)
+    print(f"VSGL relMSE {e_plain:.4f} p99 {p99_plain:.2f}; with ISM visibility {e_seen:.4f}, "
+          f"energy {energy:.3f}, p99 {p99:.2f}")
+    assert e_seen < 2 * e_plain
+    assert abs(energy - 1) < 0.03
+    assert p99 < 1.6
+
+
 def test_thin_geometry_in_a_coarse_rsm(thin):
     """Red bleed (R − G of the indirect light) on the floor in front of 1 cm red slats, against
     the reference without visibility. RSM full gather (every texel a VPL) measured: R = 16:

@@ -61,9 +61,11 @@ def test_room_scale_wall_does_not_leak(gpu, two_rooms):
 
 def test_vsgl_visibility_on_the_cornell_box(gpu):
     """VSGL with visibility against the reference WITH y→x visibility on the Cornell box: less
-    than half the relMSE of the paper's VSGL and no energy excess (VSGL without visibility is
-    ~15 % too bright wherever there is occlusion). Measured at 64×48, 96 spp: relMSE 0.0113
-    (ism) against 0.0234 (none); energy 0.937 against 1.166."""
+    than 0.4× the relMSE of the paper's VSGL and no energy excess (VSGL without visibility is
+    ~15 % too bright wherever there is occlusion). Measured at 64×48, 96 spp: relMSE 0.0069
+    (ism) against 0.0219 (none); energy 0.960 against 1.159. Before the shadow ratio
+    (vsgl_shadow_ratio.wgsl: the interleaved classes' light was blurred instead of their
+    visibility) 0.0097 and 0.941."""
     scene = load_scene(Path(__file__).resolve().parent.parent / "scenes" / "cornell_box.json")
     ref = ReferenceRenderer(gpu, scene, W, H, ReferenceSettings(spp=SPP, seed=5)).render()
     none, mask = _indirect(gpu, scene, "vsgl")
@@ -72,7 +74,7 @@ def test_vsgl_visibility_on_the_cornell_box(gpu):
     en_none = energy_ratio(none, ref.indirect, mask).mean()
     en_vis = energy_ratio(vis, ref.indirect, mask).mean()
     print(f"VSGL relMSE none {e_none:.4f} ism {e_vis:.4f}; energy none {en_none:.3f} ism {en_vis:.3f}")
-    assert e_vis < 0.5 * e_none, (e_vis, e_none)
+    assert e_vis < 0.4 * e_none, (e_vis, e_none)
     assert en_none > 1.08 and 0.85 < en_vis < 1.02, (en_none, en_vis)
 
 
@@ -81,7 +83,7 @@ def test_family_instances_do_not_leak(gpu, tmp_path, seed):
     """Fixed family instances whose camera stands in a room without a light (seed 5: two rooms,
     5.6 cm walls, a spot 2 cm from a wall; seed 7: three rooms, 2 cm walls, a spot 2 cm under the
     ceiling and one near a wall): ISM and VSGL with visibility leak ≤ 10 % of RSM's light.
-    Measured: seed 5 0.009 and 0.009, seed 7 0.059 and 0.070 (0.023 and 0.025 with the normal
+    Measured: seed 5 0.009 and 0.009, seed 7 0.060 and 0.072 (0.023 and 0.025 with the normal
     offset). tools/visibility.py runs the family at full size (docs/visibility.md)."""
     inst = scene_family.instance(seed)
     assert not inst.features["camera_in_lit_room"]

@@ -362,7 +362,8 @@ def test_whole_frame_in_the_browser(page, exported):
     each flip to its neighbours: 5.7 % of ism_blur.out with the 4×4 window, 7.3 % since it
     fills classes from a 6×6 window near creases; with the receiver-plane lookup 2.44 % of
     ism.raw and 12.5 % of ism_blur.out, the extra flips not yet traced to a cause, while each
-    pass on identical inputs agrees: test_each_pass_matches_python)."""
+    pass on identical inputs agrees: test_each_pass_matches_python). VSGL's shadow ratio is
+    its blurred visibility and gets the same bound (measured 5.0 %, vsgl_blur.out 5.5 %)."""
     out, manifests = exported
     problems = []
     for meth, m in manifests.items():
@@ -405,7 +406,8 @@ def test_whole_frame_in_the_browser(page, exported):
                     bad[: sum(((a - b) + (b - a)).values())] = True
                 print(f"  {meth}: frame {name:<24} {bad.mean() * 100:5.2f} % beyond tolerance")
                 write_pngs(f"{meth}_frame_{name}", py, br, bad)
-                if bad.mean() > (0.13 if name.endswith("_blur.out") else 0.05):
+                blurred = name.endswith("_blur.out") or name == "vsgl_shadow_ratio.out"
+                if bad.mean() > (0.13 if blurred else 0.05):
                     problems.append(f"{meth}: {name}: {bad.mean() * 100:.1f} % differ")
     assert not problems, "\n".join(problems)
 

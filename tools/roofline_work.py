@@ -49,6 +49,8 @@ SHADOW_TAP = Ops(rsqrt=3, alu=50, near_texels=4)
 # composite: pow per channel (exp2 ∘ log2), exposure, clamp
 COMPOSITE_PIXEL = Ops(exp=6, alu=20)
 ADD_PIXEL = Ops(alu=4)
+# vsgl_shadow_ratio: three texels, a ratio per channel and of the sums, the product
+SHADOW_RATIO_PIXEL = Ops(alu=30, near_texels=3)
 # a raster's fragment: interpolated attributes, packing (fixed-function raster not counted)
 FRAGMENT = Ops(alu=30)
 VERTEX = Ops(alu=40)  # a 4×4 transform, the shading attributes
@@ -264,6 +266,10 @@ def _rsm_interpolate(f, p):
             {"rsm_gather.refine_list": 16 + 4 * n})
 
 
+def _shadow_ratio(f, p):
+    return f.pixels * SHADOW_RATIO_PIXEL, "px × 3 divisions"
+
+
 def _blur(f, p):
     return f.pixels * (36 * BLUR_TAP + Ops(alu=4 * 16)), "px × 36 taps"
 
@@ -407,7 +413,8 @@ MODELS = {
     "direct_sum": _sum, "indirect_sum": _sum, "composite": _composite,
     "rsm_gather": _rsm_gather, "rsm_gather_full": _rsm_gather_full, "rsm_refine": _rsm_refine,
     "rsm_interpolate": _rsm_interpolate, "rsm_blur": _blur, "ism_blur": _blur,
-    "vsgl_blur": _blur, "rsm_mips": _rsm_mips, "vsgl_cut_mark": _cut_mark,
+    "vsgl_blur": _blur, "vsgl_blur_unshadowed": _blur, "vsgl_shadow_ratio": _shadow_ratio,
+    "rsm_mips": _rsm_mips, "vsgl_cut_mark": _cut_mark,
     "vsgl_cut_scan": _cut_scan, "vsgl_build": _vsgl_build, "vsgl_fis": _vsgl_fis,
     "vsgl_shade": _vsgl_shade, "vsgl_shade_visible": _vsgl_shade_visible,
     "vsgl_visibility_vpls": _vsgl_visibility_vpls, "ism_points": _ism_points,

@@ -6,8 +6,9 @@
 // One pixel per invocation: the per-pair lookup indexes each light's own tile, so the block
 // layout of vsgl_shade.wgsl (one light load shared by 32 pixels) buys little here.
 // Interleaved sampling as in ism_shade.wgsl: pixel class c = (y mod I)·I + (x mod I) sums the
-// VSGLs whose stable id hashes to c (mod I²), weighted by N / (their count); the geometry-aware
-// blur (rsm_blur.wgsl) then averages the I² classes. By id, not by slot: a cut's slots shift as
+// VSGLs whose stable id hashes to c (mod I²), weighted by N / (their count), with and without
+// their visibility; the geometry-aware blur (rsm_blur.wgsl) averages the I² classes of both and
+// vsgl_shadow_ratio.wgsl scales every VSGL's unshadowed light (vsgl_shade.wgsl) by their ratio. By id, not by slot: a cut's slots shift as
 // the light moves, and classes by slot flickered 0.067 per 1 mm step of the Cornell box's spot
 // against 0.010 by id (metrics.flicker_steps). On lavapipe a pair costs ~20× the block kernel's (Vsgl loads
 // lane by lane, measured: Cornell box 128², 1 187 ms against 35 ms for all pairs), hence I = 4.
@@ -32,6 +33,7 @@
 @group(0) @binding(8) var<storage, read> tiles: array<IsmVpl>;
 @group(0) @binding(9) var<storage, read> depth: array<u32>;
 @group(0) @binding(10) var indirect_out: texture_storage_2d<rgba32float, write>;
+@group(0) @binding(11) var unshadowed_out: texture_storage_2d<rgba32float, write>;
 
 @compute @workgroup_size(8, 8)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
@@ -41,6 +43,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
   }
   let r = receiver(gid.xy);
   var radiance = vec3<f32>(0.0);
+  var unshadowed = vec3<f32>(0.0);
   if (r.s.covered) {
     // lights past the atlas (a cut longer than its capacity) are shaded unoccluded
     let count = cut[0];
@@ -56,14 +59,17 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
       }
       in_class++;
       var c = vsgl_light(vsgls[j], r);
+      unshadowed += c;
       if (j < shadowed && any(c > vec3<f32>(0.0))) {
         // the two fields, not the 16-word IsmVpl: loads are lane by lane on lavapipe
         c *= ism_visibility(k, j, tiles[j].position, tiles[j].normal, r.s.position, r.s.normal);
       }
       radiance += c;
     }
-    radiance *= f32(count) / f32(max(in_class, 1u));
+    let scale = f32(count) / f32(max(in_class, 1u)) * r.s.material.albedo;
+    radiance *= scale;
+    unshadowed *= scale;
   }
-  let c = select(vec3<f32>(0.0), radiance * r.s.material.albedo, r.s.covered);
-  textureStore(indirect_out, vec2<i32>(gid.xy), vec4<f32>(c, 1.0));
+  textureStore(indirect_out, vec2<i32>(gid.xy), vec4<f32>(radiance, 1.0));
+  textureStore(unshadowed_out, vec2<i32>(gid.xy), vec4<f32>(unshadowed, 1.0));
 }

@@ -12,7 +12,8 @@ from .rsm_mips import rsm_mips_pass
 from .settings import VsglSettings
 from .vsgl_build import vsgl_build_passes
 from .vsgl_shade import light_loops, vsgl_shade_pass
-from .vsgl_shade_visible import vsgl_shade_visible_pass
+from .vsgl_shade_visible import ClassLight, vsgl_shade_visible_pass
+from .vsgl_shadow_ratio import vsgl_shadow_ratio_pass
 from .vsgl_visibility import vsgl_visibility_passes
 
 _R = 256  # the sweep's RSM size
@@ -37,11 +38,16 @@ def build_vsgl(g: FrameGraph, inp: FrameInputs, s: VsglSettings) -> Texture:
         return vsgl_shade_pass(g, inp.frame, params, inp.gbuffer, vsgls, shape)
     ism = s.visibility_maps()
     maps = vsgl_visibility_passes(g, inp, vsgls, ism, s.capacity(r))
-    out = vsgl_shade_visible_pass(g, inp.frame, params, inp.gbuffer, vsgls, maps)
-    if ism.interleave > 1:
-        blur = storage(inp.device, "vsgl.blur_params", blur_params(ism.normal_cos, ism.distance_rel))
-        out = rsm_blur_pass(g, inp.frame, blur, inp.gbuffer, out, name="vsgl_blur")
-    return out
+    light = vsgl_shade_visible_pass(g, inp.frame, params, inp.gbuffer, vsgls, maps)
+    if ism.interleave == 1:
+        return light.shadowed
+    # interleaved: every VSGL's exact unshadowed light times its class's blurred visibility
+    unshadowed = vsgl_shade_pass(g, inp.frame, params, inp.gbuffer, vsgls, shape)
+    blur = storage(inp.device, "vsgl.blur_params", blur_params(ism.normal_cos, ism.distance_rel))
+    blurred = ClassLight(*(rsm_blur_pass(g, inp.frame, blur, inp.gbuffer, t, name=name)
+                           for t, name in ((light.shadowed, "vsgl_blur"),
+                                           (light.unshadowed, "vsgl_blur_unshadowed"))))
+    return vsgl_shadow_ratio_pass(g, unshadowed, blurred)
 
 
 METHOD = Method("vsgl", "virtual spherical Gaussian lights (Tokuyoshi 2015)", build_vsgl, VsglSettings,
