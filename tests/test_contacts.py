@@ -61,19 +61,23 @@ def test_band_finds_creases_not_silhouettes():
 def test_ism_at_contacts(measured):
     """Measured (relMSE − noise in the band; outside for scale): before the blur filled the
     classes that a crease cuts off (rsm_blur.wgsl) 0.0086 (outside 0.0019), after 0.0082
-    (0.0018)."""
+    (0.0018); since the lookup leaves the receiver's own plane out of its filter 0.0078
+    (0.0016)."""
     (band, outside) = measured[0]["ism"]
     assert band < 0.0084 and outside < 0.0020, (band, outside)
 
 
 def test_vsgl_visibility_at_contacts(measured):
-    """Measured: before 0.0078 (outside 0.0033), after 0.0072 (0.0031)."""
+    """Measured: before the blur's class filling 0.0078 (outside 0.0033), after 0.0072 (0.0031);
+    since the shadow ratio (vsgl_shadow_ratio.wgsl: the classes' visibility is blurred, not
+    their light) 0.0032 (0.0010)."""
     (band, outside) = measured[0]["vsgl+ism"]
-    assert band < 0.0075 and outside < 0.0032, (band, outside)
+    assert band < 0.0045 and outside < 0.0016, (band, outside)
 
 
 def test_vsgl_at_contacts(measured):
     """The paper's VSGL (no interleave, so no blur) against the reference without visibility:
-    measured 0.0028 (outside 0.0014) before and after."""
+    measured 0.0028 (outside 0.0014) before and after; 0.0017 (0.0005) since the clusters'
+    second moments (the cut's flatness test, the VSGL's plane)."""
     (band, outside) = measured[0]["vsgl"]
     assert band < 0.0035 and outside < 0.0018, (band, outside)
