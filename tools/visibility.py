@@ -21,7 +21,13 @@ Per instance and method, at default settings:
 - flicker: the light moves in --steps steps of 1e-3 × the scene's diagonal (1.4 cm in a 14 m
   atrium); per step the mean change of the indirect image relative to the reference's mean
   (metrics.flicker_steps), its mean over steps, and the 99th percentile over pixels and steps
-  of |ΔI| / mean I_ref.
+  of |ΔI| / mean I_ref. A light a few centimetres from a wall changes the true image by as
+  much per step (the direct image's change, which is exact, is the instance's `direct_step`);
+- fine flicker: the same for steps of 1e-5 × the diagonal (0.1 mm in 10 m). Light that moves
+  continuously with the light changes 100× less there (RSM's and VSGL's do, on the instances
+  checked, and the direct image's change is ~1e-4); what does not shrink with the step is
+  flicker: RSM texels that switch surfaces, ISM splats that cover another texel, a cut that
+  takes other clusters.
 """
 
 from __future__ import annotations
@@ -75,8 +81,9 @@ def evaluate(seed: int, width: int, height: int, spp: int, steps: int) -> dict:
         scene = load_scene(inst.write(Path(tmp) / f"family{seed}.json"))
     ref = ReferenceRenderer(gpu, scene, width, height, ReferenceSettings(spp=spp, seed=1)).render()
     lo, hi = scene.bounds
-    step = np.random.default_rng(seed).normal(size=3)  # a fixed direction per instance
-    step = (1e-3 * float(np.linalg.norm(hi - lo)) * step / np.linalg.norm(step)).astype(np.float32)
+    way = np.random.default_rng(seed).normal(size=3)  # a fixed direction per instance
+    way = float(np.linalg.norm(hi - lo)) * way / np.linalg.norm(way)
+    step, fine = (way * 1e-3).astype(np.float32), (way * 1e-5).astype(np.float32)
     lights = list(scene.lights)
     out = {"seed": seed, "features": inst.features, "comment": inst.scene["_comment"], "methods": {}}
     ex = exposure_for(ref.indirect_novis)
@@ -85,19 +92,29 @@ def evaluate(seed: int, width: int, height: int, spp: int, steps: int) -> dict:
     for label, (method, kw) in METHODS.items():
         r = Renderer(gpu, scene, width, height, method, budget.render_settings(method, kw))
         r.frame()
-        ind = r.images().indirect.copy()
+        first = r.images()
+        ind = first.indirect.copy()
         if unlit is None:
             mask = silhouette_mask(r.graph.read_texture(r.gbuffer.position), r.graph.read_texture(r.gbuffer.normal))
             unlit = unlit_mask(ref.indirect, ref.indirect_novis, mask)
             rsm_img = ind
-        frames = [ind]
-        for k in range(1, steps + 1):
-            r.set_lights([_moved(light, k * step) for light in lights])
-            r.frame()
-            frames.append(r.images().indirect.copy())
         scale = float(ref.indirect.mean(-1)[mask].mean())
-        f = flicker_steps(frames, mask, scale)
-        m = np.asarray(frames, np.float64).mean(-1)
+        walks = {}
+        for name, d in (("coarse", step), ("fine", fine)):
+            frames = [ind]
+            direct = [first.direct.copy()] if label == "rsm" else None  # the same for all
+            for k in range(1, steps + 1):
+                r.set_lights([_moved(light, k * d) for light in lights])
+                r.frame()
+                img = r.images()
+                frames.append(img.indirect.copy())
+                if direct is not None:
+                    direct.append(img.direct.copy())
+            walks[name] = frames
+            if direct is not None:
+                out[f"direct_step_{name}"] = float(flicker_steps(direct, mask).mean())
+        f = flicker_steps(walks["coarse"], mask, scale)
+        m = np.asarray(walks["coarse"], np.float64).mean(-1)
         rel = np.abs(np.diff(m, axis=0))[:, mask] / max(scale, 1e-30)
         out["methods"][label] = {
             "leak": leak(ind, rsm_img, unlit) if unlit.any() else float("nan"),
@@ -105,6 +122,7 @@ def evaluate(seed: int, width: int, height: int, spp: int, steps: int) -> dict:
             "energy": float(energy_ratio(ind, ref.indirect, mask).mean()),
             "relmse_novis": relmse(ind, ref.indirect_novis, mask),
             "flicker": float(f.mean()), "flicker_p99": float(np.percentile(rel, 99)),
+            "flicker_fine": float(flicker_steps(walks["fine"], mask, scale).mean()),
         }
         pictures[label] = tonemap(ind, ex)
     out["unlit_fraction"] = float(unlit.mean())
@@ -134,18 +152,26 @@ def write_docs(results: list[dict], out: Path, args_line: str, machine: str) -> 
          "defined in `tools/visibility.py`'s docstring. Leak: only instances whose camera sees "
          "a region where the reference's one-bounce light is exactly 0 and RSM's is not.", "",
          "## Distributions", "",
-         "| method | leak median | leak worst | relMSE median | relMSE worst | energy median | energy range | flicker median | flicker worst | flicker p99 median |",
-         "|---|---|---|---|---|---|---|---|---|---|"]
+         "| method | leak median | leak worst | relMSE median | relMSE worst | energy median | energy range | flicker median | flicker worst | flicker p99 median | fine flicker median | fine flicker worst |",
+         "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for label in METHODS:
         col = {k: np.array([r["methods"][label][k] for r in results], float)
-               for k in ("leak", "relmse", "energy", "flicker", "flicker_p99")}
+               for k in ("leak", "relmse", "energy", "flicker", "flicker_p99", "flicker_fine")}
         lk = col["leak"][~np.isnan(col["leak"])]
         L.append(f"| {label} | {_fmt(np.median(lk) if lk.size else None)} | {_fmt(lk.max() if lk.size else None)} "
                  f"({lk.size} inst.) | {_fmt(np.median(col['relmse']))} | {_fmt(col['relmse'].max())} | "
                  f"{np.median(col['energy']):.3f} | {col['energy'].min():.3f}–{col['energy'].max():.3f} | "
-                 f"{np.median(col['flicker']):.4f} | {col['flicker'].max():.4f} | {np.median(col['flicker_p99']):.4f} |")
+                 f"{np.median(col['flicker']):.4f} | {col['flicker'].max():.4f} | {np.median(col['flicker_p99']):.4f} | "
+                 f"{np.median(col['flicker_fine']):.4f} | {col['flicker_fine'].max():.4f} |")
+    direct = {k: np.array([r[f"direct_step_{k}"] for r in results]) for k in ("coarse", "fine")}
     L += ["", "Goals (the issue): leak ≤ 0.10 of RSM's on every instance for ISM and VSGL with "
-          "visibility; flicker ≤ 0.005 mean for every method.", ""]
+          "visibility; flicker ≤ 0.005 mean for every method.", "",
+          "The exact direct image changes per step by a median "
+          f"{np.median(direct['coarse']):.4f} (worst {direct['coarse'].max():.4f}) at the flicker's "
+          f"steps and {np.median(direct['fine']):.6f} (worst {direct['fine'].max():.6f}) at the fine "
+          "flicker's: at the coarse steps the true image moves too wherever a light stands "
+          "near a wall, so the coarse column counts true change as flicker; the fine column is "
+          "what does not shrink with the step.", ""]
     for label in ("ism", "vsgl+ism"):
         worst = sorted((r for r in results if not math.isnan(r["methods"][label]["leak"])),
                        key=lambda r: -r["methods"][label]["leak"])[:3]
@@ -159,11 +185,12 @@ def write_docs(results: list[dict], out: Path, args_line: str, machine: str) -> 
             L += [f"- seed {r['seed']}: leak {m['leak']:.3f}, relMSE {m['relmse']:.3g}, energy "
                   f"{m['energy']:.3f} — {r['comment']}", "", f"  ![seed {r['seed']}](visibility/{name})", ""]
     L += ["## Per instance", "",
-          "| seed | rooms | walls cm | lights | unlit % | " + " | ".join(f"{m} leak / relMSE / energy / flicker" for m in METHODS) + " |",
+          "| seed | rooms | walls cm | lights | unlit % | " + " | ".join(f"{m} leak / relMSE / energy / flicker / fine" for m in METHODS) + " |",
           "|---|---|---|---|---|" + "---|" * len(METHODS)]
     for r in results:
         f = r["features"]
-        cells = [" / ".join([_fmt(m["leak"], "{:.2f}"), _fmt(m["relmse"]), f"{m['energy']:.2f}", f"{m['flicker']:.4f}"])
+        cells = [" / ".join([_fmt(m["leak"], "{:.2f}"), _fmt(m["relmse"]), f"{m['energy']:.2f}", f"{m['flicker']:.4f}",
+                             f"{m['flicker_fine']:.4f}"])
                  for m in (r["methods"][k] for k in METHODS)]
         L.append(f"| {r['seed']} | {f['rooms']} | {f['wall_cm']} | {'; '.join(f['lights'])} | "
                  f"{100 * r['unlit_fraction']:.1f} | " + " | ".join(cells) + " |")
