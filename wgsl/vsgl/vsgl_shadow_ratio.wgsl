@@ -7,7 +7,8 @@
 // near-mirror floor came out in 4×4 blotches (scenes/glossy_receiver.json, relMSE 0.17 against
 // 0.007 without interleaving). Per channel, where the class's unshadowed light has any; a
 // channel without falls back to the ratio of the sums over channels, and a window without any
-// to 1 (nothing to tell visibility by; the unshadowed light there is 0 or all but).
+// to 0, what the blurred class light itself gives there (an isolated pixel, such as a thin
+// object whose neighbours the blur rejects, whose own class has no VSGL that lights it).
 @group(0) @binding(0) var unshadowed_all: texture_2d<f32>;
 @group(0) @binding(1) var shadowed_class: texture_2d<f32>;
 @group(0) @binding(2) var unshadowed_class: texture_2d<f32>;
@@ -25,7 +26,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
   let u = textureLoad(unshadowed_class, px, 0).rgb;
   let su = s.r + s.g + s.b;
   let uu = u.r + u.g + u.b;
-  let grey = select(1.0, su / uu, uu > 0.0);
+  let grey = select(0.0, su / uu, uu > 0.0);
   let least = 1e-6 * max(u.r, max(u.g, u.b));
   let v = select(vec3<f32>(grey), s / max(u, vec3<f32>(1e-30)), u > vec3<f32>(least));
   textureStore(indirect_out, px, vec4<f32>(every * clamp(v, vec3<f32>(0.0), vec3<f32>(1.0)), 1.0));
