@@ -111,3 +111,22 @@ def test_family_is_deterministic_and_varied():
         for m in i.scene["meshes"]:
             lo, hi = np.array(m["box"]["min"]), np.array(m["box"]["max"])
             assert np.all(hi - lo > 0), m
+
+
+def test_light_steps_move_every_method_continuously():
+    """tools/visibility.py's fine flicker on family instance 4 (a point light 6.6 cm from a
+    wall, camera in its room): per light step of 1e-5 of the diagonal every method's indirect
+    image changes ≥ 20× less than per step of 1e-3, as light that moves continuously with the
+    light does; the exact direct image shows how much the true image moves. Measured (48×36,
+    2 steps): direct 0.0195 and 0.00022 per step (3 steps); rsm 0.0146 / 0.00027, vsgl
+    0.0168 / 0.00014, vsgl+ism 0.0178 / 0.00020, ism 0.0173 / 0.00021. A pass that jumps under any light move (a cut
+    taking other clusters, a splat covering another texel, an RSM texel switching surfaces)
+    keeps the fine column up: family instance 12's VSGL with visibility changes 0.053 and
+    0.0068, 8× (docs/visibility.md)."""
+    import visibility
+
+    out = visibility.evaluate(4, 48, 36, 16, 2)
+    assert out["direct_step_coarse"] > 50 * out["direct_step_fine"], out
+    for label, m in out["methods"].items():
+        print(f"{label}: flicker {m['flicker']:.4f}, fine {m['flicker_fine']:.5f}")
+        assert m["flicker"] > 20 * m["flicker_fine"], (label, m)
