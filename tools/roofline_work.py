@@ -89,9 +89,10 @@ FIS_LEVEL = Ops(exp=1, rsqrt=2, alu=70, storage_loads=112, iterations=1)  # a ke
 # VSGL's plane, two heights: 2 square roots, 4 divisions), the RGB accumulation
 VSGL_PAIR = Ops(exp=1, rsqrt=9, alu=100)
 VSGL_LIGHT_LOAD = Ops(storage_loads=14, iterations=1)  # per invocation (a 4×8 block) and VSGL
-# vsgl_shade_visible.wgsl: every VSGL's id hashed per pixel, its fields for the pixel's class
-VISIBLE_VISIT = Ops(alu=12, storage_loads=1, iterations=1)
-VISIBLE_PAIR = Ops(exp=1, rsqrt=9, alu=100, storage_loads=14 + 6)  # + the tile's origin, normal
+# vsgl_visibility_classes.wgsl: per class, every VSGL's id hashed, twice (count, place)
+CLASS_VISIT = Ops(alu=12, storage_loads=1, iterations=1)
+# vsgl_shade_visible.wgsl: the pixel's class's slots, each VSGL's fields and its tile's origin
+VISIBLE_PAIR = Ops(exp=1, rsqrt=9, alu=100, storage_loads=1 + 14 + 6, iterations=1)
 # common/ism_lookup.wgsl ism_visibility: the basis, a length and a division, paraboloid
 # coordinates; per texel of the 2×2 filter the receiver plane's depth along its direction
 # (ism_plane_depth: a division), 4 depth words compared
@@ -340,9 +341,15 @@ def _vsgl_shade(f, p):
 def _vsgl_shade_visible(f, p):
     n = f.word(p, "vsgl.cut")
     stride = f.ism().interleave ** 2
-    return (f.covered * (n * VISIBLE_VISIT + n / stride * (VISIBLE_PAIR + ISM_LOOKUP)),
-            f"covered px × {n} VSGLs visited, 1/{stride} shaded with an ISM lookup",
+    return (f.covered * n / stride * (VISIBLE_PAIR + ISM_LOOKUP),
+            f"covered px × {n}/{stride} VSGLs of its class, each with an ISM lookup",
             _vsgl_touched(n))
+
+
+def _vsgl_classes(f, p):
+    n = f.word(p, "vsgl.cut")
+    stride = f.ism().interleave ** 2
+    return stride * n * CLASS_VISIT, f"{stride} classes × {n} VSGLs", _vsgl_touched(n)
 
 
 def _vsgl_visibility_vpls(f, p):
@@ -417,6 +424,7 @@ MODELS = {
     "rsm_mips": _rsm_mips, "vsgl_cut_mark": _cut_mark,
     "vsgl_cut_scan": _cut_scan, "vsgl_build": _vsgl_build, "vsgl_fis": _vsgl_fis,
     "vsgl_shade": _vsgl_shade, "vsgl_shade_visible": _vsgl_shade_visible,
+    "vsgl_count_classes": _vsgl_classes, "vsgl_place_classes": _vsgl_classes,
     "vsgl_visibility_vpls": _vsgl_visibility_vpls, "ism_points": _ism_points,
     "ism_cdf_rows": _ism_cdf_rows, "ism_cdf_total": _ism_cdf_total, "ism_vpls": _ism_vpls,
     "ism_splat": _ism_splat, "ism_pull_push": _ism_pull_push, "ism_shade": _ism_shade,

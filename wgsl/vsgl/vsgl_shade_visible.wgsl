@@ -6,14 +6,14 @@
 // One pixel per invocation: the per-pair lookup indexes each light's own tile, so the block
 // layout of vsgl_shade.wgsl (one light load shared by 32 pixels) buys little here.
 // Interleaved sampling as in ism_shade.wgsl: pixel class c = (y mod I)·I + (x mod I) sums the
-// VSGLs whose stable id hashes to c (mod I²), weighted by N / (their count), with and without
+// VSGLs whose stable id hashes to c (mod I²; their slots from vsgl_visibility_classes.wgsl),
+// weighted by N / (their count), with and without
 // their visibility; the geometry-aware blur (rsm_blur.wgsl) averages the I² classes of both and
 // vsgl_shadow_ratio.wgsl scales every VSGL's unshadowed light (vsgl_shade.wgsl) by their ratio. By id, not by slot: a cut's slots shift as
 // the light moves, and classes by slot flickered 0.067 per 1 mm step of the Cornell box's spot
 // against 0.010 by id (metrics.flicker_steps). On lavapipe a pair costs ~20× the block kernel's (Vsgl loads
 // lane by lane, measured: Cornell box 128², 1 187 ms against 35 ms for all pairs), hence I = 4.
 #include "common/frame.wgsl"
-#include "common/random.wgsl"
 #include "common/brdf.wgsl"
 #include "common/gbuffer_read.wgsl"
 #include "common/sg.wgsl"
@@ -34,6 +34,7 @@
 @group(0) @binding(9) var<storage, read> depth: array<u32>;
 @group(0) @binding(10) var indirect_out: texture_storage_2d<rgba32float, write>;
 @group(0) @binding(11) var unshadowed_out: texture_storage_2d<rgba32float, write>;
+@group(0) @binding(12) var<storage, read> classes: array<u32>;  // counts, offsets, slots
 
 @compute @workgroup_size(8, 8)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
@@ -49,15 +50,12 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let count = cut[0];
     let shadowed = min(count, ism.vpl_count);
     let il = ism.interleave;
-    let stride = il * il;
     let cls = (gid.y % il) * il + gid.x % il;
     let k = ism_lookup_settings();
-    var in_class = 0u;
-    for (var j = 0u; j < count; j++) {
-      if (pcg_hash(vsgls[j].id) % stride != cls) {
-        continue;
-      }
-      in_class++;
+    let in_class = classes[cls];
+    let first = classes[16u + cls];
+    for (var m = 0u; m < in_class; m++) {
+      let j = classes[first + m];
       var c = vsgl_light(vsgls[j], r);
       unshadowed += c;
       if (j < shadowed && any(c > vec3<f32>(0.0))) {

@@ -15,6 +15,7 @@ from .vsgl_shade import light_loops, vsgl_shade_pass
 from .vsgl_shade_visible import ClassLight, vsgl_shade_visible_pass
 from .vsgl_shadow_ratio import vsgl_shadow_ratio_pass
 from .vsgl_visibility import vsgl_visibility_passes
+from .vsgl_visibility_classes import vsgl_visibility_classes_pass
 
 _R = 256  # the sweep's RSM size
 
@@ -38,7 +39,8 @@ def build_vsgl(g: FrameGraph, inp: FrameInputs, s: VsglSettings) -> Texture:
         return vsgl_shade_pass(g, inp.frame, params, inp.gbuffer, vsgls, shape)
     ism = s.visibility_maps()
     maps = vsgl_visibility_passes(g, inp, vsgls, ism, s.capacity(r))
-    light = vsgl_shade_visible_pass(g, inp.frame, params, inp.gbuffer, vsgls, maps)
+    classes = vsgl_visibility_classes_pass(g, maps.params, vsgls)
+    light = vsgl_shade_visible_pass(g, inp.frame, params, inp.gbuffer, vsgls, maps, classes)
     if ism.interleave == 1:
         return light.shadowed
     # interleaved: every VSGL's exact unshadowed light times its class's blurred visibility

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ...core.graph import FrameGraph, Texture
+from ...core.graph import Buffer, FrameGraph, Texture
 from ...core.passes import add_compute
 from ...frame.gbuffer import GBuffer
 from .vsgl_build import Vsgls
@@ -20,7 +20,7 @@ class ClassLight:
 
 
 def vsgl_shade_visible_pass(g: FrameGraph, frame, params, gbuffer: GBuffer, vsgls: Vsgls,
-                            maps: VsglShadowMaps) -> ClassLight:
+                            maps: VsglShadowMaps, classes: Buffer) -> ClassLight:
     out = ClassLight(g.texture("vsgl_shade_visible.out", "rgba32float", gbuffer.size),
                      g.texture("vsgl_shade_visible.unshadowed", "rgba32float", gbuffer.size))
     add_compute(g, "vsgl_shade_visible", "vsgl/vsgl_shade_visible.wgsl", {
@@ -28,5 +28,6 @@ def vsgl_shade_visible_pass(g: FrameGraph, frame, params, gbuffer: GBuffer, vsgl
         "gbuffer_normal": gbuffer.normal, "gbuffer_material": gbuffer.material,
         "vsgls": vsgls.lights, "cut": vsgls.cut, "ism": maps.params, "tiles": maps.tiles,
         "depth": maps.depth, "indirect_out": out.shadowed, "unshadowed_out": out.unshadowed,
+        "classes": classes,
     }, size=gbuffer.size)
     return out
