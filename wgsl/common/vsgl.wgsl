@@ -64,3 +64,9 @@ fn vsgl_delta_scale4(lambda: vec4<f32>) -> vec4<f32> {
 
 // The VSGL list's header, written by the build: how many VSGLs the shading loops over.
 const VSGL_CUT_HEADER: u32 = 4u;
+
+// The interleave classes' VSGL slots (vsgl_visibility_classes.wgsl, read by
+// vsgl_shade_visible.wgsl): I² ≤ 16 counts, then 16 offsets into the slots that follow.
+const VSGL_CLASS_COUNTS: u32 = 0u;
+const VSGL_CLASS_OFFSETS: u32 = 16u;
+const VSGL_CLASS_SLOTS: u32 = 32u;

@@ -7,12 +7,13 @@
 // layout of vsgl_shade.wgsl (one light load shared by 32 pixels) buys little here.
 // Interleaved sampling as in ism_shade.wgsl: pixel class c = (y mod I)·I + (x mod I) sums the
 // VSGLs whose stable id hashes to c (mod I²; their slots from vsgl_visibility_classes.wgsl),
-// weighted by N / (their count), with and without
-// their visibility; the geometry-aware blur (rsm_blur.wgsl) averages the I² classes of both and
-// vsgl_shadow_ratio.wgsl scales every VSGL's unshadowed light (vsgl_shade.wgsl) by their ratio. By id, not by slot: a cut's slots shift as
-// the light moves, and classes by slot flickered 0.067 per 1 mm step of the Cornell box's spot
-// against 0.010 by id (metrics.flicker_steps). On lavapipe a pair costs ~20× the block kernel's (Vsgl loads
-// lane by lane, measured: Cornell box 128², 1 187 ms against 35 ms for all pairs), hence I = 4.
+// weighted by N / (their count), with and without their visibility; the geometry-aware blur
+// (rsm_blur.wgsl) averages the I² classes of both, and vsgl_shadow_ratio.wgsl scales every
+// VSGL's unshadowed light (vsgl_shade.wgsl) by their ratio. By id, not by slot: a cut's slots
+// shift as the light moves, and classes by slot flickered 0.067 per 1 mm step of the Cornell
+// box's spot against 0.010 by id (metrics.flicker_steps). On lavapipe a pair costs ~20× the
+// block kernel's (Vsgl loads lane by lane, measured: Cornell box 128², 1 187 ms against 35 ms
+// for all pairs), hence I = 4.
 #include "common/frame.wgsl"
 #include "common/brdf.wgsl"
 #include "common/gbuffer_read.wgsl"
@@ -52,8 +53,8 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let il = ism.interleave;
     let cls = (gid.y % il) * il + gid.x % il;
     let k = ism_lookup_settings();
-    let in_class = classes[cls];
-    let first = classes[16u + cls];
+    let in_class = classes[VSGL_CLASS_COUNTS + cls];
+    let first = classes[VSGL_CLASS_OFFSETS + cls];
     for (var m = 0u; m < in_class; m++) {
       let j = classes[first + m];
       var c = vsgl_light(vsgls[j], r);

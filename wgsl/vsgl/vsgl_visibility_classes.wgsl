@@ -4,7 +4,7 @@
 // lavapipe at I = 4 (glossy_receiver 64×48: 47 ms against 8.6 ms for a loop over a class's
 // slots). One invocation per class, two dispatches: the counts, then each class's slots at the
 // sum of the counts before it; in slot order, so the shading sums in the same order as before.
-// classes: [0, 16) the counts, [16, 32) the offsets, [32, …) the slots.
+// The layout of `classes`: VSGL_CLASS_* in vsgl.wgsl.
 #include "common/random.wgsl"
 #include "common/brdf.wgsl"
 #include "common/sg.wgsl"
@@ -16,10 +16,6 @@
 @group(0) @binding(2) var<storage, read> cut: array<u32>;  // cut[0]: how many VSGLs
 @group(0) @binding(3) var<storage, read_write> classes: array<u32>;
 
-const COUNTS: u32 = 0u;
-const OFFSETS: u32 = 16u;
-const SLOTS: u32 = 32u;
-
 @compute @workgroup_size(16)
 fn count_classes(@builtin(local_invocation_index) c: u32) {
   let stride = ism.interleave * ism.interleave;
@@ -30,7 +26,7 @@ fn count_classes(@builtin(local_invocation_index) c: u32) {
       n += select(0u, 1u, pcg_hash(vsgls[j].id) % stride == c);
     }
   }
-  classes[COUNTS + c] = n;
+  classes[VSGL_CLASS_COUNTS + c] = n;
 }
 
 @compute @workgroup_size(16)
@@ -39,11 +35,11 @@ fn place_classes(@builtin(local_invocation_index) c: u32) {
   if (c >= stride) {
     return;
   }
-  var at = SLOTS;
+  var at = VSGL_CLASS_SLOTS;
   for (var k = 0u; k < c; k++) {
-    at += classes[COUNTS + k];
+    at += classes[VSGL_CLASS_COUNTS + k];
   }
-  classes[OFFSETS + c] = at;
+  classes[VSGL_CLASS_OFFSETS + c] = at;
   let count = cut[0];
   for (var j = 0u; j < count; j++) {
     if (pcg_hash(vsgls[j].id) % stride == c) {

@@ -8,7 +8,7 @@ from ...core.passes import add_compute
 from .vsgl_build import VSGL_BYTES, Vsgls
 
 SHADER = "vsgl/vsgl_visibility_classes.wgsl"
-HEADER_WORDS = 32  # 16 counts, 16 offsets (I² ≤ 16)
+HEADER_WORDS = 32  # VSGL_CLASS_SLOTS of wgsl/common/vsgl.wgsl: 16 counts, 16 offsets
 
 
 def vsgl_visibility_classes_pass(g: FrameGraph, ism_params, vsgls: Vsgls) -> Buffer:
