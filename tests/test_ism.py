@@ -134,7 +134,7 @@ def replay_visibility(tiles, vi, y, n, x, nx, s: IsmSettings, area: float):
     """ism_visibility of ism_lookup.wgsl in numpy on read-back level-0 tiles: per pair k, VPL
     vi[k] at y (normal n), receiver x (normal nx); each texel of the 2×2 filter lit where its
     depth is at least x's plane's depth along the texel's direction, clamped to
-    [d − F, d] (d = |x − y|, F one texel's footprint and a splat), less bias·d; a texel that
+    [d − F, d] (d = |x − y|, F half a texel's footprint and a splat), less bias·d; a texel that
     shows x's own plane more than F in front of x is left out of the filter."""
     t = tiles.shape[1]
     frame = np.stack([basis(k) for k in n])
@@ -143,7 +143,7 @@ def replay_visibility(tiles, vi, y, n, x, nx, s: IsmSettings, area: float):
     np_ = np.einsum("kij,kj->ki", frame, nx)
     h = np.sum(np_ * local, 1)
     v = local / d[:, None]
-    near = d * 2 * (1 + v[:, 2]) / t + s.splat_scale * s.point_radius(area)
+    near = d * (1 + v[:, 2]) / t + s.splat_scale * s.point_radius(area)
     tol = s.bias * d
     f = (v[:, :2] / (1 + v[:, 2:3]) * 0.5 + 0.5) * t - 0.5
     q, a = np.floor(f).astype(int), f - np.floor(f)
@@ -193,10 +193,11 @@ def facing_pairs(r, count, seed=0):
 def test_visibility_agrees_with_exact_segments(gpu, cornell):
     """Every RSM texel a VPL (32²), T = 64, 8192 points per VPL: 12000 random (receiver pixel,
     VPL) pairs facing each other, ISM visibility (the shader's test, replayed in numpy on the
-    read-back maps) against exact segment tests. Measured: 73.9 % visible exactly, 70.8 % by the
-    ISM; wrongly occluded 3.7 % (mostly lookups beside the blocks' silhouettes, which splats
-    widen), wrongly lit 0.9 % (before texels of the receiver's own plane were left out of the
-    filter: 68.6 %, 5.2 %, 0.9 %). (With the normal offset that the receiver-plane test replaced,
+    read-back maps) against exact segment tests. Measured: 73.9 % visible exactly, 70.4 % by the
+    ISM; wrongly occluded 3.8 % (mostly lookups beside the blocks' silhouettes, which splats
+    widen), wrongly lit 0.5 % (with uniform random points and a bound of a whole texel: 70.8 %,
+    3.7 %, 0.9 %; before texels of the receiver's own plane were left out of the filter: 68.6 %,
+    5.2 %, 0.9 %). (With the normal offset that the receiver-plane test replaced,
     6.7 % and 1.1 %; with the slope-scaled depth bias before it, 2.8 % and 1.0 %, but a
     tolerance that grows as tan φ also let 55 % of the light through a 10 cm wall at room scale,
     test_room_scale_wall_does_not_leak.)"""
@@ -215,17 +216,11 @@ def test_visibility_agrees_with_exact_segments(gpu, cornell):
     assert abs(vis.mean() - exact.mean()) < 0.07
 
 
-def test_grazing_receivers_behind_a_door_jamb(gpu, tmp_path):
-    """Scene family instance 13 (tools/scene_family.py): three rooms 1.2 m deep in a row 18 m
-    long, 10.5 cm walls, VPLs 8-11 m from the camera's room, most receivers seen at grazing
-    incidence through a door. Over (receiver, VPL) pairs whose segment is blocked, weighted by
-    the unshadowed transfer cos·cos/d², the share the ISM lets through (the leak without the
-    reference's noise: at 64 spp the reference misses the faint light of a sunlit window jamb and
-    calls part of the room unlit: against a 1024-spp reference no method leaks there). Measured
-    over 638 blocked pairs: 0.131 with the normal offset (the lookup lifted 0.3-0.7 m sideways
-    past the jamb), 0.027 with the receiver-plane test, 0.028 since texels of the receiver's own
-    plane are left out of the filter."""
-    scene = load_scene(scene_family.instance(13).write(tmp_path / "family13.json"))
+def blocked_light_let_through(gpu, tmp_path, seed):
+    """Family instance `seed` at 48×36, ISM defaults: over (receiver, VPL) pairs whose segment is
+    blocked, weighted by the unshadowed transfer cos·cos/d², the share the ISM lets through (the
+    leak without the reference's noise); and how many pairs were blocked."""
+    scene = load_scene(scene_family.instance(seed).write(tmp_path / f"family{seed}.json"))
     r = Renderer(gpu, scene, 48, 36, "ism", RenderSettings())
     r.frame()
     _, tiles = ism_state(r)
@@ -234,8 +229,34 @@ def test_grazing_receivers_behind_a_door_jamb(gpu, tmp_path):
     transfer = np.sum(n * w, 1) * -np.sum(nx * w, 1) / d**2
     vis = replay_visibility(tiles, vi, y, n, x, nx, r.settings.ism, scene_area(scene.triangles))
     leak = float((transfer * vis)[blocked].sum() / transfer[blocked].sum())
-    print(f"{blocked.sum()} blocked pairs of {len(d)}: ISM lets {leak:.3f} of their light through")
-    assert blocked.sum() > 400
+    print(f"seed {seed}: {blocked.sum()} blocked pairs of {len(d)}: ISM lets {leak:.3f} of their "
+          "light through")
+    return leak, int(blocked.sum())
+
+
+def test_grazing_receivers_behind_a_door_jamb(gpu, tmp_path):
+    """Scene family instance 13 (tools/scene_family.py): three rooms 1.2 m deep in a row 18 m
+    long, 10.5 cm walls, VPLs 8-11 m from the camera's room, most receivers seen at grazing
+    incidence through a door (at 64 spp the reference misses the faint light of a sunlit window
+    jamb and calls part of the room unlit: against a 1024-spp reference no method leaks there,
+    so the blocked pairs measure it). Measured over 638 blocked pairs: 0.131 with the normal
+    offset (the lookup lifted 0.3-0.7 m sideways past the jamb), 0.027 with the receiver-plane
+    test, 0.028 since texels of the receiver's own plane are left out of the filter, 0.026 with
+    stratified points and the half-texel bound."""
+    leak, blocked = blocked_light_let_through(gpu, tmp_path, 13)
+    assert blocked > 400
+    assert leak < 0.10, leak
+
+
+def test_receivers_beside_a_partition_crossed_along_a_wall(gpu, tmp_path):
+    """Scene family instance 12: two rooms 10.5 m long, 3.7 cm walls, a spot in the other room;
+    the camera's room is lit only through the partition, along its side walls and floor at
+    grazing incidence (cos 0.05-0.25 at the receiver, the partition 0.06-0.7 m in front of it,
+    6-9 m from the VPLs). Measured over 17781 blocked pairs: 0.123 let through with uniform random
+    points and a bound of a whole texel's footprint (the partition inside it was not seen), 0.087
+    with stratified points (sample_points) and half a texel (ism_lookup.wgsl)."""
+    leak, blocked = blocked_light_let_through(gpu, tmp_path, 12)
+    assert blocked > 10000
     assert leak < 0.10, leak
 
 

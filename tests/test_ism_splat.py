@@ -7,7 +7,7 @@ import pytest
 from conftest import SCENES, render_method
 from test_ism import EMPTY, ism_state
 
-from vsgl_wgpu.methods.ism.settings import basis, scene_area
+from vsgl_wgpu.methods.ism.settings import basis, sample_points, scene_area
 from vsgl_wgpu.scene.loader import load_scene
 
 # the model's margin on the splat's decisions (texels; world units relative to the depth): the
@@ -195,3 +195,28 @@ def test_pull_push_is_the_pyramid_definition(gpu, cornell, opts):
     assert np.array_equal(got == EMPTY, want == EMPTY)
     ulps = np.abs(got.astype(np.int64) - want.astype(np.int64))
     assert ulps.max() <= (0 if gpu.is_cpu else 4), ulps.max()
+
+
+def test_points_cover_a_plane():
+    """sample_points (no GPU): any window of M consecutive points of the cloud is an even area
+    sample. On a 1 m² quad (two triangles), the share of the plane farther than a splat's radius
+    (splat_scale × the equal-area disc's, √(A / (π M))) from every point of the window, against
+    e^(−splat_scale²) for uniform random points (0.21 at 1.25, 0.11 at 1.5). Measured: 0.09 and
+    0.02 (0.14 and 0.04 for a window that wraps past the cloud's end). Also: inside the triangles
+    and area-proportional."""
+    tris = np.array([[[0, 0, 0], [1, 0, 0], [1, 1, 0]], [[0, 0, 0], [1, 1, 0], [0, 1, 0]]], float)
+    cloud, m = 16384, 1024
+    s = sample_points(tris, cloud, seed=1)
+    b = np.stack([s[:, 1].view(np.float32), s[:, 2].view(np.float32)], 1).astype(np.float64)
+    assert (b >= 0).all() and (b.sum(1) <= 1).all()
+    assert abs(np.mean(s[:, 0] == 0) - 0.5) < 0.01
+    v = tris[s[:, 0]]
+    p = ((1 - b.sum(1))[:, None] * v[:, 0] + b[:, :1] * v[:, 1] + b[:, 1:] * v[:, 2])[:, :2]
+    grid = np.stack(np.meshgrid(*[np.linspace(0.005, 0.995, 100)] * 2), -1).reshape(-1, 2)
+    for start, bound_125, bound_15 in ((0, 0.12, 0.035), (5000, 0.12, 0.035), (cloud - 300, 0.17, 0.06)):
+        window = p[(start + np.arange(m)) % cloud]
+        gap = np.sqrt(((grid[:, None] - window[None]) ** 2).sum(-1)).min(1)
+        r = np.sqrt(1 / (np.pi * m))
+        uncovered = [(gap > k * r).mean() for k in (1.25, 1.5)]
+        print(f"window at {start}: uncovered {uncovered[0]:.3f} at 1.25, {uncovered[1]:.3f} at 1.5")
+        assert uncovered[0] < bound_125 and uncovered[1] < bound_15, uncovered

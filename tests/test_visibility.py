@@ -62,8 +62,9 @@ def test_room_scale_wall_does_not_leak(gpu, two_rooms):
 def test_vsgl_visibility_on_the_cornell_box(gpu):
     """VSGL with visibility against the reference WITH y→x visibility on the Cornell box: less
     than 0.4× the relMSE of the paper's VSGL and no energy excess (VSGL without visibility is
-    ~15 % too bright wherever there is occlusion). Measured at 64×48, 96 spp: relMSE 0.0069
-    (ism) against 0.0219 (none); energy 0.960 against 1.159. Before the shadow ratio
+    ~15 % too bright wherever there is occlusion). Measured at 64×48, 96 spp: relMSE 0.0068
+    (ism) against 0.0219 (none); energy 0.955 against 1.159 (0.0069 and 0.960 with uniform random
+    points and a bound of a whole texel in the ISM lookup). Before the shadow ratio
     (vsgl_shadow_ratio.wgsl: the interleaved classes' light was blurred instead of their
     visibility) 0.0097 and 0.941."""
     scene = load_scene(Path(__file__).resolve().parent.parent / "scenes" / "cornell_box.json")
@@ -83,8 +84,9 @@ def test_family_instances_do_not_leak(gpu, tmp_path, seed):
     """Fixed family instances whose camera stands in a room without a light (seed 5: two rooms,
     5.6 cm walls, a spot 2 cm from a wall; seed 7: three rooms, 2 cm walls, a spot 2 cm under the
     ceiling and one near a wall): ISM and VSGL with visibility leak ≤ 10 % of RSM's light.
-    Measured: seed 5 0.009 and 0.009, seed 7 0.060 and 0.072 (0.023 and 0.025 with the normal
-    offset). tools/visibility.py runs the family at full size (docs/visibility.md)."""
+    Measured: seed 5 0.004 and 0.004, seed 7 0.035 and 0.042 (0.009 and 0.009, 0.060 and 0.072
+    with uniform random points and the whole-texel bound; 0.023 and 0.025 at seed 7 with the
+    normal offset). tools/visibility.py runs the family at full size (docs/visibility.md)."""
     inst = scene_family.instance(seed)
     assert not inst.features["camera_in_lit_room"]
     scene, ref = _case(gpu, tmp_path, inst.scene, f"family{seed}")

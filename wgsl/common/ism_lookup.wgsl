@@ -10,13 +10,16 @@
 // x's plane along c's direction, t_c = (n_x·(x − y)) / (n_x·w_c). Each of the 2×2 texels of the
 // bilinear percentage-closer filter is lit where its depth D_c ≥ clamp(t_c, d − F, d) − bias·d
 // (d = |x − y|; t_c = d where w_c never meets the plane; an empty texel is lit): a surface in
-// front of x's plane along c, or nearer than x, occludes. F = d·2(1 + cos θ)/T + splat_scale·r
-// is the lateral footprint of one texel at x (the paraboloid's texel angle at x's direction θ)
-// and a splat: x's own plane counts as itself at most F in front of x. Without that bound, on a
-// receiver seen at grazing incidence one texel spans metres of its plane, and a texel that sees
-// the same wall on the near side of a partition vouched for x behind it (measured: family
-// instance 12's leak 0.29 → 0.23 unbounded, 0.10 bounded). But a texel that shows x's own plane
-// beyond that bound is no occluder either: it is left out of the filter (ism_texel).
+// front of x's plane along c, or nearer than x, occludes. F = d(1 + cos θ)/T + splat_scale·r is
+// the lateral footprint of half a texel at x (the paraboloid's texel angle at x's direction θ is
+// 2(1 + cos θ)/T) and a splat: x's own plane counts as itself at most F in front of x. Without
+// that bound, on a receiver seen at grazing incidence one texel spans metres of its plane, and a
+// texel that sees the same wall on the near side of a partition vouched for x behind it
+// (measured: family instance 12's leak 0.29 → 0.23 unbounded, 0.10 bounded by a whole texel).
+// Half a texel, not a whole one: an occluder within F + bias·d in front of a grazing receiver is
+// not seen, and a partition crossed along a wall is that (instance 12: 0.11 → 0.08 at 96×72, the
+// Cornell box unchanged). A texel that shows x's own plane beyond the bound is no occluder
+// either: it is left out of the filter (ism_texel).
 // Neither earlier form holds at room scale: a depth tolerance of F·tan φ (φ the incidence on x)
 // let 55 % of RSM's light through a 10 cm wall; lifting x by F·sin φ along n_x (Holbert 2011)
 // moved the lookup of a grazing receiver up to F ≈ d·4/T sideways, 0.3–0.7 m at 6–9 m from the
@@ -85,7 +88,7 @@ fn ism_visibility(k: IsmLookup, i: u32, y: vec3<f32>, n: vec3<f32>, x: vec3<f32>
     return 0.0;
   }
   let np = frame * nx;
-  let footprint = d * 2.0 * (1.0 + v.z) / k.tile_f + k.splat_radius;
+  let footprint = d * (1.0 + v.z) / k.tile_f + k.splat_radius;
   let r = IsmReceiver(d, np, dot(np, local), footprint, k.bias * d);
   let f = ism_tile_coords(v, k.tile_f) - 0.5;
   let q = vec2<i32>(floor(f));

@@ -1,6 +1,6 @@
 // ISM splatting (Ritschel et al. 2008) without geometry shaders: one workgroup per band of rows
 // of VPL i's tile walks VPL i's point subset, the window of M consecutive points from
-// hash(vpl.window) in the randomly ordered cloud (ism_settings.py), fixed for ever. A point p
+// hash(vpl.window) in the stratified cloud (ism/settings.py), fixed for ever. A point p
 // seen from the VPL at y with frame R (z along the VPL's normal): p' = R(p − y), d = |p'|,
 // v = p'/d; culled behind the VPL and on its own plane (p'.z < r/2, r the point radius: such
 // points can only hide grazing directions, and the f16 normals of the RSM and non-planar quads
@@ -13,7 +13,8 @@
 // area at dω/duv = (1 + cos θ)², so a round splat of the same area has uv radius
 // r √|cos β| / (d (1 + v.z)), i.e. T r √|cos β| / (2 d (1 + v.z)) texels (× splat_scale, at
 // most splat_max). Equal-area splats cover a surface splat_scale² times on average at any angle
-// (holes ≈ e^(−splat_scale²) of it, for pull-push), and do not dilate silhouettes seen edge-on
+// (holes: 9 % of it at 1.25 from the stratified cloud, e^(−splat_scale²) = 21 % from uniform
+// random points; pull-push fills those it can see), and do not dilate silhouettes seen edge-on
 // as full discs would (measured: false occlusion near walls next to VPLs).
 // Each texel q of a splat gets the depth of the disc's plane (n_p·p = h) along q's own direction
 // w_q, h / (n_p·w_q), not the point's depth d: a surface is stored at its own depth in every

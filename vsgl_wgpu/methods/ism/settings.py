@@ -1,12 +1,12 @@
 """Settings of imperfect shadow maps (Ritschel et al. 2008), their GPU form, the scene's point
 samples and the atlas layout.
 
-Points: P samples of the scene's surface, area-proportional (a triangle by its area, uniform
-barycentrics), drawn once per scene in numpy from a seeded generator and stored as (triangle id,
-barycentrics) so that the compute pass `ism_points` can follow moving geometry. The list is in
-random order, so VPL i takes the window of M consecutive points starting at hash(i) mod P: a
-uniform area sample of its own, different for every VPL and fixed for ever (point j belongs to
-VPL i iff (j − hash(i)) mod P < M), so nothing flickers from frame to frame.
+Points: P samples of the scene's surface, area-proportional, made once per scene in numpy
+(sample_points: stratified along a low-discrepancy sequence, seeded) and stored as (triangle id,
+barycentrics) so that the compute pass `ism_points` can follow moving geometry. VPL i takes the
+window of M consecutive points starting at hash(i) mod P: an even area sample of its own,
+different for every VPL and fixed for ever (point j belongs to VPL i iff (j − hash(i)) mod P <
+M), so nothing flickers from frame to frame.
 
 Atlas: one T×T paraboloid map per VPL; tile t holds its own pull-push pyramid (T², (T/2)², ...
 words) in one u32 storage buffer, so pull-push never reads across tiles by construction.
@@ -124,18 +124,43 @@ def scene_area(triangles: np.ndarray) -> float:
 
 def sample_points(triangles: np.ndarray, count: int, seed: int) -> np.ndarray:
     """(count, 4) uint32: triangle id, barycentrics b1, b2 (f32 bits), 0; area-proportional,
-    p = (1 − b1 − b2) v0 + b1 v1 + b2 v2, in random order."""
+    p = (1 − b1 − b2) v0 + b1 v1 + b2 v2, stratified so that every window of consecutive points
+    covers the surface evenly.
+
+    Point j sits at u_j = frac(u_0 + j/φ) of the scene's area (a golden-ratio sequence: the gaps
+    of any M consecutive u_j take at most three lengths, within a factor φ of 1/M), mapped to its
+    triangle by the area CDF and then along a space-filling curve inside it. The curve is
+    newest-vertex bisection from the longest edge: each step halves the triangle through the
+    midpoint of the edge between its first and last vertex, the children (A, M, B) and (B, M, C)
+    of (A, B, C), which keeps the cells' shapes within a few similarity classes and neighbours
+    along u neighbours in space. Evenly spaced u then cover area evenly: with M points splatted
+    at splat_scale 1.25 of the equal-area disc, 9 % of a plane is left uncovered against 21 %
+    (e^(−1.25²)) for uniform random points, and 2 % against 11 % at 1.5
+    (tests/test_ism_splat.py test_points_cover_a_plane)."""
     t = np.asarray(triangles, np.float64)
+    edges = np.stack([np.linalg.norm(t[:, (k + 1) % 3] - t[:, k], axis=1) for k in range(3)], 1)
     area = 0.5 * np.linalg.norm(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]), axis=1)
     cdf = np.cumsum(area)
-    rng = np.random.default_rng(seed)
-    tri = np.minimum(np.searchsorted(cdf, rng.random(count) * cdf[-1], side="right"), len(t) - 1)
-    r1, r2 = rng.random(count), rng.random(count)
-    s = np.sqrt(r1)
+    start = np.random.default_rng(seed).random()
+    u = np.mod(start + np.arange(count) * 0.61803398874989484820, 1.0) * cdf[-1]
+    tri = np.minimum(np.searchsorted(cdf, u, side="right"), len(t) - 1)
+    below = np.where(tri > 0, cdf[np.maximum(tri - 1, 0)], 0.0)
+    u = np.clip((u - below) / np.maximum(area[tri], 1e-300), 0.0, 1.0 - 1e-12)
+    # barycentric (b1, b2) of the cell's vertices (A, B, C), A–C the longest edge (edge k: k → k+1)
+    corner = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+    cell = corner[np.array([[1, 2, 0], [2, 0, 1], [0, 1, 2]])[np.argmax(edges[tri], 1)]]
+    for _ in range(24):  # cells of 2^-24 of the triangle: below f32's resolution of it
+        u = 2.0 * u
+        second = u >= 1.0
+        u -= second
+        a, b, c = cell[:, 0], cell[:, 1], cell[:, 2]
+        m = 0.5 * (a + c)
+        cell = np.where(second[:, None, None], np.stack([b, m, c], 1), np.stack([a, m, b], 1))
+    bary = cell.mean(1)
     out = np.zeros((count, 4), np.uint32)
     out[:, 0] = tri
-    out[:, 1] = (s * (1 - r2)).astype(np.float32).view(np.uint32)
-    out[:, 2] = (s * r2).astype(np.float32).view(np.uint32)
+    out[:, 1] = bary[:, 0].astype(np.float32).view(np.uint32)
+    out[:, 2] = bary[:, 1].astype(np.float32).view(np.uint32)
     return out
 
 
