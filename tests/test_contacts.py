@@ -62,7 +62,7 @@ def test_ism_at_contacts(measured):
     """Measured (relMSE − noise in the band; outside for scale): before the blur filled the
     classes that a crease cuts off (rsm_blur.wgsl) 0.0086 (outside 0.0019), after 0.0082
     (0.0018); since the lookup leaves the receiver's own plane out of its filter 0.0078
-    (0.0016)."""
+    (0.0016); with stratified points (ism/settings.py sample_points) 0.0082 (0.0015)."""
     (band, outside) = measured[0]["ism"]
     assert band < 0.0084 and outside < 0.0020, (band, outside)
 
@@ -70,7 +70,7 @@ def test_ism_at_contacts(measured):
 def test_vsgl_visibility_at_contacts(measured):
     """Measured: before the blur's class filling 0.0078 (outside 0.0033), after 0.0072 (0.0031);
     since the shadow ratio (vsgl_shadow_ratio.wgsl: the classes' visibility is blurred, not
-    their light) 0.0032 (0.0010)."""
+    their light) 0.0032 (0.0010); with stratified points 0.0030 (0.0009)."""
     (band, outside) = measured[0]["vsgl+ism"]
     assert band < 0.0045 and outside < 0.0016, (band, outside)
 
