@@ -127,7 +127,7 @@ def test_light_steps_move_every_method_continuously():
     0.0068, 8× (docs/visibility.md)."""
     import visibility
 
-    out = visibility.evaluate(4, 48, 36, 16, 2)
+    out = visibility.evaluate(4, 48, 36, 16, 2, mask_spp=16)
     assert out["direct_step_coarse"] > 50 * out["direct_step_fine"], out
     for label, m in out["methods"].items():
         print(f"{label}: flicker {m['flicker']:.4f}, fine {m['flicker_fine']:.5f}")

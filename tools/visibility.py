@@ -16,7 +16,10 @@ output does not depend on which worker finished first.
 Per instance and method, at default settings:
 - leak: indirect light where the reference's is exactly 0 (truth/metrics.py unlit_mask) as a
   fraction of RSM's there (RSM has no visibility: 1 by definition); only where RSM puts light
-  there (instances whose camera sees no such region have none);
+  there (instances whose camera sees no such region have none). Exactly 0 at --mask-spp
+  samples too (default 1024): a region unlit at 64 spp may hold light too faint for them (a
+  sunlit window jamb seen through a door, instance 13: ISM's "leak" there was 0.52, and no
+  pixel of it is unlit at 2048 spp);
 - relMSE and energy (mean ratio) against the reference WITH visibility, silhouettes masked;
 - flicker: the light moves in --steps steps of 1e-3 × the scene's diagonal (1.4 cm in a 14 m
   atrium); per step the mean change of the indirect image relative to the reference's mean
@@ -61,7 +64,7 @@ def _moved(light, offset):
     return dataclasses.replace(light, direction=(d / np.linalg.norm(d)).astype(light.direction.dtype))
 
 
-def evaluate(seed: int, width: int, height: int, spp: int, steps: int) -> dict:
+def evaluate(seed: int, width: int, height: int, spp: int, steps: int, mask_spp: int) -> dict:
     """One instance on this worker: the reference, then every method's metrics and pictures."""
     sys.path.insert(0, str(ROOT / "tools"))
     import scene_family
@@ -97,6 +100,10 @@ def evaluate(seed: int, width: int, height: int, spp: int, steps: int) -> dict:
         if unlit is None:
             mask = silhouette_mask(r.graph.read_texture(r.gbuffer.position), r.graph.read_texture(r.gbuffer.normal))
             unlit = unlit_mask(ref.indirect, ref.indirect_novis, mask)
+            if unlit.any() and mask_spp > spp:
+                hi = ReferenceRenderer(gpu, scene, width, height,
+                                       ReferenceSettings(spp=mask_spp, seed=2)).render()
+                unlit &= unlit_mask(hi.indirect, hi.indirect_novis, mask)
             rsm_img = ind
         scale = float(ref.indirect.mean(-1)[mask].mean())
         walks = {}
@@ -150,7 +157,8 @@ def write_docs(results: list[dict], out: Path, args_line: str, machine: str) -> 
          f"Written by `{args_line}` ({machine}). {len(results)} instances of "
          "`tools/scene_family.py` (seeds in order), every method at its defaults; metrics as "
          "defined in `tools/visibility.py`'s docstring. Leak: only instances whose camera sees "
-         "a region where the reference's one-bounce light is exactly 0 and RSM's is not.", "",
+         "a region where the reference's one-bounce light is exactly 0 (at --spp and at "
+         "--mask-spp samples) and RSM's is not.", "",
          "## Distributions", "",
          "| method | leak median | leak worst | relMSE median | relMSE worst | energy median | energy range | flicker median | flicker worst | flicker p99 median | fine flicker median | fine flicker worst |",
          "|---|---|---|---|---|---|---|---|---|---|---|---|"]
@@ -204,6 +212,9 @@ def main(argv=None) -> int:
     ap.add_argument("--size", default="96x72")
     ap.add_argument("--spp", type=int, default=128, help="reference samples per pixel")
     ap.add_argument("--steps", type=int, default=6, help="light steps for the flicker")
+    ap.add_argument("--mask-spp", type=int, default=1024,
+                    help="reference samples per pixel that must all find no one-bounce light "
+                    "where the leak is measured (rendered only where --spp finds such pixels)")
     ap.add_argument("--quick", action="store_true", help="6 instances at 48×36, 48 spp, 3 steps")
     ap.add_argument("--scheduler", help="address of a dask scheduler (default: a local cluster)")
     ap.add_argument("--workers", type=int, default=2, help="local cluster: worker processes")
@@ -224,7 +235,8 @@ def main(argv=None) -> int:
         client = Client(LocalCluster(n_workers=a.workers, threads_per_worker=1, processes=True,
                                      dashboard_address=None))
     seeds = list(range(a.first_seed, a.first_seed + a.instances))
-    futures = [client.submit(evaluate, s, w, h, a.spp, a.steps, pure=False) for s in seeds]
+    futures = [client.submit(evaluate, s, w, h, a.spp, a.steps, a.mask_spp, pure=False)
+               for s in seeds]
     prog = Progress(len(seeds))
     results = []
     for fut in as_completed(futures):
