@@ -43,10 +43,11 @@ def two_rooms(gpu, tmp_path_factory):
 def test_room_scale_wall_does_not_leak(gpu, two_rooms):
     """A 10 cm wall between rooms of 3 × 4 m: where the reference's indirect light is 0, ISM and
     VSGL with visibility put ≤ 10 % of the light that RSM puts there. Measured at 64×48: ISM
-    0.063, VSGL (ism) 0.096, VSGL (none) 0.935 (with the normal offset that the receiver-plane
-    test replaced 0.055 and 0.052; with the slope-scaled bias before it, ISM was 0.55). VSGL's
-    maps take 4096 points each, whose 13 cm discs leave holes in the wall through which a texel
-    sees room B's own ceiling (ism_lookup.wgsl)."""
+    0.027, VSGL (ism) 0.037, VSGL (none) 0.935; 0.063 and 0.096 with uniform random points and
+    the lookup's whole-texel bound, whose 13 cm discs of VSGL's 4096 points per map left holes
+    in the wall through which a texel saw room B's own ceiling (with the normal offset that the
+    receiver-plane test replaced 0.055 and 0.052; with the slope-scaled bias before it, ISM was
+    0.55)."""
     scene, ref = two_rooms
     rsm, mask = _indirect(gpu, scene, "rsm")
     unlit = unlit_mask(ref.indirect, ref.indirect_novis, mask)
@@ -97,6 +98,24 @@ def test_family_instances_do_not_leak(gpu, tmp_path, seed):
     vis = leak(_indirect(gpu, scene, "vsgl", **VIS)[0], rsm, unlit)
     print(f"seed {seed}: leak ISM {ism:.3f}, VSGL+ISM {vis:.3f}")
     assert ism <= 0.10 and vis <= 0.10, (ism, vis)
+
+
+def test_leak_region_needs_no_light_at_the_dense_reference(gpu, tmp_path):
+    """tools/visibility.py leak_region on family instance 13 (48×36): a 64-spp reference finds
+    pixels with no one-bounce light in the camera's room, which a sunlit window jamb lights
+    faintly through a door; a 1024-spp one finds light in every one of them, so the instance has
+    no region to leak into (ISM's "leak" there was 0.52). Measured: 3.9 % of the pixels unlit at
+    64 spp, none at 1024."""
+    import visibility
+
+    scene = load_scene(scene_family.instance(13).write(tmp_path / "family13.json"))
+    ref = ReferenceRenderer(gpu, scene, 48, 36, ReferenceSettings(spp=64, seed=1)).render()
+    r, _ = render_method(gpu, scene, "rsm", (48, 36), 256)
+    mask = mask_of(r)
+    sparse = visibility.leak_region(gpu, scene, ref, mask, 64, 64)
+    dense = visibility.leak_region(gpu, scene, ref, mask, 64, 1024)
+    print(f"unlit: {sparse.mean():.3f} of the pixels at 64 spp, {dense.mean():.3f} at 1024")
+    assert sparse.sum() > 20 and not dense.any()
 
 
 def test_family_is_deterministic_and_varied():

@@ -19,7 +19,7 @@ Per instance and method, at default settings:
   there (instances whose camera sees no such region have none). Exactly 0 at --mask-spp
   samples too (default 1024): a region unlit at 64 spp may hold light too faint for them (a
   sunlit window jamb seen through a door, instance 13: ISM's "leak" there was 0.52, and no
-  pixel of it is unlit at 2048 spp);
+  pixel of it is unlit at 1024 spp, tests/test_visibility.py);
 - relMSE and energy (mean ratio) against the reference WITH visibility, silhouettes masked;
 - flicker: the light moves in --steps steps of 1e-3 × the scene's diagonal (1.4 cm in a 14 m
   atrium); per step the mean change of the indirect image relative to the reference's mean
@@ -64,6 +64,22 @@ def _moved(light, offset):
     return dataclasses.replace(light, direction=(d / np.linalg.norm(d)).astype(light.direction.dtype))
 
 
+def leak_region(gpu, scene, ref, mask: np.ndarray, spp: int, mask_spp: int) -> np.ndarray:
+    """Where the leak is measured: the pixels of `mask` whose one-bounce light is exactly 0 in
+    the reference `ref` (`spp` samples) and, where it has any, in a second one of `mask_spp`
+    samples, rendered only then: light too faint for `spp` samples is no region to leak into."""
+    from vsgl_wgpu.truth.metrics import unlit_mask
+    from vsgl_wgpu.truth.reference import ReferenceRenderer, ReferenceSettings
+
+    unlit = unlit_mask(ref.indirect, ref.indirect_novis, mask)
+    if unlit.any() and mask_spp > spp:
+        height, width = mask.shape
+        dense = ReferenceRenderer(gpu, scene, width, height,
+                                  ReferenceSettings(spp=mask_spp, seed=2)).render()
+        unlit &= unlit_mask(dense.indirect, dense.indirect_novis, mask)
+    return unlit
+
+
 def evaluate(seed: int, width: int, height: int, spp: int, steps: int, mask_spp: int) -> dict:
     """One instance on this worker: the reference, then every method's metrics and pictures."""
     sys.path.insert(0, str(ROOT / "tools"))
@@ -74,7 +90,7 @@ def evaluate(seed: int, width: int, height: int, spp: int, steps: int, mask_spp:
     from vsgl_wgpu.core.device import get_gpu
     from vsgl_wgpu.frame.renderer import Renderer
     from vsgl_wgpu.scene.loader import load_scene
-    from vsgl_wgpu.truth.metrics import energy_ratio, flicker_steps, leak, relmse, silhouette_mask, unlit_mask
+    from vsgl_wgpu.truth.metrics import energy_ratio, flicker_steps, leak, relmse, silhouette_mask
     from vsgl_wgpu.truth.reference import ReferenceRenderer, ReferenceSettings
 
     t0 = time.perf_counter()
@@ -99,11 +115,7 @@ def evaluate(seed: int, width: int, height: int, spp: int, steps: int, mask_spp:
         ind = first.indirect.copy()
         if unlit is None:
             mask = silhouette_mask(r.graph.read_texture(r.gbuffer.position), r.graph.read_texture(r.gbuffer.normal))
-            unlit = unlit_mask(ref.indirect, ref.indirect_novis, mask)
-            if unlit.any() and mask_spp > spp:
-                hi = ReferenceRenderer(gpu, scene, width, height,
-                                       ReferenceSettings(spp=mask_spp, seed=2)).render()
-                unlit &= unlit_mask(hi.indirect, hi.indirect_novis, mask)
+            unlit = leak_region(gpu, scene, ref, mask, spp, mask_spp)
             rsm_img = ind
         scale = float(ref.indirect.mean(-1)[mask].mean())
         walks = {}
