@@ -1,6 +1,8 @@
 """ISM atlas passes against numpy models of their definitions: the splat (ism_splat.wgsl: every
 VPL's point window, culled, projected and splatted as a disc by atomicMin) and the pull-push
-(ism_pull_push.wgsl), on the Cornell box at small sizes, from the points and VPLs the GPU used."""
+(ism_pull_push.wgsl), on the Cornell box at small sizes, from the points and VPLs the GPU used;
+and the point cloud those windows come from (settings.py sample_points), which covers a plane
+evenly."""
 
 import numpy as np
 import pytest
