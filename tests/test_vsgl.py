@@ -298,3 +298,34 @@ def test_the_cut_takes_its_largest_rsm(gpu, cornell):
     assert CLUSTER_BYTES * cluster_count(1024) <= gpu.device.limits["max-storage-buffer-binding-size"]
     r, img = render(gpu, cornell, "vsgl", (8, 8), rsm_size=1024, count=64)
     assert np.isfinite(img.indirect).all() and img.indirect.mean() > 0
+
+
+@pytest.mark.parametrize("light_pos", [[0.5, 1.5, 1.5], [0, 3, 0.4], [0, 2, 1.5], [-0.8, 1.2, 1.0]])
+def test_a_convex_edge_does_not_light_its_own_faces(gpu, write_scene, light_pos):
+    """A 60 cm block on a floor, seen from 12 cm at its top front edge (0.4 mm a pixel). A cluster
+    of RSM texels across the edge mixes the top face's VPLs with the front face's; its mean lies
+    inside the block, and its Gaussian spread σ (a few mm) toward both faces lit the front face
+    just below the edge: before vsgl_build.wgsl `convex`, VSGL's light within 3 mm of the edge
+    was up to 1.35× the reference's on average (single pixels 2×, the Cornell tall block's
+    dots), and 1.64× over the next centimetres with the spot over the block. Bound: within 10 %
+    of the reference's (its noise at 256 spp: ~1 %) on the band and on the face below it, and
+    no pixel of the band above 1.15×."""
+    top = 0.6
+    scene = load_scene(write_scene(plane_scene(
+        light={"type": "spot", "position": light_pos, "target": [0, 0.3, 0],
+               "intensity": [5, 5, 5], "cutoff_deg": 50, "beam_width_deg": 40},
+        camera={"eye": [0.0, top + 0.03, 0.42], "target": [0.0, top - 0.005, 0.3],
+                "up": [0, 1, 0], "fov_y_deg": 12},
+        extra_meshes=[{"name": "block", "albedo": [0.8, 0.8, 0.8], "roughness": None,
+                       "box": {"min": [-0.3, 0.0, -0.3], "max": [0.3, top, 0.3]}}])))
+    r, img = render(gpu, scene, "vsgl", (32, 32), rsm_size=256)
+    pos, nrm = r.graph.read_texture("gbuffer.position"), r.graph.read_texture("gbuffer.normal")
+    face = (np.abs(pos[..., 2] - 0.3) < 1e-4) & (nrm[..., 2] > 0.99)
+    below = top - pos[..., 1]
+    edge, lower = face & (below < 0.003), face & (below > 0.01) & (below < 0.02)
+    assert edge.sum() >= 64 and lower.sum() >= 128
+    ref = ReferenceRenderer(gpu, scene, 32, 32, ReferenceSettings(spp=256, seed=5)).render()
+    ours, truth = img.indirect[..., :3].sum(-1), ref.indirect_novis[..., :3].sum(-1)
+    for band in (edge, lower):
+        assert abs(ours[band].mean() / truth[band].mean() - 1) < 0.1
+    assert ours[edge].max() < 1.15 * truth[edge].mean()

@@ -81,18 +81,20 @@ CUT_TEST = Ops(rsqrt=3, alu=60, storage_loads=21)  # + `flat`: the moments along
 CUT_BLOCK = 64  # vsgl_build.wgsl BLOCK: clusters per block, counted, scanned and built as one
 CUT_SCAN_ENTRY = Ops(alu=4, storage_loads=2, iterations=2)  # a block's count summed, then slotted
 BUILD_CLUSTER = Ops(alu=10, storage_loads=1)
-BUILD_LIGHT = Ops(exp=2, rsqrt=6, alu=115, storage_loads=28)  # + covariance, lobe normal
+# + covariance, lobe normal, `convex` (its level, the normals' length; a cluster mixing faces,
+# a minority, also reads its four children's flux, Σ w n and Σ w y)
+BUILD_LIGHT = Ops(exp=2, rsqrt=7, alu=160, storage_loads=28)
 FIS_LEVEL = Ops(exp=1, rsqrt=2, alu=70, storage_loads=112, iterations=1)  # a kernel, per level
 # vsgl_shade.wgsl add_diffuse per pixel-VSGL pair: the offset, d², inverseSqrt, two cosines,
 # vsgl_delta_scale4 (a division), sg_unit_clamped_cosine4 (exp, a division, inverseSqrt, the
 # Horner series, Hill's fit), in_front4 (the spread along the receiver's normal from the
 # VSGL's plane, two heights: 2 square roots, 4 divisions), the RGB accumulation
 VSGL_PAIR = Ops(exp=1, rsqrt=9, alu=100)
-VSGL_LIGHT_LOAD = Ops(storage_loads=14, iterations=1)  # per invocation (a 4×8 block) and VSGL
+VSGL_LIGHT_LOAD = Ops(storage_loads=15, iterations=1)  # per invocation (a 4×8 block) and VSGL
 # vsgl_visibility_classes.wgsl: per class, every VSGL's id hashed, twice (count, place)
 CLASS_VISIT = Ops(alu=12, storage_loads=1, iterations=1)
 # vsgl_shade_visible.wgsl: the pixel's class's slots, each VSGL's fields and its tile's origin
-VISIBLE_PAIR = Ops(exp=1, rsqrt=9, alu=100, storage_loads=1 + 14 + 6, iterations=1)
+VISIBLE_PAIR = Ops(exp=1, rsqrt=9, alu=100, storage_loads=1 + 15 + 6, iterations=1)
 # common/ism_lookup.wgsl ism_visibility: the basis, a length and a division, paraboloid
 # coordinates; per texel of the 2×2 filter the receiver plane's depth along its direction
 # (ism_plane_depth: a division), 4 depth words compared

@@ -10,7 +10,8 @@ struct Vsgl {
                          // own point window and interleave class (vsgl_shade_visible.wgsl)
   normal: vec3<f32>,     // Σ w_d n / Σ w_d, NOT normalised: Σ Φ_i/π max(0, n_i·ω) =
                          // S_Φd/π (n̄·ω) wherever every VPL faces ω (shrinks as normals spread)
-  _pad0: f32,
+  face_spread: f32,     // 1; 0 for a cluster on a convex crease (vsgl_build.wgsl convex): its
+                         // VPLs seen as lying in every receiver's plane (spread_along4)
   diffuse: vec3<f32>,    // S_Φd / π / (2πσ²): the clamped cosine's radiance scale, RGB
   _pad1: f32,
   // The VPLs' plane: p̂ = Σ w n / |Σ w n| (0 if they face every way) and the spread of their
@@ -25,12 +26,15 @@ struct Vsgl {
 
 // nᵀCn for four receiver normals (components side by side), C taken as the VPLs' plane: t
 // along p̂, the rest of tr C = 2σ² spread evenly within the plane (four floats to load per
-// VSGL, against six for C itself; the plane is what in_front needs)
+// VSGL, against six for C itself; the plane is what in_front needs). 0 on a convex crease: the
+// receivers near its mean lie on its faces, and every VPL of a convex solid's surface lies on
+// or behind such a receiver's plane, so only those the mean stands in front of see it
+// (in_front's ratio then rises from 0 at m = 0 as the mean's height does).
 fn spread_along4(l: Vsgl, nx: vec4<f32>, ny: vec4<f32>, nz: vec4<f32>) -> vec4<f32> {
   let c = nx * l.plane.x + ny * l.plane.y + nz * l.plane.z;
   let c2 = c * c;
   let within = max(1.0 / l.inv_variance - 0.5 * l.thickness, 0.0);
-  return within * (1.0 - c2) + l.thickness * c2;
+  return l.face_spread * (within * (1.0 - c2) + l.thickness * c2);
 }
 
 struct VsglParams {

@@ -1,14 +1,16 @@
 // A VSGL from the sums of a cluster of VPLs (Tokuyoshi 2015; REFERENCE.md): mean and variance
 // of the positions, the SG lobe from the mean of the lobe axes, and the radiance scales. Shared
 // by every placement (vsgl_build.wgsl: pyramid clusters; vsgl_fis.wgsl: filtered kernels).
+// `convex`: the cluster lies on a convex crease (vsgl_build.wgsl convex).
 #include "common/brdf.wgsl"
 #include "common/cluster.wgsl"
 #include "common/sg.wgsl"
 #include "common/vsgl.wgsl"
 
-fn vsgl_from_cluster(c: Cluster, light_pos: vec3<f32>, id: u32) -> Vsgl {
+fn vsgl_from_cluster(c: Cluster, light_pos: vec3<f32>, id: u32, convex: bool) -> Vsgl {
   var v: Vsgl;
   v.id = id;
+  v.face_spread = select(1.0, 0.0, convex);
   v.inv_variance = 1.0;  // an empty cluster: zero flux, finite everything else
   let w = cluster_w(c);
   if (w > 0.0) {

@@ -53,7 +53,8 @@ fn level(@builtin(global_invocation_id) gid: vec3<u32>) {
     return;
   }
   let index = level_offset(u32(frame.rsm.x), params.level) + gid.x;
-  vsgls[gid.x] = vsgl_from_cluster(clusters[index], frame.light_pos.xyz, index);
+  vsgls[gid.x] = vsgl_from_cluster(clusters[index], frame.light_pos.xyz, index,
+                                   convex(index, params.level));
 }
 
 // A cluster may stand for its VPLs if it carries little enough flux, its VPLs face about one
@@ -82,6 +83,50 @@ fn acceptable(index: u32, threshold: f32) -> bool {
   // small clusters may mix faces: their Gaussian is small, and splitting every cluster along an
   // edge of the RSM down to its texels would multiply the lights
   return leaf || (w <= threshold && ((aligned && (w <= 0.0 || flat(c))) || w <= 0.125 * threshold));
+}
+
+// Whether a cluster mixing faces (its normals not aligned) lies on a convex crease, from its
+// four children: Σ_c (Σ_{i∈c} w_i n_i)·(μ_c − μ) > 0 where the children's VPLs stand in front of
+// the cluster's mean along their own normals, i.e. the mean lies inside the solid, behind its
+// faces. Such a cluster lights nothing on those faces (each face's receivers see the other
+// face's VPLs from behind and their own edge-on), but its Gaussian spreads σ toward them: the
+// Cornell tall block's front face got dots of up to 9× the reference's indirect light just
+// below its top edge (tests/test_vsgl.py). In a concave crease (a floor meeting a wall) the
+// mean is in the air in front of both faces, which do light each other. Leaves mix nothing.
+fn convex(index: u32, mip: u32) -> bool {
+  let c = clusters[index];
+  let w = cluster_w(c);
+  if (mip == 0u || w <= 0.0 || length(c.sum_wn + cluster_wgn(c)) >= COHERENT * w) {
+    return false;
+  }
+  let r = u32(frame.rsm.x);
+  let n = max(r >> mip, 1u);
+  let j = index - level_offset(r, mip);
+  let below = r >> (mip - 1u);  // the children's level, 2n wide
+  let first = level_offset(r, mip - 1u) + 2u * (j / n) * below + 2u * (j % n);
+  let mu = c.sum_wy / w;
+  var k = 0.0;
+  for (var i = 0u; i < 4u; i++) {
+    let child = clusters[first + (i / 2u) * below + i % 2u];
+    let wc = cluster_w(child);
+    if (wc > 0.0) {
+      k += dot(child.sum_wn + cluster_wgn(child), child.sum_wy / wc - mu);
+    }
+  }
+  return k > 0.0;
+}
+
+// The pyramid level that cluster `index` belongs to.
+fn mip_of(index: u32) -> u32 {
+  var n = u32(frame.rsm.x);
+  var end = n * n;  // one past the level's last cluster
+  var mip = 0u;
+  while (index >= end && mip + 1u < params.levels) {
+    n = max(n / 2u, 1u);
+    end += n * n;
+    mip++;
+  }
+  return mip;
 }
 
 // In the cut: acceptable, with no acceptable ancestor — so exactly one cluster on every path
@@ -175,7 +220,7 @@ fn cut_build(@builtin(global_invocation_id) gid: vec3<u32>) {
   for (var i = b * BLOCK; i < min(b * BLOCK + BLOCK, params.clusters); i++) {
     if (cut[VSGL_CUT_HEADER + i] == IN_CUT) {
       cut[VSGL_CUT_HEADER + i] = slot;
-      vsgls[slot] = vsgl_from_cluster(clusters[i], frame.light_pos.xyz, i);
+      vsgls[slot] = vsgl_from_cluster(clusters[i], frame.light_pos.xyz, i, convex(i, mip_of(i)));
       slot++;
     }
   }

@@ -165,5 +165,5 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     sums = cluster_scaled(sums, 1.0 / max(pdf_mass, 1e-30));
   }
-  vsgls[gid.x] = vsgl_from_cluster(sums, frame.light_pos.xyz, gid.x);
+  vsgls[gid.x] = vsgl_from_cluster(sums, frame.light_pos.xyz, gid.x, false);
 }
