@@ -43,11 +43,11 @@ def two_rooms(gpu, tmp_path_factory):
 def test_room_scale_wall_does_not_leak(gpu, two_rooms):
     """A 10 cm wall between rooms of 3 × 4 m: where the reference's indirect light is 0, ISM and
     VSGL with visibility put ≤ 10 % of the light that RSM puts there. Measured at 64×48: ISM
-    0.027, VSGL (ism) 0.037, VSGL (none) 0.935; 0.063 and 0.096 with uniform random points and
-    the lookup's whole-texel bound, whose 13 cm discs of VSGL's 4096 points per map left holes
-    in the wall through which a texel saw room B's own ceiling (with the normal offset that the
-    receiver-plane test replaced 0.055 and 0.052; with the slope-scaled bias before it, ISM was
-    0.55)."""
+    0.027, VSGL (ism) 0.031 (0.037 with 4096 points per VSGL map), VSGL (none) 0.935; 0.063 and
+    0.096 with uniform random points and the lookup's whole-texel bound, whose 13 cm discs of
+    VSGL's 4096 points per map left holes in the wall through which a texel saw room B's own
+    ceiling (with the normal offset that the receiver-plane test replaced 0.055 and 0.052; with
+    the slope-scaled bias before it, ISM was 0.55)."""
     scene, ref = two_rooms
     rsm, mask = _indirect(gpu, scene, "rsm")
     unlit = unlit_mask(ref.indirect, ref.indirect_novis, mask)
@@ -63,8 +63,9 @@ def test_room_scale_wall_does_not_leak(gpu, two_rooms):
 def test_vsgl_visibility_on_the_cornell_box(gpu):
     """VSGL with visibility against the reference WITH y→x visibility on the Cornell box: less
     than 0.4× the relMSE of the paper's VSGL and no energy excess (VSGL without visibility is
-    ~15 % too bright wherever there is occlusion). Measured at 64×48, 96 spp: relMSE 0.0068
-    (ism) against 0.0219 (none); energy 0.955 against 1.159 (0.0069 and 0.960 with uniform random
+    ~15 % too bright wherever there is occlusion). Measured at 64×48, 96 spp: relMSE 0.0066
+    (ism; 0.0068 with 4096 points per map) against 0.0217 (none); energy 0.962 against 1.157
+    (0.0069 and 0.960 with uniform random
     points and a bound of a whole texel in the ISM lookup). Before the shadow ratio
     (vsgl_shadow_ratio.wgsl: the interleaved classes' light was blurred instead of their
     visibility) 0.0097 and 0.941."""

@@ -47,7 +47,12 @@ class VsglSettings:
                                    "texels (a power of 2)", 8, 128)
     visibility_points: int = setting(131072, "VSGL visibility: points sampled on the scene's "
                                      "surfaces", 1024, 2_000_000)
-    visibility_points_per_light: int = setting(4096, "VSGL visibility: points splatted into each "
+    # As many as ISM's per VPL: a point's splat is capped at splat_max texels, so occluders
+    # nearer than ~splat_scale·√(A/πM)·T/(2·splat_max) to a map's centre (A the scene's area)
+    # are splatted with gaps. At M = 4096 that is 0.6 m in a 200 m² three-room instance, whose
+    # VSGLs beside a wall saw through it (leak 0.104 of RSM's, family instance 20; 0.075 at
+    # 8192, and lower on every leaking instance checked: 12 0.081 → 0.064, 9 0.034 → 0.008).
+    visibility_points_per_light: int = setting(8192, "VSGL visibility: points splatted into each "
                                                "VSGL's map", 64, 65536)
     visibility_interleave: int = setting(4, "VSGL visibility: I×I interleaved sampling (each "
                                          "pixel sums N/I² VSGLs) followed by a geometry-aware "
