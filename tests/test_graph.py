@@ -149,3 +149,24 @@ def test_every_registered_method_has_flags_and_builds(gpu):
     for m in REGISTRY.values():
         assert (m.name in fields) == (m.settings is not None)
         assert m.sweep and m.summary
+
+
+def test_every_swept_configuration_passes_its_settings_checks():
+    """The sweep's and the temporal study's configurations are valid settings: tools/sweep.py
+    records one that raises as failed and leaves it out of the charts (ISM `points=4096` did so
+    on every scene once the default took 8192 points per VPL)."""
+    from vsgl_wgpu.apps import budget
+    from vsgl_wgpu.methods.ism.settings import IsmSettings
+    from vsgl_wgpu.methods.registry import REGISTRY
+    from vsgl_wgpu.methods.vsgl.settings import VsglSettings
+
+    for m in REGISTRY.values():
+        for config in (*m.sweep, *m.sweep_quick, *m.temporal):
+            rs = budget.render_settings(m.name, config)
+            s = getattr(rs, m.name, None)
+            if isinstance(s, IsmSettings):
+                s.validate(rs.rsm_size)
+            if isinstance(s, VsglSettings):
+                s.level(rs.rsm_size)
+                if s.visibility == "ism":
+                    s.visibility_maps().validate(rs.rsm_size)

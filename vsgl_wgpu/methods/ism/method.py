@@ -39,8 +39,8 @@ def build_ism(g: FrameGraph, inp: FrameInputs, s: IsmSettings) -> Texture:
 
 METHOD = Method("ism", "imperfect shadow maps (Ritschel et al. 2008)", build_ism, IsmSettings,
                 sweep=({"rsm_size": _R},) + tuple({"rsm_size": _R, **kw} for kw in (
-                    {"tile": 16}, {"tile": 64}, {"points": 4096}, {"points": 16384},
-                    {"points": 262144}, {"points_per_vpl": 512}, {"points_per_vpl": 8192},
+                    {"tile": 16}, {"tile": 32}, {"points": 16384}, {"points": 262144},
+                    {"points_per_vpl": 512}, {"points_per_vpl": 2048}, {"points_per_vpl": 16384},
                     {"vpls": 64}, {"vpls": 1024}, {"vpls": 64, "tile": 16, "points_per_vpl": 512})),
                 temporal=({"rsm_size": _R},),
                 colour="#2ca02c")
