@@ -10,7 +10,7 @@ struct Vsgl {
                          // own point window and interleave class (vsgl_shade_visible.wgsl)
   normal: vec3<f32>,     // Σ w_d n / Σ w_d, NOT normalised: Σ Φ_i/π max(0, n_i·ω) =
                          // S_Φd/π (n̄·ω) wherever every VPL faces ω (shrinks as normals spread)
-  face_spread: f32,     // 1; 0 for a cluster on a convex crease (vsgl_build.wgsl convex): its
+  face_spread: f32,      // 1; 0 for a cluster on a convex crease (vsgl_build.wgsl convex): its
                          // VPLs seen as lying in every receiver's plane (spread_along4)
   diffuse: vec3<f32>,    // S_Φd / π / (2πσ²): the clamped cosine's radiance scale, RGB
   _pad1: f32,
