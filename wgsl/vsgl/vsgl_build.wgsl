@@ -53,8 +53,8 @@ fn level(@builtin(global_invocation_id) gid: vec3<u32>) {
     return;
   }
   let index = level_offset(u32(frame.rsm.x), params.level) + gid.x;
-  vsgls[gid.x] = vsgl_from_cluster(clusters[index], frame.light_pos.xyz, index,
-                                   convex(index, params.level));
+  let c = clusters[index];
+  vsgls[gid.x] = vsgl_from_cluster(c, frame.light_pos.xyz, index, convex(c, index, params.level));
 }
 
 // A cluster may stand for its VPLs if it carries little enough flux, its VPLs face about one
@@ -74,15 +74,20 @@ fn flat(c: Cluster) -> bool {
          <= FLAT * 0.5 * cluster_spread(c);
 }
 
+// every VPL's normal, the glossy ones' too (a glossy panel's VPLs beside the floor's)
+fn aligned(c: Cluster) -> bool {
+  let w = cluster_w(c);
+  return w <= 0.0 || length(c.sum_wn + cluster_wgn(c)) >= COHERENT * w;
+}
+
 fn acceptable(index: u32, threshold: f32) -> bool {
   let c = clusters[index];
   let w = cluster_w(c);
-  // every VPL's normal, the glossy ones' too (a glossy panel's VPLs beside the floor's)
-  let aligned = w <= 0.0 || length(c.sum_wn + cluster_wgn(c)) >= COHERENT * w;
   let leaf = index < u32(frame.rsm.x) * u32(frame.rsm.x);
   // small clusters may mix faces: their Gaussian is small, and splitting every cluster along an
   // edge of the RSM down to its texels would multiply the lights
-  return leaf || (w <= threshold && ((aligned && (w <= 0.0 || flat(c))) || w <= 0.125 * threshold));
+  return leaf || (w <= threshold && ((aligned(c) && (w <= 0.0 || flat(c)))
+                                     || w <= 0.125 * threshold));
 }
 
 // Whether a cluster mixing faces (its normals not aligned) lies on a convex crease, from its
@@ -93,12 +98,11 @@ fn acceptable(index: u32, threshold: f32) -> bool {
 // Cornell tall block's front face got dots of up to 9× the reference's indirect light just
 // below its top edge (tests/test_vsgl.py). In a concave crease (a floor meeting a wall) the
 // mean is in the air in front of both faces, which do light each other. Leaves mix nothing.
-fn convex(index: u32, mip: u32) -> bool {
-  let c = clusters[index];
-  let w = cluster_w(c);
-  if (mip == 0u || w <= 0.0 || length(c.sum_wn + cluster_wgn(c)) >= COHERENT * w) {
+fn convex(c: Cluster, index: u32, mip: u32) -> bool {
+  if (mip == 0u || aligned(c)) {
     return false;
   }
+  let w = cluster_w(c);
   let r = u32(frame.rsm.x);
   let n = max(r >> mip, 1u);
   let j = index - level_offset(r, mip);
@@ -220,7 +224,8 @@ fn cut_build(@builtin(global_invocation_id) gid: vec3<u32>) {
   for (var i = b * BLOCK; i < min(b * BLOCK + BLOCK, params.clusters); i++) {
     if (cut[VSGL_CUT_HEADER + i] == IN_CUT) {
       cut[VSGL_CUT_HEADER + i] = slot;
-      vsgls[slot] = vsgl_from_cluster(clusters[i], frame.light_pos.xyz, i, convex(i, mip_of(i)));
+      let c = clusters[i];
+      vsgls[slot] = vsgl_from_cluster(c, frame.light_pos.xyz, i, convex(c, i, mip_of(i)));
       slot++;
     }
   }
