@@ -363,7 +363,9 @@ def test_whole_frame_in_the_browser(page, exported):
     fills classes from a 6×6 window near creases; with the receiver-plane lookup 2.44 % of
     ism.raw and 12.5 % of ism_blur.out, the extra flips not yet traced to a cause, while each
     pass on identical inputs agrees: test_each_pass_matches_python). VSGL's shadow ratio is
-    its blurred visibility and gets the same bound (measured 5.0 %, vsgl_blur.out 5.5 %)."""
+    its blurred visibility and gets the same bound (measured 5.0 %, vsgl_blur.out 5.5 %), as does
+    the temporal average of the indirect image, which holds its input's differences (ISM 9.25 %
+    as ism_blur.out, VSGL with visibility 6.88 % as its shadow ratio)."""
     out, manifests = exported
     problems = []
     for meth, m in manifests.items():
@@ -373,10 +375,14 @@ def test_whole_frame_in_the_browser(page, exported):
         print(f"  {meth}: browser frame, ms per pass (second frame):",
               {k: round(v, 1) for k, v in frame["frames"][-1].items()})
         last = {}
-        for p in m["passes"]:  # the last writer's output is the frame's final state
+        for p in m["passes"]:  # every resource a pass wrote, compared in its final state
             for rid, f in p["outputs"].items():
                 if f:
                     last[rid] = (p, f)
+        # the final state after the manifest's `frames` whole frames, as the page ran them (a
+        # temporal history holds that many frames; stateless passes wrote the same each frame)
+        kinds = {**m["textures"], **m["buffers"]}
+        last = {rid: (p, kinds[rid].get("final", f)) for rid, (p, f) in last.items()}
         for rid, (p, f) in last.items():
             if rid in m["textures"]:
                 fmt, label = m["textures"][rid]["format"], m["textures"][rid]["label"]
@@ -406,7 +412,8 @@ def test_whole_frame_in_the_browser(page, exported):
                     bad[: sum(((a - b) + (b - a)).values())] = True
                 print(f"  {meth}: frame {name:<24} {bad.mean() * 100:5.2f} % beyond tolerance")
                 write_pngs(f"{meth}_frame_{name}", py, br, bad)
-                blurred = name.endswith("_blur.out") or name == "vsgl_shadow_ratio.out"
+                blurred = (name.endswith("_blur.out") or name == "vsgl_shadow_ratio.out"
+                           or name in ("temporal.filtered", "temporal.history"))
                 if bad.mean() > (0.13 if blurred else 0.05):
                     problems.append(f"{meth}: {name}: {bad.mean() * 100:.1f} % differ")
     assert not problems, "\n".join(problems)

@@ -52,6 +52,7 @@ from vsgl_wgpu.methods.vsgl.settings import VsglSettings  # noqa: E402
 DEFAULT_SCENE = ROOT / "scenes" / "cornell_box.json"
 DEFAULT_SIZE = (64, 64)
 DEFAULT_RSM = 64
+FRAMES = 2  # whole frames rendered, in Python and in the page (manifest "frames")
 
 # bytes per texel of the formats a pass may use (WebGPU "texel block copy footprint")
 TEXEL_BYTES = {
@@ -441,6 +442,15 @@ def export(out_dir: Path, scene_path: Path = DEFAULT_SCENE, size=DEFAULT_SIZE,
         for p in graph.passes:
             rec.watch(p, device, snapshot)
         renderer.frame()
+    # The page runs the whole frame FRAMES times on one set of objects; so does Python, so that
+    # the temporal average's history (frame/temporal.py) holds as many frames in both. The
+    # passes' inputs and outputs are the first frame's; the later frames are the graph's own
+    # (unwatched) and write what the first wrote to the host.
+    for p in graph.passes:
+        del p.encode
+    graph._commands = None
+    for _ in range(FRAMES - 1):
+        renderer.frame()
     by_id = {r["id"]: (r, obj) for obj in rec.keep if (r := rec.objects.get(id(obj)))}
     objects = {r["id"]: r for r, _ in by_id.values()}
 
@@ -596,6 +606,7 @@ def export(out_dir: Path, scene_path: Path = DEFAULT_SCENE, size=DEFAULT_SIZE,
         "scene": str(Path(scene_path).resolve().relative_to(ROOT)) if Path(scene_path).resolve().is_relative_to(ROOT) else str(scene_path),
         "method": method,
         "extents": extents,
+        "frames": FRAMES,
         "python": {"adapter": gpu.description, "wgpu": wgpu.__version__,
                    "features_used": sorted(portable.features),
                    "optional_features": sorted(gpu.features)},

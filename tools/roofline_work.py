@@ -49,6 +49,13 @@ SHADOW_TAP = Ops(rsqrt=3, alu=50, near_texels=4)
 # composite: pow per channel (exp2 ∘ log2), exposure, clamp
 COMPOSITE_PIXEL = Ops(exp=6, alu=20)
 ADD_PIXEL = Ops(alu=4)
+# frame/temporal.wgsl accumulate under a still camera (as benchmarks run): this frame's texel,
+# its position, one history texel and its position, the footprint (two lengths), the blend
+TEMPORAL_STILL = Ops(rsqrt=2, alu=40, near_texels=4)
+KEEP_PIXEL = Ops(near_texels=2)  # temporal keep: two copies
+# temporal lit_motion: per RSM texel of its ≤ LIT_SUBSET² subset two loads, a distance, a division;
+# then a 256-lane tree reduction (8 barriers) in one workgroup
+LIT_TEXEL = Ops(rsqrt=2, alu=12, near_texels=2, iterations=1)
 # vsgl_shadow_ratio: three texels, a ratio per channel and of the sums, the product
 SHADOW_RATIO_PIXEL = Ops(alu=30, near_texels=3)
 # a raster's fragment: interpolated attributes, packing (fixed-function raster not counted)
@@ -232,6 +239,20 @@ def _composite(f, p):
 
 def _sum(f, p):
     return f.pixels * ADD_PIXEL, "px × 1 add"
+
+
+def _temporal(f, p):
+    return f.pixels * TEMPORAL_STILL, "px × one history texel (a still camera, as timed)"
+
+
+def _temporal_lit_motion(f, p):
+    r = f.rsm_size(p)
+    side = r // max(r // shader_const("frame/temporal.wgsl", "LIT_SUBSET"), 1)
+    return side * side * LIT_TEXEL, f"{side}² RSM texels in one workgroup"
+
+
+def _temporal_keep(f, p):
+    return f.pixels * KEEP_PIXEL, "px × 2 texel copies"
 
 
 def _raster(f, p):
@@ -420,6 +441,8 @@ def _ism_shade(f, p):
 MODELS = {
     "gbuffer": _raster, "shadow": _raster, "rsm": _raster, "direct": _direct,
     "direct_sum": _sum, "indirect_sum": _sum, "composite": _composite,
+    "temporal": _temporal, "temporal_keep": _temporal_keep,
+    "temporal_lit_motion": _temporal_lit_motion,
     "rsm_gather": _rsm_gather, "rsm_gather_full": _rsm_gather_full, "rsm_refine": _rsm_refine,
     "rsm_interpolate": _rsm_interpolate, "rsm_blur": _blur, "ism_blur": _blur,
     "vsgl_blur": _blur, "vsgl_blur_unshadowed": _blur, "vsgl_shadow_ratio": _shadow_ratio,

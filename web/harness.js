@@ -328,7 +328,7 @@ async function runPasses(device, m, shaders, view) {
   return results;
 }
 
-async function runFrame(device, m, shaders, repeats = 2) {
+async function runFrame(device, m, shaders, repeats = m.frames) {
   // The whole frame on one set of objects; the only inputs are the host-written buffers.
   const world = new World(device, m, shaders);
   const res = { errors: [], frames: [], outputs: {} };

@@ -39,6 +39,9 @@ class Texture:
     name: str
     format: str
     size: tuple[int, int]
+    # read before the pass that writes it: what that pass wrote in the previous frame (a
+    # temporal history; zeros in the first frame)
+    history: bool = False
 
 
 @dataclass(eq=False)
@@ -65,7 +68,7 @@ class Pass:
     Passes run in the order they were added to the graph, which is the order the frame reads
     top to bottom; several passes may write one handle (interpolation, then refinement of the
     pixels it could not interpolate), and a pass must not read a handle that only a later pass
-    writes."""
+    writes, unless it is a `history` texture (last frame's)."""
 
     name: str
     reads: tuple[Handle, ...]
@@ -135,12 +138,13 @@ class FrameGraph:
             k += 1
         return f"{name}@{k}"
 
-    def texture(self, name: str, format: str, size: tuple[int, int]) -> Texture:
+    def texture(self, name: str, format: str, size: tuple[int, int], history: bool = False
+                ) -> Texture:
         w, h = (int(v) for v in size)
         limit = self.device.limits["max-texture-dimension-2d"]
         if not (1 <= w <= limit and 1 <= h <= limit):
             raise ValueError(f"texture {name}: size {w}x{h} outside 1..{limit}")
-        t = Texture(self._unique(name, self.handles), format, (w, h))
+        t = Texture(self._unique(name, self.handles), format, (w, h), history)
         self.handles[t.name] = t
         return t
 
@@ -182,6 +186,8 @@ class FrameGraph:
                 written_by.setdefault(h.name, []).append(i)
         for i, p in enumerate(self.passes):
             for h in p.reads:
+                if isinstance(h, Texture) and h.history:
+                    continue  # last frame's, by design
                 writers = written_by.get(h.name, [])
                 if writers and min(writers) > i:
                     later = self.passes[min(writers)].name

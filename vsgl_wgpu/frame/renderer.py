@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, make_dataclass, replace
 
 import numpy as np
@@ -21,6 +22,19 @@ from .direct import direct_pass
 from .gbuffer import gbuffer_pass
 from .rsm import rsm_pass
 from .shadow import shadow_pass
+from .temporal import (
+    PARAMS_LAYOUT as TEMPORAL_LAYOUT,
+    VIEW_MOTION_STRIDE,
+    TemporalSettings,
+    blend_weight,
+    camera_motion,
+    light_motion,
+    lit_motion_pass,
+    over_lag,
+    pack_params,
+    temporal_buffers,
+    temporal_pass,
+)
 from .uniforms import (
     FRAME_LAYOUT,
     ShadowSettings,
@@ -48,6 +62,7 @@ def _render_settings_cls() -> type:
             "adapters (lavapipe/llvmpipe, SwiftShader) and gpu on GPUs",
             choices=("auto", "cpu", "gpu"))),
         ("shadow", ShadowSettings, field(default_factory=ShadowSettings)),
+        ("temporal", TemporalSettings, field(default_factory=TemporalSettings)),
     ]
     own = [(m.name, m.settings, field(default_factory=m.settings))
            for m in REGISTRY.values() if m.settings is not None]
@@ -86,6 +101,8 @@ class Renderer:
         self.width, self.height, self.timing = width, height, timing
         self.gpu_scene = GpuScene.upload(gpu.device, scene)
         self._receivers = receiver_samples(scene)  # where shadow maps are sized for
+        self._rendered = None  # (lights, camera, camera view_proj) of the last frame
+        self._temporal_bytes = np.zeros(TEMPORAL_LAYOUT.size, np.uint8)
         self._build()
 
     def _build(self) -> None:
@@ -110,7 +127,12 @@ class Renderer:
         self.shadow_sizes = shadow_sizes(self.scene, self.views, *size, s.shadow,
                                          self._receivers)
         self.shadows, self.rsms, direct, indirect = [], [], None, None
-        for view, frame, side in zip(self.views, self.frames, self.shadow_sizes):
+        averaged = m.needs_rsm and s.temporal.frames > 1
+        self._temporal_steady = False  # new buffers: written at the next frame
+        if averaged:
+            temporal = temporal_buffers(g, len(self.views))
+            self._motion_bytes = np.zeros(temporal[1].size, np.uint8)
+        for i, (view, frame, side) in enumerate(zip(self.views, self.frames, self.shadow_sizes)):
             shadow = shadow_pass(g, frame, self.gpu_scene, side)
             self.shadows.append(shadow)
             d = direct_pass(g, frame, self.gbuffer, shadow)
@@ -119,11 +141,17 @@ class Renderer:
                 continue
             rsm = rsm_pass(g, frame, self.gpu_scene, view.rsm_size(s.rsm_size))
             self.rsms.append(rsm)
+            if averaged:
+                lit_motion_pass(g, frame, rsm, *temporal[1:], i)
             inputs = FrameInputs(device, frame, self.gpu_scene, self.gbuffer, rsm,
                                  self.gpu.loop_cap, self.gpu.kernel_shape(s.kernel_shape))
             ind = m.build(g, inputs, getattr(s, m.name) if m.settings else None)
             indirect = ind if indirect is None else add_pass(g, indirect, ind, "indirect")
         self.direct = direct
+        self.temporal = None
+        if averaged:
+            self.temporal = temporal_pass(g, self.frames[0], *temporal, self.gbuffer, indirect)
+            indirect = self.temporal.filtered
         # no indirect light: a texture no pass writes, which reads as zeros
         self.indirect = indirect or g.texture("radiance.indirect", "rgba32float", size)
         self.total, self.display = composite_pass(g, self.frames[0], self.direct, self.indirect)
@@ -133,6 +161,7 @@ class Renderer:
         """Matrices and light constants, recomputed only when the camera or a light changes
         (`camera`: camera_values, if already computed)."""
         camera = camera or camera_values(self.scene, self.width, self.height)
+        self._view_proj = camera["view_proj"]
         for view, out in zip(self.views, self._frame_bytes):
             FRAME_LAYOUT.pack(frame_values(camera, view, self.settings.rsm_size,
                                            shadow=self.settings.shadow,
@@ -145,6 +174,41 @@ class Renderer:
             for buf, data in zip(self.frames, self._frame_bytes):
                 self.gpu.device.queue.write_buffer(buf, 0, data)
             self._uniforms_dirty = False
+        if self.temporal is not None:
+            self._write_temporal()
+        self._rendered = (self.scene.lights, self.scene.camera, self._view_proj)
+
+    def _write_temporal(self) -> None:
+        """The average's blend weight from how far the lights and the camera moved since the
+        last frame (frame/temporal.py)."""
+        s = self.settings.temporal
+        current = self.scene.lights
+        moves = [(0.0, 0.0)] * len(current)  # (δ, θ) per light
+        camera, prev_view_proj = 0.0, self._view_proj
+        if self._rendered is not None:
+            lights, cam, prev_view_proj = self._rendered
+            if lights is not current:
+                # another number or type of lights rebuilt the graph: its history is empty
+                moves = [light_motion(a, b) if type(a) is type(b) else (math.inf, math.inf)
+                         for a, b in zip(lights, current)] if len(lights) == len(current) \
+                    else [(math.inf, math.inf)] * len(current)
+            # the same view matrix is the same view, whatever Camera object holds it
+            if cam is not self.scene.camera and not np.array_equal(prev_view_proj, self._view_proj):
+                camera = camera_motion(cam, self.scene.camera)
+        steady = camera == 0 and not any(map(any, moves))
+        if steady and self._temporal_steady:
+            return  # the buffers already hold a still frame's parameters
+        self._temporal_steady = steady
+        records = self._motion_bytes.view(np.float32).reshape(-1, VIEW_MOTION_STRIDE // 4)
+        for record, view in zip(records, self.views):
+            delta, theta = moves[next(i for i, light in enumerate(current) if light is view.light)]
+            record[:2] = over_lag(s, delta), over_lag(s, theta)
+        still = camera == 0
+        pack_params(s, blend_weight(s, camera), self._view_proj if still else prev_view_proj,
+                    still, self._temporal_bytes)
+        queue = self.gpu.device.queue
+        queue.write_buffer(self.temporal.params, 0, self._temporal_bytes)
+        queue.write_buffer(self.graph.gpu_buffer(self.temporal.motion), 0, self._motion_bytes)
 
     def set_lights(self, lights) -> None:
         """New lights, taking effect at the next frame: moved lights only update the uniforms;

@@ -1,0 +1,165 @@
+"""The temporal average of the indirect image (vsgl_wgpu/frame/temporal.py): it leaves a still
+image exactly as it was, takes the flicker out of small light steps, lags a moving light by no
+more than its bound, starts afresh after a jump, and follows a moving camera by reprojection."""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import SCENES, mask_of
+
+from vsgl_wgpu.frame.renderer import Renderer, RenderSettings
+from vsgl_wgpu.frame.temporal import VIEW_MOTION_STRIDE, TemporalSettings, blend_weight
+from vsgl_wgpu.scene.loader import load_scene
+from vsgl_wgpu.truth.metrics import flicker_steps
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tools"))
+from bench_shadows import atrium  # noqa: E402
+from visibility import _moved  # noqa: E402
+
+OFF = TemporalSettings(frames=1)
+
+
+def _renderer(gpu, scene, method, size=(48, 48), temporal=TemporalSettings(), **kw):
+    return Renderer(gpu, scene, *size, method,
+                    RenderSettings(rsm_size=128, temporal=temporal, **kw))
+
+
+def _indirect(r):
+    r.frame()
+    return r.images().indirect.copy()
+
+
+@pytest.fixture(scope="module")
+def cornell():
+    return load_scene(SCENES / "cornell_box.json")
+
+
+@pytest.mark.parametrize("method", ["rsm", "ism"])
+def test_a_still_light_renders_the_same_image_with_or_without_the_average(gpu, cornell, method):
+    """Every method is deterministic, so a light that stands still converges to its first
+    frame: bit for bit, in the first frame and after many."""
+    on, off = _renderer(gpu, cornell, method), _renderer(gpu, cornell, method, temporal=OFF)
+    first = _indirect(off)
+    assert np.array_equal(_indirect(on), first)
+    for _ in range(5):
+        on.set_lights(list(cornell.lights))  # a new list of the same lights: no motion
+        img = _indirect(on)
+    assert np.array_equal(img, first)
+    assert off.temporal is None and on.temporal is not None
+
+
+def test_blend_weight_follows_the_motion():
+    s = TemporalSettings(frames=16, lag=0.02)
+    assert blend_weight(s, 0.0) == 1 / 16
+    assert blend_weight(s, 0.001) == 1 / 16  # slower than the history's own decay
+    assert blend_weight(s, 0.01) == pytest.approx(0.5)
+    assert blend_weight(s, 0.02) == 1.0 and blend_weight(s, 5.0) == 1.0
+    assert blend_weight(TemporalSettings(frames=1), 0.0) == 1.0
+
+
+def _lit_distance(r, view=0):
+    """r of frame/temporal.py for light view `view`, as the GPU measured it last frame."""
+    record = r.graph.read_buffer("temporal.motion").view(np.float32)[view * VIEW_MOTION_STRIDE // 4:]
+    return 1.0 / record[2]
+
+
+def test_lit_distance_is_where_the_light_lands(gpu, write_scene):
+    """A spot 14 m above the atrium's floor lands ~13 m away (the floor and the pillars); a
+    spot 5 cm from a wall, aimed at it, a few centimetres away (it sees only the wall), though
+    the rest of the atrium lies metres away."""
+    doc = atrium()
+    r = _renderer(gpu, load_scene(write_scene(doc)), "rsm", (16, 16))
+    r.frame()
+    assert 11.0 < _lit_distance(r) < 14.0, _lit_distance(r)
+    doc["lights"][0].update(position=[0.0, 3.0, 9.95], target=[0.0, 3.0, 10.0])
+    r = _renderer(gpu, load_scene(write_scene(doc, "wall.json")), "rsm", (16, 16))
+    r.frame()
+    assert 0.05 <= _lit_distance(r) < 0.15, _lit_distance(r)
+
+
+@pytest.mark.parametrize("method", ["rsm", "ism"])
+def test_the_average_takes_the_flicker_out_of_small_light_steps(gpu, write_scene, method):
+    """The issue's case: 1 cm steps of a spot 14 m up in an atrium. Without the average RSM's
+    and ISM's indirect images change by 0.97 % and 2.5 % of their mean per step (64×48, 8
+    steps), where the true image moves by ~1e-4; with it (16 frames, warmed up by a still
+    light) by 0.13 % and 0.26 %. Bound: ≤ 0.6 % and ≤ 1/3 of the unaveraged change."""
+    scene = load_scene(write_scene(atrium()))
+    way = np.array([1.0, 0.0, 0.3]) / np.linalg.norm([1.0, 0.0, 0.3]) * 0.01
+    light = scene.lights[0]
+    out = {}
+    for name, temporal in (("off", OFF), ("on", TemporalSettings())):
+        r = _renderer(gpu, scene, method, (64, 48), temporal)
+        for _ in range(temporal.frames):
+            _indirect(r)
+        frames = [_indirect(r)]
+        for k in range(1, 9):
+            r.set_light(_moved(light, k * way))
+            frames.append(_indirect(r))
+        out[name] = float(flicker_steps(frames, mask_of(r)).mean())
+    print(method, out)
+    assert out["on"] <= 0.006 and out["on"] <= out["off"] / 3, out
+
+
+def test_a_moving_light_lags_no_more_than_the_bound(gpu, cornell):
+    """A spot moving at a constant speed, 1/32 of the lag bound per frame: after 48 frames the
+    average lies nearer to this frame's image than the image of the light one lag bound
+    (lag · lit distance) back along its path does. A jump of more than the bound starts the
+    average afresh: the next frame is that frame's image exactly."""
+    s = TemporalSettings()
+    light = cornell.lights[0]
+    avg = _renderer(gpu, cornell, "vsgl")
+    raw = _renderer(gpu, cornell, "vsgl", temporal=OFF)
+    avg.frame()
+    r_lit = _lit_distance(avg)
+    way = np.array([1.0, 0.0, 0.0])
+    step = way * s.lag * r_lit / 32
+    for k in range(48):
+        avg.set_light(_moved(light, k * step))
+        img = _indirect(avg)
+    raw.set_light(_moved(light, 47 * step))
+    now = _indirect(raw)
+    raw.set_light(_moved(light, 47 * step - way * s.lag * r_lit))
+    behind = _indirect(raw)
+    mask = mask_of(avg)
+    err = np.abs(img - now)[mask].mean()
+    bound = np.abs(behind - now)[mask].mean()
+    print(f"average − now {err:.3e}, one bound back − now {bound:.3e}")
+    assert 0 < err < bound
+    jump = _moved(light, 47 * step + way * 2 * s.lag * r_lit)
+    avg.set_light(jump)
+    raw.set_light(jump)
+    assert np.array_equal(_indirect(avg), _indirect(raw))
+
+
+def test_a_moving_camera_reprojects_the_history(gpu, cornell):
+    """A still light and a camera that pans by about three pixels (with a lag bound large
+    enough to keep the history through it): the average stays within 3 % of the new view's own
+    image, where keeping each pixel's history in place would be off by the pan (the same
+    blend, computed here from the two raw images), and it is at least 3× nearer."""
+    s = TemporalSettings(frames=8, lag=1.0)
+    avg = _renderer(gpu, cornell, "vsgl", temporal=s)
+    raw = _renderer(gpu, cornell, "vsgl", temporal=OFF)
+    for _ in range(8):
+        old = _indirect(avg)
+    cam = cornell.camera
+    shift = (cam.target - cam.eye) * 0.02  # about 3 px of 48 at this field of view
+    side = np.cross(cam.target - cam.eye, cam.up)
+    side = side / np.linalg.norm(side) * np.linalg.norm(shift)
+    moved = dataclasses.replace(cam, eye=cam.eye + side, target=cam.target + side)
+    avg.set_camera(moved)
+    raw.set_camera(moved)
+    img, new = _indirect(avg), _indirect(raw)
+    mask = mask_of(raw)
+    mean = new[mask].mean()
+    motion = np.linalg.norm(side) / np.linalg.norm(cam.target - cam.eye)
+    a = blend_weight(s, motion)
+    in_place = old + a * (new - old)
+    err = np.abs(img - new)[mask].mean() / mean
+    naive = np.abs(in_place - new)[mask].mean() / mean
+    print(f"reprojected {err:.4f}, in place {naive:.4f} (a = {a:.3f})")
+    assert err < 0.03 and err * 3 < naive

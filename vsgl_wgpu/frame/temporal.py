@@ -1,0 +1,158 @@
+"""Temporal accumulation of the indirect image (wgsl/frame/temporal.wgsl): an exponential moving
+average over frames, reprojected through the camera's motion, whose blend weight follows how far
+the light and the camera moved.
+
+Why: every method's estimate jumps when the light moves a little (the RSM's polar samples slide
+onto other texels, an ISM VPL crosses onto another surface, the VSGL cut takes other clusters),
+while the true image hardly changes: the flicker of tools/visibility.py. Averaging over N frames
+spreads each jump over them.
+
+What it may cost is lag: the average shows the light where it was some frames ago. The blend
+weight bounds that. A light that moves by δ per frame, averaged with weight a, lags by δ(1 − a)/a
+< δ/a behind its place; a = max(1/N, χ/lag) with χ = δ/r keeps the lag under `lag`·r, a shift
+of the lit pattern by that fraction of its own scale, well below the methods' own error
+(relMSE ≥ 0.002, i.e. ≥ 4 % RMS, docs/visibility.md). r is where the light's flux lands: the
+flux-weighted mean of 1/distance over its RSM's texels, inverted (temporal.wgsl lit_motion, on
+the GPU each frame, so it sees what the light sees: 13 m for a spot 14 m up in an atrium, a
+few centimetres for one beside a wall). A turn of a spot or a directional light by θ radians
+counts as χ = θ, a change of intensity by the relative change, and the camera's motion the same
+way (its distance to its target as r), since glossy indirect light changes with the view. A
+light that stands still converges to its current frame: every method is deterministic, so a
+still image is the same with or without the average.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import wgpu
+
+from ..core.graph import Buffer, FrameGraph, Texture
+from ..core.passes import BufferRange, add_compute
+from ..core.settings import setting
+from ..core.shaders import struct_layout
+from ..scene.loader import Camera, DirectionalLight, SpotLight
+from .gbuffer import GBuffer
+from .rsm import Rsm
+
+PARAMS_LAYOUT = struct_layout("frame/temporal.wgsl", "TemporalParams")
+MOTION_LAYOUT = struct_layout("frame/temporal.wgsl", "ViewMotion")
+VIEW_MOTION_BYTES = MOTION_LAYOUT.size
+
+
+@dataclass(frozen=True)
+class TemporalSettings:
+    frames: int = setting(16, "temporal: the indirect image is an average of up to this many "
+                          "frames, reprojected through camera motion (1: off)", 1, 256)
+    lag: float = setting(0.02, "temporal: the average may show a moving light (or camera) at "
+                         "most this fraction of its distance to what it lights behind its place; "
+                         "faster motion shortens the average", 0.0, 1.0)
+
+
+VIEW_MOTION_STRIDE = 256  # one ViewMotion record per light view, at WebGPU's offset alignment
+
+
+@dataclass(frozen=True)
+class Temporal:
+    """The pass's GPU objects: its per-frame parameters, the light views' motion records and
+    the averaged image."""
+
+    params: wgpu.GPUBuffer
+    motion: Buffer  # ViewMotion per light view, VIEW_MOTION_STRIDE apart
+    filtered: Texture  # rgba32float: the averaged indirect light, w = frames it holds
+
+
+def temporal_buffers(g: FrameGraph, views: int) -> tuple[wgpu.GPUBuffer, Buffer, Buffer]:
+    params = g.device.create_buffer(label="temporal.params", size=PARAMS_LAYOUT.size,
+                                    usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST)
+    return params, g.buffer("temporal.motion", VIEW_MOTION_STRIDE * views), \
+        g.buffer("temporal.light_weight", 4)
+
+
+def lit_motion_pass(g: FrameGraph, frame, rsm: Rsm, motion: Buffer, light_weight: Buffer,
+                    view: int) -> None:
+    """After light view `view`'s RSM: its χ into the frame's light weight (the first view
+    zeroes it)."""
+    add_compute(g, "temporal_lit_motion", "frame/temporal.wgsl", {
+        "frame": frame, "rsm_position": rsm.position, "rsm_flux": rsm.flux,
+        "view_motion": BufferRange(motion, view * VIEW_MOTION_STRIDE, VIEW_MOTION_BYTES),
+        "light_weight_out": light_weight,
+    }, entry_point="lit_motion", workgroups=(1, 1, 1), clear=(light_weight,) if view == 0 else ())
+
+
+def temporal_pass(g: FrameGraph, frame, params: wgpu.GPUBuffer, motion: Buffer,
+                  light_weight: Buffer, gbuffer: GBuffer, indirect: Texture) -> Temporal:
+    size = indirect.size
+    filtered = g.texture("temporal.filtered", "rgba32float", size)
+    # written by `keep` at the end of the frame, read by `accumulate` in the next one
+    history = g.texture("temporal.history", "rgba32float", size, history=True)
+    history_position = g.texture("temporal.history_position", "rgba32float", size, history=True)
+    add_compute(g, "temporal", "frame/temporal.wgsl", {
+        "frame": frame, "params": params, "light_weight": light_weight, "indirect_in": indirect,
+        "gbuffer_position": gbuffer.position, "history_in": history,
+        "history_position": history_position, "filtered_out": filtered,
+    }, entry_point="accumulate", size=size)
+    add_compute(g, "temporal_keep", "frame/temporal.wgsl", {
+        "filtered_in": filtered, "gbuffer_position": gbuffer.position, "history_out": history,
+        "history_position_out": history_position,
+    }, entry_point="keep", size=size)
+    return Temporal(params, motion, filtered)
+
+
+def _angle(a: np.ndarray, b: np.ndarray) -> float:
+    a, b = np.asarray(a, np.float64), np.asarray(b, np.float64)
+    c = float(np.dot(a, b) / max(np.linalg.norm(a) * np.linalg.norm(b), 1e-30))
+    return math.acos(min(max(c, -1.0), 1.0))
+
+
+def _relative(a: np.ndarray, b: np.ndarray) -> float:
+    a, b = np.asarray(a, np.float64), np.asarray(b, np.float64)
+    return float(np.abs(a - b).max() / max(np.abs(a).max(), np.abs(b).max(), 1e-30))
+
+
+def light_motion(before, after) -> tuple[float, float]:
+    """(δ, θ) of a light that changed from `before` to `after` (same type): how far it moved
+    (world units; a directional light 0) and how far it turned (radians) or changed its
+    intensity (relative), whichever is more."""
+    theta = _relative(getattr(before, "intensity", getattr(before, "irradiance", 0.0)),
+                      getattr(after, "intensity", getattr(after, "irradiance", 0.0)))
+    if isinstance(after, DirectionalLight):
+        return 0.0, max(theta, _angle(before.direction, after.direction))
+    delta = float(np.linalg.norm(after.position - before.position))
+    if isinstance(after, SpotLight):
+        theta = max(theta, _angle(before.axis, after.axis),
+                    math.radians(abs(after.cutoff_deg - before.cutoff_deg)),
+                    math.radians(abs(after.beam_width_deg - before.beam_width_deg)))
+    return delta, theta
+
+
+def camera_motion(before: Camera, after: Camera) -> float:
+    r = max(float(np.linalg.norm(after.target - after.eye)), 1e-30)
+    return max(float(np.linalg.norm(after.eye - before.eye)) / r,
+               _angle(before.target - before.eye, after.target - after.eye),
+               _angle(before.up, after.up),
+               math.radians(abs(after.fov_y_deg - before.fov_y_deg)))
+
+
+def over_lag(s: TemporalSettings, motion: float) -> float:
+    """motion / lag, as float32 takes it (any motion is a reset at lag 0)."""
+    if motion <= 0:
+        return 0.0
+    return min(motion / s.lag, 1e30) if s.lag > 0 else 1e30
+
+
+def blend_weight(s: TemporalSettings, chi: float) -> float:
+    """The smallest blend weight a for motion χ: 1/frames while nothing moves, χ/lag under
+    motion, 1 (this frame alone) from χ = lag on (the shader's rule, for the host's part)."""
+    if s.frames <= 1:
+        return 1.0
+    return min(max(1.0 / s.frames, over_lag(s, chi)), 1.0)
+
+
+def pack_params(s: TemporalSettings, alpha: float, prev_view_proj: np.ndarray,
+                camera_still: bool, out: np.ndarray) -> np.ndarray:
+    return PARAMS_LAYOUT.pack({"prev_view_proj": prev_view_proj, "alpha": alpha,
+                               "max_frames": float(s.frames), "camera_still": int(camera_still),
+                               "_pad": 0}, out=out)

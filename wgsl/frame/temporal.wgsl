@@ -1,0 +1,166 @@
+// Temporal accumulation of the indirect image: each pixel's indirect light is an exponential
+// moving average over its recent frames, I_t = I_{t-1} + a (J_t − I_{t-1}), with J_t this frame's
+// estimate. Every method's estimate jumps a little when the light moves: the RSM's sampling
+// pattern slides over other texels, ISM's VPLs cross onto other surfaces, the VSGL cut takes
+// other clusters. The average spreads those jumps over frames, while the blend weight keeps what
+// the average lags behind a moving light below TemporalSettings.lag (vsgl_wgpu/frame/temporal.py).
+// `lit_motion` (once per light view, after its RSM) measures how far the view's light moved
+// against the distance at which its flux lands; `accumulate` reprojects last frame's average
+// through the camera's motion, keeps it only where the same surface was seen and blends;
+// `keep` stores the average and the G-buffer positions for the next frame.
+#include "common/frame.wgsl"
+
+struct TemporalParams {
+  prev_view_proj: mat4x4<f32>,  // the camera of the previous frame
+  alpha: f32,                   // the smallest blend weight from the camera: max(1/N, χ_cam/lag)
+  max_frames: f32,              // N, the most frames the average holds
+  camera_still: u32,            // 1: the camera did not move, the history is at the same pixel
+  _pad: u32,
+}
+
+// One light view's motion since the previous frame, written by the host; lit_motion fills in
+// the rest.
+struct ViewMotion {
+  moved: f32,      // δ/lag: how far its light moved [world units] over the lag bound
+  turned: f32,     // θ/lag: how far it turned [rad], or its relative change of intensity
+  inv_r: f32,      // out: the flux-weighted mean of 1/distance over the RSM's texels
+  chi: f32,        // out: max(δ/r, θ)/lag, this view's share of the blend weight
+}
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(1) var<uniform> params: TemporalParams;
+@group(0) @binding(2) var indirect_in: texture_2d<f32>;
+@group(0) @binding(3) var gbuffer_position: texture_2d<f32>;
+@group(0) @binding(4) var history_in: texture_2d<f32>;         // rgb, w = frames it holds
+@group(0) @binding(5) var history_position: texture_2d<f32>;   // last frame's G-buffer positions
+@group(0) @binding(6) var filtered_out: texture_storage_2d<rgba32float, write>;
+// the largest χ of the frame's light views, lit_motion's light_weight_out
+@group(0) @binding(7) var<storage, read> light_weight: array<f32>;
+// keep only
+@group(0) @binding(8) var filtered_in: texture_2d<f32>;
+@group(0) @binding(9) var history_out: texture_storage_2d<rgba32float, write>;
+@group(0) @binding(10) var history_position_out: texture_storage_2d<rgba32float, write>;
+// lit_motion only
+@group(0) @binding(11) var rsm_position: texture_2d<f32>;
+@group(0) @binding(12) var rsm_flux: texture_2d<f32>;
+@group(0) @binding(13) var<storage, read_write> view_motion: ViewMotion;
+// zeroed before the first view's dispatch; each view's raises it to its χ
+@group(0) @binding(14) var<storage, read_write> light_weight_out: array<f32>;
+
+const LIT_LANES: u32 = 256u;
+const LIT_SUBSET: u32 = 128u;  // at most LIT_SUBSET² texels of a map
+var<workgroup> lit_sums: array<vec2<f32>, LIT_LANES>;
+
+// r of frame/temporal.py: where the light's flux lands, from what the light sees (its RSM, so
+// visibility included): 1/r = Σ Φ_t / d_t / Σ Φ_t over the texels t. A light moving by δ shifts
+// the lit pattern by δ/r of its own scale. One workgroup; at most LIT_SUBSET² texels (a strided
+// subset of larger maps, plenty for a mean, and each lane's loop stays short).
+@compute @workgroup_size(256)
+fn lit_motion(@builtin(local_invocation_index) lane: u32) {
+  let size = textureDimensions(rsm_position);
+  let stride = max(size.x / LIT_SUBSET, 1u);
+  let side = size.x / stride;
+  var sum = vec2<f32>(0.0);
+  for (var t = lane; t < side * side; t += LIT_LANES) {
+    let texel = vec2<i32>(vec2<u32>(t % side, t / side) * stride);
+    let p = textureLoad(rsm_position, texel, 0);
+    if (p.w > 0.0) {
+      let f = textureLoad(rsm_flux, texel, 0).rgb;
+      let w = f.r + f.g + f.b;
+      sum += vec2<f32>(w / max(distance(p.xyz, frame.light_pos.xyz), 1e-30), w);
+    }
+  }
+  lit_sums[lane] = sum;
+  workgroupBarrier();
+  for (var k = LIT_LANES / 2u; k > 0u; k >>= 1u) {
+    if (lane < k) {
+      lit_sums[lane] += lit_sums[lane + k];
+    }
+    workgroupBarrier();
+  }
+  if (lane == 0u) {
+    let total = lit_sums[0];
+    // a directional light's view moves only by turning (moved = 0)
+    let inv_r = select(0.0, total.x / total.y, total.y > 0.0 && !view_is_ortho(frame));
+    let chi = max(view_motion.moved * inv_r, view_motion.turned);
+    view_motion.inv_r = inv_r;
+    view_motion.chi = chi;
+    light_weight_out[0] = max(light_weight_out[0], chi);
+  }
+}
+
+// Last frame's average at texel t if it saw the surface at p there: within two pixel footprints
+// (a disocclusion or another surface lies farther), else zeros (w = 0: no frames).
+fn history_at(t: vec2<i32>, p: vec3<f32>, footprint: f32) -> vec4<f32> {
+  let size = vec2<i32>(textureDimensions(history_in));
+  if (any(t < vec2<i32>(0)) || any(t >= size)) {
+    return vec4<f32>(0.0);
+  }
+  let q = textureLoad(history_position, t, 0);
+  if (q.w <= 0.0 || distance(q.xyz, p) > 2.0 * footprint) {
+    return vec4<f32>(0.0);
+  }
+  return textureLoad(history_in, t, 0);
+}
+
+// Last frame's average for the surface at p seen at pixel px: at px itself under a still camera
+// (no resampling, so a still view converges to exactly the current frame), else bilinear at p's
+// position in the previous frame over the taps that saw the same surface.
+fn reprojected(px: vec2<i32>, p: vec3<f32>) -> vec4<f32> {
+  let footprint = 2.0 * distance(p, frame.eye.xyz) * length(frame.cam_up.xyz) * frame.screen.w;
+  if (params.camera_still != 0u) {
+    return history_at(px, p, footprint);
+  }
+  let clip = params.prev_view_proj * vec4<f32>(p, 1.0);
+  if (clip.w <= 0.0) {
+    return vec4<f32>(0.0);
+  }
+  let ndc = clip.xy / clip.w;
+  let xy = vec2<f32>(0.5 * ndc.x + 0.5, 0.5 - 0.5 * ndc.y) * frame.screen.xy - 0.5;
+  let base = floor(xy);
+  let f = xy - base;
+  var sum = vec4<f32>(0.0);
+  var weight = 0.0;
+  for (var i = 0; i < 4; i++) {
+    let o = vec2<i32>(i & 1, i >> 1u);
+    let w = select(1.0 - f.x, f.x, o.x == 1) * select(1.0 - f.y, f.y, o.y == 1);
+    let h = history_at(vec2<i32>(base) + o, p, footprint);
+    if (h.w > 0.0) {
+      sum += w * h;
+      weight += w;
+    }
+  }
+  return select(vec4<f32>(0.0), sum / weight, weight > 0.01);
+}
+
+@compute @workgroup_size(8, 8)
+fn accumulate(@builtin(global_invocation_id) gid: vec3<u32>) {
+  let size = textureDimensions(filtered_out);
+  if (any(gid.xy >= size)) {
+    return;
+  }
+  let px = vec2<i32>(gid.xy);
+  let current = textureLoad(indirect_in, px, 0).rgb;
+  let p = textureLoad(gbuffer_position, px, 0);
+  let alpha = max(params.alpha, light_weight[0]);
+  var history = vec4<f32>(0.0);
+  if (p.w > 0.0 && alpha < 1.0) {
+    history = reprojected(px, p.xyz);
+  }
+  let frames = min(history.w + 1.0, params.max_frames);
+  let a = max(alpha, 1.0 / frames);
+  // h + a (J − h): exactly h where nothing changed, exactly J at a = 1
+  let rgb = select(history.rgb + a * (current - history.rgb), current, a >= 1.0);
+  textureStore(filtered_out, px, vec4<f32>(rgb, select(0.0, frames, p.w > 0.0)));
+}
+
+@compute @workgroup_size(8, 8)
+fn keep(@builtin(global_invocation_id) gid: vec3<u32>) {
+  let size = textureDimensions(history_out);
+  if (any(gid.xy >= size)) {
+    return;
+  }
+  let px = vec2<i32>(gid.xy);
+  textureStore(history_out, px, textureLoad(filtered_in, px, 0));
+  textureStore(history_position_out, px, textureLoad(gbuffer_position, px, 0));
+}
