@@ -53,6 +53,24 @@ def test_a_still_light_renders_the_same_image_with_or_without_the_average(gpu, c
     assert off.temporal is None and on.temporal is not None
 
 
+def test_one_still_frame_fills_the_history(gpu, cornell):
+    """A light that stood still for one frame starts to move with the history of one that stood
+    for the average's 16: the same image at every later step, bit for bit."""
+    light = cornell.lights[0]
+    out = []
+    for still in (1, 16):
+        r = _renderer(gpu, cornell, "rsm")
+        for _ in range(1 + still):
+            _indirect(r)
+        steps = []
+        for k in range(1, 4):
+            r.set_light(_moved(light, np.array([1e-4 * k, 0.0, 0.0])))
+            steps.append(_indirect(r))
+        out.append(steps)
+    for a, b in zip(*out):
+        assert np.array_equal(a, b)
+
+
 def test_blend_weight_follows_the_motion():
     s = TemporalSettings(frames=16, lag=0.02)
     assert blend_weight(s, 0.0) == 1 / 16
@@ -86,16 +104,15 @@ def test_lit_distance_is_where_the_light_lands(gpu, write_scene):
 def test_the_average_takes_the_flicker_out_of_small_light_steps(gpu, write_scene, method):
     """The issue's case: 1 cm steps of a spot 14 m up in an atrium. Without the average RSM's
     and ISM's indirect images change by 0.97 % and 2.5 % of their mean per step (64×48, 8
-    steps), where the true image moves by ~1e-4; with it (16 frames, warmed up by a still
-    light) by 0.13 % and 0.26 %. Bound: ≤ 0.6 % and ≤ 1/3 of the unaveraged change."""
+    steps), where the true image moves by ~1e-4; with it (16 frames, from a light that stood
+    still for a frame) by 0.13 % and 0.26 %. Bound: ≤ 0.6 % and ≤ 1/3 of the unaveraged change."""
     scene = load_scene(write_scene(atrium()))
     way = np.array([1.0, 0.0, 0.3]) / np.linalg.norm([1.0, 0.0, 0.3]) * 0.01
     light = scene.lights[0]
     out = {}
     for name, temporal in (("off", OFF), ("on", TemporalSettings())):
         r = _renderer(gpu, scene, method, (64, 48), temporal)
-        for _ in range(temporal.frames):
-            _indirect(r)
+        _indirect(r)  # a still frame fills the history
         frames = [_indirect(r)]
         for k in range(1, 9):
             r.set_light(_moved(light, k * way))

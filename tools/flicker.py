@@ -7,8 +7,8 @@ without it (--temporal-frames 1). Writes docs/flicker.md and docs/flicker.png.
     .venv/bin/python tools/flicker.py              # 160×120, 24 steps
     .venv/bin/python tools/flicker.py --quick      # 64×48, 8 steps
 
-Per method and setting: the light first stands still for as many frames as the average holds
-(a light that starts to move in the demo), then takes --steps steps of --step metres along a
+Per method and setting: the light first stands still for a frame, which fills the average (a
+light that starts to move in the demo), then takes --steps steps of --step metres along a
 fixed horizontal direction. Figures, silhouettes masked, channels averaged:
 - flicker: mean over steps of mean |I_{k+1} − I_k| / mean I (truth/metrics.py flicker_steps);
   the goal is ≤ 0.005;
@@ -53,8 +53,8 @@ def walk(gpu, scene, size, method, kw, temporal: TemporalSettings, steps: int, s
     settings = dataclasses.replace(budget.render_settings(method, kw), temporal=temporal)
     r = Renderer(gpu, scene, *size, method, settings)
     light = scene.lights[0]
-    for _ in range(temporal.frames):
-        r.frame()
+    r.frame()
+    r.frame()  # a light that stood still for a frame: a full history (frame/temporal.py)
     img = r.images()
     frames, direct = [img.indirect.copy()], [img.direct.copy()]
     for k in range(1, steps + 1):

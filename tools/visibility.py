@@ -120,12 +120,12 @@ def evaluate(seed: int, width: int, height: int, spp: int, steps: int, mask_spp:
         scale = float(ref.indirect.mean(-1)[mask].mean())
         walks = {}
         for name, d in (("coarse", step), ("fine", fine)):
-            # from a light that stood still long enough to fill the temporal average, as a
-            # light that starts to move in the demo (frame/temporal.py; a still light renders
+            # from a light that stood still for a frame, which fills the temporal average, as
+            # a light that starts to move in the demo (frame/temporal.py; a still light renders
             # its first frame's image)
             r.set_lights(lights)
-            for _ in range(r.settings.temporal.frames):
-                r.frame()
+            r.frame()
+            r.frame()
             frames = [r.images().indirect.copy()]
             direct = [first.direct.copy()] if label == "rsm" else None  # the same for all
             for k in range(1, steps + 1):

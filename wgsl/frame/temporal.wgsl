@@ -147,7 +147,11 @@ fn accumulate(@builtin(global_invocation_id) gid: vec3<u32>) {
   if (p.w > 0.0 && alpha < 1.0) {
     history = reprojected(px, p.xyz);
   }
-  let frames = min(history.w + 1.0, params.max_frames);
+  // Nothing moved since the last frame: every method renders what it rendered then, so the
+  // history, however short, is what N such frames would have averaged to (a light that stood
+  // still for one frame starts to move with a full history, as one that stood for N).
+  let still = params.camera_still != 0u && light_weight[0] == 0.0 && history.w > 0.0;
+  let frames = select(min(history.w + 1.0, params.max_frames), params.max_frames, still);
   let a = max(alpha, 1.0 / frames);
   // h + a (J − h): exactly h where nothing changed, exactly J at a = 1
   let rgb = select(history.rgb + a * (current - history.rgb), current, a >= 1.0);
