@@ -32,7 +32,7 @@ from .temporal import (
     lit_motion_pass,
     over_lag,
     pack_params,
-    temporal_buffers,
+    temporal_inputs,
     temporal_pass,
 )
 from .uniforms import (
@@ -130,8 +130,8 @@ class Renderer:
         averaged = m.needs_rsm and s.temporal.frames > 1
         self._temporal_steady = False  # new buffers: written at the next frame
         if averaged:
-            temporal = temporal_buffers(g, len(self.views))
-            self._motion_bytes = np.zeros(temporal[1].size, np.uint8)
+            temporal = temporal_inputs(g, len(self.views))
+            self._motion_bytes = np.zeros(temporal.motion.size, np.uint8)
         for i, (view, frame, side) in enumerate(zip(self.views, self.frames, self.shadow_sizes)):
             shadow = shadow_pass(g, frame, self.gpu_scene, side)
             self.shadows.append(shadow)
@@ -142,7 +142,7 @@ class Renderer:
             rsm = rsm_pass(g, frame, self.gpu_scene, view.rsm_size(s.rsm_size))
             self.rsms.append(rsm)
             if averaged:
-                lit_motion_pass(g, frame, rsm, *temporal[1:], i)
+                lit_motion_pass(g, frame, rsm, temporal, i)
             inputs = FrameInputs(device, frame, self.gpu_scene, self.gbuffer, rsm,
                                  self.gpu.loop_cap, self.gpu.kernel_shape(s.kernel_shape))
             ind = m.build(g, inputs, getattr(s, m.name) if m.settings else None)
@@ -150,7 +150,7 @@ class Renderer:
         self.direct = direct
         self.temporal = None
         if averaged:
-            self.temporal = temporal_pass(g, self.frames[0], *temporal, self.gbuffer, indirect)
+            self.temporal = temporal_pass(g, self.frames[0], temporal, self.gbuffer, indirect)
             indirect = self.temporal.filtered
         # no indirect light: a texture no pass writes, which reads as zeros
         self.indirect = indirect or g.texture("radiance.indirect", "rgba32float", size)
@@ -207,8 +207,9 @@ class Renderer:
         pack_params(s, blend_weight(s, camera), self._view_proj if still else prev_view_proj,
                     still, self._temporal_bytes)
         queue = self.gpu.device.queue
-        queue.write_buffer(self.temporal.params, 0, self._temporal_bytes)
-        queue.write_buffer(self.graph.gpu_buffer(self.temporal.motion), 0, self._motion_bytes)
+        queue.write_buffer(self.temporal.inputs.params, 0, self._temporal_bytes)
+        queue.write_buffer(self.graph.gpu_buffer(self.temporal.inputs.motion), 0,
+                           self._motion_bytes)
 
     def set_lights(self, lights) -> None:
         """New lights, taking effect at the next frame: moved lights only update the uniforms;

@@ -55,50 +55,55 @@ VIEW_MOTION_STRIDE = 256  # one ViewMotion record per light view, at WebGPU's of
 
 
 @dataclass(frozen=True)
-class Temporal:
-    """The pass's GPU objects: its per-frame parameters, the light views' motion records and
-    the averaged image."""
+class TemporalInputs:
+    """What the host and the light views give the average each frame."""
 
-    params: wgpu.GPUBuffer
-    motion: Buffer  # ViewMotion per light view, VIEW_MOTION_STRIDE apart
+    params: wgpu.GPUBuffer  # TemporalParams (uniform), written by the host
+    motion: Buffer  # ViewMotion per light view, VIEW_MOTION_STRIDE apart; host and lit_motion
+    light_weight: Buffer  # the largest χ/lag of the frame's light views (lit_motion)
+
+
+@dataclass(frozen=True)
+class Temporal:
+    inputs: TemporalInputs
     filtered: Texture  # rgba32float: the averaged indirect light, w = frames it holds
 
 
-def temporal_buffers(g: FrameGraph, views: int) -> tuple[wgpu.GPUBuffer, Buffer, Buffer]:
+def temporal_inputs(g: FrameGraph, views: int) -> TemporalInputs:
     params = g.device.create_buffer(label="temporal.params", size=PARAMS_LAYOUT.size,
                                     usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST)
-    return params, g.buffer("temporal.motion", VIEW_MOTION_STRIDE * views), \
-        g.buffer("temporal.light_weight", 4)
+    return TemporalInputs(params, g.buffer("temporal.motion", VIEW_MOTION_STRIDE * views),
+                          g.buffer("temporal.light_weight", 4))
 
 
-def lit_motion_pass(g: FrameGraph, frame, rsm: Rsm, motion: Buffer, light_weight: Buffer,
-                    view: int) -> None:
+def lit_motion_pass(g: FrameGraph, frame, rsm: Rsm, t: TemporalInputs, view: int) -> None:
     """After light view `view`'s RSM: its χ into the frame's light weight (the first view
     zeroes it)."""
     add_compute(g, "temporal_lit_motion", "frame/temporal.wgsl", {
         "frame": frame, "rsm_position": rsm.position, "rsm_flux": rsm.flux,
-        "view_motion": BufferRange(motion, view * VIEW_MOTION_STRIDE, VIEW_MOTION_BYTES),
-        "light_weight_out": light_weight,
-    }, entry_point="lit_motion", workgroups=(1, 1, 1), clear=(light_weight,) if view == 0 else ())
+        "view_motion": BufferRange(t.motion, view * VIEW_MOTION_STRIDE, VIEW_MOTION_BYTES),
+        "light_weight_out": t.light_weight,
+    }, entry_point="lit_motion", workgroups=(1, 1, 1),
+        clear=(t.light_weight,) if view == 0 else ())
 
 
-def temporal_pass(g: FrameGraph, frame, params: wgpu.GPUBuffer, motion: Buffer,
-                  light_weight: Buffer, gbuffer: GBuffer, indirect: Texture) -> Temporal:
+def temporal_pass(g: FrameGraph, frame, t: TemporalInputs, gbuffer: GBuffer,
+                  indirect: Texture) -> Temporal:
     size = indirect.size
     filtered = g.texture("temporal.filtered", "rgba32float", size)
     # written by `keep` at the end of the frame, read by `accumulate` in the next one
     history = g.texture("temporal.history", "rgba32float", size, history=True)
     history_position = g.texture("temporal.history_position", "rgba32float", size, history=True)
     add_compute(g, "temporal", "frame/temporal.wgsl", {
-        "frame": frame, "params": params, "light_weight": light_weight, "indirect_in": indirect,
-        "gbuffer_position": gbuffer.position, "history_in": history,
+        "frame": frame, "params": t.params, "light_weight": t.light_weight,
+        "indirect_in": indirect, "gbuffer_position": gbuffer.position, "history_in": history,
         "history_position": history_position, "filtered_out": filtered,
     }, entry_point="accumulate", size=size)
     add_compute(g, "temporal_keep", "frame/temporal.wgsl", {
         "filtered_in": filtered, "gbuffer_position": gbuffer.position, "history_out": history,
         "history_position_out": history_position,
     }, entry_point="keep", size=size)
-    return Temporal(params, motion, filtered)
+    return Temporal(t, filtered)
 
 
 def _angle(a: np.ndarray, b: np.ndarray) -> float:
