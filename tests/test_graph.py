@@ -116,6 +116,37 @@ def test_a_pass_cannot_read_what_only_a_later_pass_writes(gpu, frame):
         g.compile()
 
 
+@pytest.mark.parametrize("history", [True, False])
+def test_a_history_texture_holds_what_a_later_pass_wrote_last_frame(gpu, history):
+    """A counter: each frame `count` = history + 1, then `keep` writes the count into the
+    history, which the next frame's `count` reads before `keep` runs: 3 after three frames.
+    Without `history=True` the same graph is refused, as any read before a write."""
+    from vsgl_wgpu.core.graph import FrameGraph
+    from vsgl_wgpu.core.passes import add_compute
+
+    g = FrameGraph(gpu)
+    size = (8, 8)
+    past = g.texture("past", "rgba32float", size, history=history)
+    one, zero = g.texture("one", "rgba32float", size), g.texture("zero", "rgba32float", size)
+    count = g.texture("count", "rgba32float", size)
+    add_compute(g, "count", "frame/add.wgsl", {"a_in": past, "b_in": one, "sum_out": count},
+                size=size)
+    add_compute(g, "keep", "frame/add.wgsl", {"a_in": count, "b_in": zero, "sum_out": past},
+                size=size)
+    if not history:
+        with pytest.raises(ValueError, match="count reads past before keep writes it"):
+            g.compile()
+        return
+    g.use(one, wgpu.TextureUsage.COPY_DST)  # filled from the host below
+    g.compile()
+    gpu.device.queue.write_texture({"texture": g.textures["one"]},
+                                   np.ones((8, 8, 4), np.float32).tobytes(),
+                                   {"bytes_per_row": 8 * 16, "rows_per_image": 8}, (8, 8, 1))
+    for _ in range(3):
+        g.run_frame()
+    assert np.all(g.read_texture(count) == 3.0)
+
+
 def test_a_subgraph_built_twice_gets_its_own_resources(gpu):
     """The RSM factory called twice: two sets of textures, under unique names, each rendered."""
     from vsgl_wgpu.core.graph import FrameGraph
