@@ -133,7 +133,7 @@ def write_picture(pictures, path: Path) -> None:
         cells = []
         for name in ("single frame", "averaged"):
             img, change, _ = runs[name]
-            cells += [tonemap(img, ex)[..., :3], np.repeat(np.clip(change * 20, 0, 1)[..., None], 3, -1)]
+            cells += [tonemap(img, ex), np.repeat(np.clip(change * 20, 0, 1)[..., None], 3, -1)]
         rows.append(np.concatenate(cells, 1))
     out = (np.concatenate(rows, 0) * 255).astype(np.uint8)
     k = max(1, 640 // out.shape[1])

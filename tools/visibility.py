@@ -21,8 +21,9 @@ Per instance and method, at default settings:
   sunlit window jamb seen through a door, instance 13: ISM's "leak" there was 0.52, and no
   pixel of it is unlit at 1024 spp, tests/test_visibility.py);
 - relMSE and energy (mean ratio) against the reference WITH visibility, silhouettes masked;
-- flicker: the light moves in --steps steps of 1e-3 × the scene's diagonal (1.4 cm in a 14 m
-  atrium); per step the mean change of the indirect image relative to the reference's mean
+- flicker: from a light that stood still for a frame, the light moves in --steps steps of
+  1e-3 × the scene's diagonal (1.4 cm in a 14 m atrium), each method rendering as a frame loop
+  does, with its temporal average (vsgl_wgpu/frame/temporal.py) at defaults; per step the mean change of the indirect image relative to the reference's mean
   (metrics.flicker_steps), its mean over steps, and the 99th percentile over pixels and steps
   of |ΔI| / mean I_ref. A light a few centimetres from a wall changes the true image by as
   much per step (the direct image's change, which is exact, is the instance's `direct_step`);
