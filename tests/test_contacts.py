@@ -22,9 +22,10 @@ from vsgl_wgpu.truth.metrics import contact_band  # noqa: E402
 @pytest.fixture(scope="module")
 def measured(gpu):
     scene = load_scene(Path(__file__).resolve().parent.parent / "scenes" / "cornell_box.json")
-    out, band, _ = contacts.measure(gpu, scene, 96, 256, 4)
+    out, band, _, heights = contacts.measure(gpu, scene, 96, 256, 4)
     print("contacts (band, outside):", {k: tuple(round(x, 4) for x in v) for k, v in out.items()})
-    return out, band
+    print("by height:", {k: np.round(v, 3).tolist() for k, v in heights.items()})
+    return out, band, heights
 
 
 def _corner(h: int, ledge: float | None):
@@ -70,14 +71,30 @@ def test_ism_at_contacts(measured):
 def test_vsgl_visibility_at_contacts(measured):
     """Measured: before the blur's class filling 0.0078 (outside 0.0033), after 0.0072 (0.0031);
     since the shadow ratio (vsgl_shadow_ratio.wgsl: the classes' visibility is blurred, not
-    their light) 0.0032 (0.0010); with stratified points 0.0030 (0.0009)."""
+    their light) 0.0032 (0.0010); with stratified points 0.0030 (0.0009); 0.0029 (0.0008) since
+    the convex-crease VSGLs; 0.0017 (0.0007) with the near field (VsglSettings.near)."""
     (band, outside) = measured[0]["vsgl+ism"]
-    assert band < 0.0045 and outside < 0.0016, (band, outside)
+    assert band < 0.0024 and outside < 0.0012, (band, outside)
 
 
 def test_vsgl_at_contacts(measured):
     """The paper's VSGL (no interleave, so no blur) against the reference without visibility:
     measured 0.0028 (outside 0.0014) before and after; 0.0017 (0.0005) since the clusters'
-    second moments (the cut's flatness test, the VSGL's plane)."""
+    second moments (the cut's flatness test, the VSGL's plane); 0.0004 (0.0002) with the near
+    field (VsglSettings.near, 0.0016 / 0.0003 without it)."""
     (band, outside) = measured[0]["vsgl"]
-    assert band < 0.0035 and outside < 0.0018, (band, outside)
+    assert band < 0.0008 and outside < 0.0005, (band, outside)
+
+
+def test_vsgl_lights_the_foot_of_a_face(measured):
+    """The light on upright faces (the blocks', the walls') 5-10 mm and 10-20 mm above the floor,
+    over the reference's (metrics.light_by_height): an even floor lights a face's foot as
+    brightly as the rest, but a floor VSGL seen from there by its mean alone sees the receiver
+    at grazing elevation. Measured without the near field (VsglSettings.near = "none") VSGL
+    0.744 and 0.892, VSGL + ISM 0.735 and 0.870; with it 0.911 and 0.957, 0.901 and 0.933 (the
+    reference with visibility; ISM 0.847 and 0.902). At 256² (tools/contacts.py, 64 spp) the
+    lowest 5 mm: VSGL 0.385 → 0.835. Bounds: ≥ 0.85 and ≥ 0.92."""
+    heights = measured[2]
+    for label in ("vsgl", "vsgl+ism"):
+        foot, above = heights[label][1], heights[label][2]
+        assert foot >= 0.85 and above >= 0.92, (label, foot, above)

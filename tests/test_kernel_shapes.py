@@ -1,7 +1,8 @@
 """The two shapes of the VSGL shading kernel (wgsl/vsgl/vsgl_shade.wgsl): `shade_blocks`, a 4×8
 pixel block per invocation for CPU adapters, and `shade_pixels`, one pixel per invocation with
-the VSGLs staged in workgroup memory for GPUs. They compute the same sums, and `--kernel-shape
-auto` picks by adapter (Gpu.kernel_shape).
+the VSGLs staged in workgroup memory for GPUs, and the same two shapes of the near-field pass
+after it (`near_blocks`, `near_pixels`). They compute the same sums, and `--kernel-shape auto`
+picks by adapter (Gpu.kernel_shape).
 
 Tolerance: max |Δ| over the indirect image ≤ 1e-5 × its maximum. Both shapes add the same pairs
 in the same order, but the block shape's face-on diffuse loop has its own algebra (1/d folded
@@ -21,6 +22,7 @@ from vsgl_wgpu.methods.vsgl.settings import VsglSettings
 from vsgl_wgpu.scene.loader import load_scene
 
 ENTRY = {"cpu": "shade_blocks", "gpu": "shade_pixels"}
+NEAR = {"cpu": "near_blocks", "gpu": "near_pixels"}
 RELATIVE = 1e-5
 
 
@@ -29,6 +31,8 @@ def shade(gpu, scene, size, rsm_size, shape, **vsgl):
                  RenderSettings(rsm_size=rsm_size, kernel_shape=shape, vsgl=VsglSettings(**vsgl)))
     (p,) = [p for p in r.graph.passes if p.name == "vsgl_shade"]
     assert p.entry_point == ENTRY[gpu.kernel_shape(shape)]
+    near = [p.entry_point for p in r.graph.passes if p.name == "vsgl_near"]
+    assert near == ([NEAR[gpu.kernel_shape(shape)]] if r.settings.vsgl.refines_near() else [])
     r.frame()
     return r.images().indirect
 

@@ -104,8 +104,8 @@ def test_lit_distance_is_where_the_light_lands(gpu, write_scene):
 def test_the_average_takes_the_flicker_out_of_small_light_steps(gpu, write_scene, method):
     """The issue's case: 1 cm steps of a spot 14 m up in an atrium. Without the average RSM's
     and ISM's indirect images change by 0.97 % and 2.5 % of their mean per step (64×48, 8
-    steps), where the true image moves by ~1e-4; with it (16 frames, from a light that stood
-    still for a frame) by 0.13 % and 0.26 %. Bound: ≤ 0.6 % and ≤ 1/3 of the unaveraged change."""
+    steps), where the true image moves by ~1e-4; with it (64 frames, from a light that stood
+    still for a frame) by 0.083 % and 0.17 % (16 frames: 0.13 % and 0.26 %). Bound: ≤ 0.6 % and ≤ 1/3 of the unaveraged change."""
     scene = load_scene(write_scene(atrium()))
     way = np.array([1.0, 0.0, 0.3]) / np.linalg.norm([1.0, 0.0, 0.3]) * 0.01
     light = scene.lights[0]

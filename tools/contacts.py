@@ -12,6 +12,7 @@ crops of the problem area next to the reference's.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 from pathlib import Path
 
@@ -25,21 +26,25 @@ from vsgl_wgpu.frame.renderer import Renderer, RenderSettings  # noqa: E402
 from vsgl_wgpu.methods.vsgl.settings import VsglSettings  # noqa: E402
 from vsgl_wgpu.scene.loader import load_scene  # noqa: E402
 from vsgl_wgpu.truth.metrics import (  # noqa: E402
-    contact_band, noise_relmse, relmse, silhouette_mask)
+    CONTACT_HEIGHTS, contact_band, light_by_height, noise_relmse, relmse, silhouette_mask)
 from vsgl_wgpu.truth.reference import ReferenceRenderer, ReferenceSettings  # noqa: E402
 
 # label, method, settings, which reference image it is measured against
 CASES = (("ism", "ism", {}, "indirect"),
          ("vsgl+ism", "vsgl", {"vsgl": VsglSettings(visibility="ism")}, "indirect"),
-         ("vsgl", "vsgl", {}, "indirect_novis"))
+         ("vsgl", "vsgl", {"vsgl": VsglSettings()}, "indirect_novis"))
 
 
-def measure(gpu, scene, size: int, spp: int, k: int, rsm_size: int = 256):
-    """{label: (band excess relMSE, outside excess relMSE)}, the band, and the images."""
+def measure(gpu, scene, size: int, spp: int, k: int, rsm_size: int = 256, near: str = "refine"):
+    """{label: (band excess relMSE, outside excess relMSE)}, the band, the images, and
+    {label: its light over the reference's on upright faces by height above the floor}
+    (metrics.light_by_height, bands CONTACT_HEIGHTS)."""
     ref = ReferenceRenderer(gpu, scene, size, size, ReferenceSettings(spp=spp, seed=5)).render()
-    out, images = {}, {"reference": ref.indirect}
+    out, images, heights = {}, {"reference": ref.indirect}, {}
     band = None
     for label, method, extra, against in CASES:
+        if "vsgl" in extra:
+            extra = {"vsgl": dataclasses.replace(extra["vsgl"], near=near)}
         r = Renderer(gpu, scene, size, size, method, RenderSettings(rsm_size=rsm_size, **extra))
         r.frame()
         img = r.images().indirect
@@ -49,8 +54,9 @@ def measure(gpu, scene, size: int, spp: int, k: int, rsm_size: int = 256):
         target, var = getattr(ref, against), ref.variance[against]
         out[label] = tuple(relmse(img, target, m) - noise_relmse(var, target, m)
                            for m in (band, rest))
+        heights[label] = light_by_height(img, target, pos, nrm, silhouette_mask(pos, nrm))
         images[label] = img
-    return out, band, images
+    return out, band, images, heights
 
 
 def _tone(img: np.ndarray, scale: float) -> np.ndarray:
@@ -64,12 +70,20 @@ def main() -> None:
     ap.add_argument("--spp", type=int, default=256)
     ap.add_argument("--k", type=int, default=4, help="band half-width in pixels")
     ap.add_argument("--png", help="write reference | ism | vsgl+ism | vsgl, lower half, here")
+    ap.add_argument("--vsgl-near", choices=("refine", "none"), default="refine",
+                    help="the VSGL near field (VsglSettings.near)")
     args = ap.parse_args()
     scene = load_scene(Path(args.scene))
-    out, band, images = measure(get_gpu(), scene, args.size, args.spp, args.k)
+    out, band, images, heights = measure(get_gpu(), scene, args.size, args.spp, args.k,
+                                        near=args.vsgl_near)
     print(f"band: {band.mean():.1%} of the pixels (k = {args.k})")
     for label, (b, o) in out.items():
         print(f"{label:9s} relMSE − noise: band {b:.4f}  outside {o:.4f}")
+    cm = [f"{lo * 100:g}-{hi * 100:g}" for lo, hi in zip(CONTACT_HEIGHTS[:-1], CONTACT_HEIGHTS[1:])]
+    print("light over the reference's on upright faces, by height above the floor (cm):",
+          " | ".join(cm))
+    for label, ratios in heights.items():
+        print(f"{label:9s} " + " | ".join(f"{v:.3f}" for v in ratios))
     if args.png:
         from PIL import Image
 

@@ -98,6 +98,10 @@ FIS_LEVEL = Ops(exp=1, rsqrt=2, alu=70, storage_loads=112, iterations=1)  # a ke
 # VSGL's plane, two heights: 2 square roots, 4 divisions), the RGB accumulation
 VSGL_PAIR = Ops(exp=1, rsqrt=9, alu=100)
 VSGL_LIGHT_LOAD = Ops(storage_loads=15, iterations=1)  # per invocation (a 4×8 block) and VSGL
+# vsgl_shade.wgsl near_blocks, its listing loop per block and VSGL: near_weight4 for 8 rows of 4
+# pixels (distance, height over the plane, normals' alignment; a square root per pixel) and the
+# VSGL's mean, σ, plane and sub-light count; the listed VSGLs' sub-lights (data-dependent) not
+NEAR_TEST = Ops(rsqrt=32, alu=32 * 16, storage_loads=9, iterations=1)
 # vsgl_visibility_classes.wgsl: per class, every VSGL's id hashed, twice (count, place)
 CLASS_VISIT = Ops(alu=12, storage_loads=1, iterations=1)
 # vsgl_shade_visible.wgsl: the pixel's class's slots, each VSGL's fields and its tile's origin
@@ -361,6 +365,14 @@ def _vsgl_shade(f, p):
             f"px × {n} VSGLs; one VSGL load per {bx}×{by} block", _vsgl_touched(n))
 
 
+def _vsgl_near(f, p):
+    n = f.word(p, "vsgl.cut")
+    bx, by = p.block
+    blocks = -(-f.w // bx) * -(-f.h // by)
+    return (blocks * n * NEAR_TEST, f"{bx}×{by} blocks × {n} VSGLs listed (their sub-lights not "
+            "counted)", _vsgl_touched(n))
+
+
 def _vsgl_shade_visible(f, p):
     n = f.word(p, "vsgl.cut")
     stride = f.ism().interleave ** 2
@@ -448,7 +460,7 @@ MODELS = {
     "vsgl_blur": _blur, "vsgl_blur_unshadowed": _blur, "vsgl_shadow_ratio": _shadow_ratio,
     "rsm_mips": _rsm_mips, "vsgl_cut_mark": _cut_mark,
     "vsgl_cut_scan": _cut_scan, "vsgl_build": _vsgl_build, "vsgl_fis": _vsgl_fis,
-    "vsgl_shade": _vsgl_shade, "vsgl_shade_visible": _vsgl_shade_visible,
+    "vsgl_shade": _vsgl_shade, "vsgl_near": _vsgl_near, "vsgl_shade_visible": _vsgl_shade_visible,
     "vsgl_count_classes": _vsgl_classes, "vsgl_place_classes": _vsgl_classes,
     "vsgl_visibility_vpls": _vsgl_visibility_vpls, "ism_points": _ism_points,
     "ism_cdf_rows": _ism_cdf_rows, "ism_cdf_total": _ism_cdf_total, "ism_vpls": _ism_vpls,

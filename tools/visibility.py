@@ -27,7 +27,9 @@ Per instance and method, at default settings:
   (metrics.flicker_steps), its mean over steps, and the 99th percentile over pixels and steps
   of |ΔI| / mean I_ref. A light a few centimetres from a wall changes the true image by as
   much per step (the direct image's change, which is exact, is the instance's `direct_step`);
-- fine flicker: the same for steps of 1e-5 × the diagonal (0.1 mm in 10 m). Light that moves
+- fine flicker: the same for steps of 1e-5 × the diagonal (0.1 mm in 10 m), also relative to
+  the method's own mean (`flicker_fine_own`: a method that leaks light into a view the
+  reference hardly lights is judged against its own image). Light that moves
   continuously with the light changes 100× less there (RSM's and VSGL's do, on the instances
   checked, and the direct image's change is ~1e-4); what does not shrink with the step is
   flicker: RSM texels that switch surfaces, ISM splats that cover another texel, a cut that
@@ -149,6 +151,7 @@ def evaluate(seed: int, width: int, height: int, spp: int, steps: int, mask_spp:
             "relmse_novis": relmse(ind, ref.indirect_novis, mask),
             "flicker": float(f.mean()), "flicker_p99": float(np.percentile(rel, 99)),
             "flicker_fine": float(flicker_steps(walks["fine"], mask, scale).mean()),
+            "flicker_fine_own": float(flicker_steps(walks["fine"], mask).mean()),
         }
         pictures[label] = tonemap(ind, ex)
     out["unlit_fraction"] = float(unlit.mean())
@@ -179,17 +182,19 @@ def write_docs(results: list[dict], out: Path, args_line: str, machine: str) -> 
          "a region where the reference's one-bounce light is exactly 0 (at --spp and at "
          "--mask-spp samples) and RSM's is not.", "",
          "## Distributions", "",
-         "| method | leak median | leak worst | relMSE median | relMSE worst | energy median | energy range | flicker median | flicker worst | flicker p99 median | fine flicker median | fine flicker worst |",
-         "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+         "| method | leak median | leak worst | relMSE median | relMSE worst | energy median | energy range | flicker median | flicker worst | flicker p99 median | fine flicker median | fine flicker worst | fine, own mean: worst |",
+         "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for label in METHODS:
-        col = {k: np.array([r["methods"][label][k] for r in results], float)
-               for k in ("leak", "relmse", "energy", "flicker", "flicker_p99", "flicker_fine")}
+        col = {k: np.array([r["methods"][label].get(k, np.nan) for r in results], float)
+               for k in ("leak", "relmse", "energy", "flicker", "flicker_p99", "flicker_fine",
+                         "flicker_fine_own")}
         lk = col["leak"][~np.isnan(col["leak"])]
         L.append(f"| {label} | {_fmt(np.median(lk) if lk.size else None)} | {_fmt(lk.max() if lk.size else None)} "
                  f"({lk.size} inst.) | {_fmt(np.median(col['relmse']))} | {_fmt(col['relmse'].max())} | "
                  f"{np.median(col['energy']):.3f} | {col['energy'].min():.3f}–{col['energy'].max():.3f} | "
                  f"{np.median(col['flicker']):.4f} | {col['flicker'].max():.4f} | {np.median(col['flicker_p99']):.4f} | "
-                 f"{np.median(col['flicker_fine']):.4f} | {col['flicker_fine'].max():.4f} |")
+                 f"{np.median(col['flicker_fine']):.4f} | {col['flicker_fine'].max():.4f} | "
+                 f"{np.nanmax(col['flicker_fine_own']):.4f} |")
     direct = {k: np.array([r[f"direct_step_{k}"] for r in results]) for k in ("coarse", "fine")}
     L += ["", "Goals (the issue): leak ≤ 0.10 of RSM's on every instance for ISM and VSGL with "
           "visibility; flicker ≤ 0.005 mean for every method.", "",
@@ -198,7 +203,10 @@ def write_docs(results: list[dict], out: Path, args_line: str, machine: str) -> 
           f"steps and {np.median(direct['fine']):.6f} (worst {direct['fine'].max():.6f}) at the fine "
           "flicker's: at the coarse steps the true image moves too wherever a light stands "
           "near a wall, so the coarse column counts true change as flicker; the fine column is "
-          "what does not shrink with the step.", ""]
+          "what does not shrink with the step. The last column divides each step's change by "
+          "the method's own mean instead of the reference's: where a method without visibility "
+          "lights a view the reference hardly lights (its energy ≫ 1), the reference's scale "
+          "counts the leaked light's flicker that many times over.", ""]
     for label in ("ism", "vsgl+ism"):
         worst = sorted((r for r in results if not math.isnan(r["methods"][label]["leak"])),
                        key=lambda r: -r["methods"][label]["leak"])[:3]

@@ -11,7 +11,11 @@ What it may cost is lag: the average shows the light where it was some frames ag
 weight bounds that. A light that moves by δ per frame, averaged with weight a, lags by δ(1 − a)/a
 < δ/a behind its place; a = max(1/N, χ/lag) with χ = δ/r keeps the lag under `lag`·r, a shift
 of the lit pattern by that fraction of its own scale, well below the methods' own error
-(relMSE ≥ 0.002, i.e. ≥ 4 % RMS, docs/visibility.md). r is where the light's flux lands: the
+(relMSE ≥ 0.002, i.e. ≥ 4 % RMS, docs/visibility.md). The bound holds whatever N is: N only
+caps the average where the motion is slower than lag/N per frame, and there a longer average
+takes out more of the jumps (N = 16 → 64: the atrium's 1 cm steps at 64×48, RSM 0.13 % → 0.083 %
+and ISM 0.26 % → 0.17 % change per step, tests/test_temporal.py; the lag test 5.4e-4 → 8.1e-4
+of its 1.2e-3 bound). r is where the light's flux lands: the
 flux-weighted mean of 1/distance over its RSM's texels, inverted (temporal.wgsl lit_motion, on
 the GPU each frame, so it sees what the light sees: 13 m for a spot 14 m up in an atrium, a
 few centimetres for one beside a wall). A turn of a spot or a directional light by θ radians
@@ -44,7 +48,7 @@ VIEW_MOTION_BYTES = MOTION_LAYOUT.size
 
 @dataclass(frozen=True)
 class TemporalSettings:
-    frames: int = setting(16, "temporal: the indirect image is an average of up to this many "
+    frames: int = setting(64, "temporal: the indirect image is an average of up to this many "
                           "frames, reprojected through camera motion (1: off)", 1, 256)
     lag: float = setting(0.02, "temporal: the average may show a moving light (or camera) at "
                          "most this fraction of its distance to what it lights behind its place; "

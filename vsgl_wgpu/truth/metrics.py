@@ -140,3 +140,22 @@ def contact_band(position: np.ndarray, normal: np.ndarray, eye: np.ndarray, fov_
         for dx in range(-k, k + 1):
             band |= pad[k + dy : k + dy + h, k + dx : k + dx + crease.shape[1]]
     return band & silhouette_mask(position, normal)
+
+
+CONTACT_HEIGHTS = (0.0, 0.005, 0.01, 0.02, 0.04, 0.08)  # metres: the bands of light_by_height
+
+
+def light_by_height(test: np.ndarray, ref: np.ndarray, position: np.ndarray, normal: np.ndarray,
+                    mask: np.ndarray, edges=CONTACT_HEIGHTS) -> np.ndarray:
+    """Mean of `test` over mean of `ref` on the upright faces (|n_y| < 0.1) of `mask`, in bands
+    of height above the lowest covered point (the floor): how light falls off toward a contact
+    (a block's base, a wall's foot), where the reference's irradiance from an even floor stays
+    the same all the way down. NaN for an empty band. position, normal: (H, W, 4) G-buffer."""
+    covered = position[..., 3] > 0
+    h = position[..., 1] - position[..., 1][covered].min()
+    upright = mask & covered & (np.abs(normal[..., 1]) < 0.1)
+    out = []
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        band = upright & (h >= lo) & (h < hi)
+        out.append(float(test[band].mean() / ref[band].mean()) if band.any() else float("nan"))
+    return np.asarray(out)

@@ -13,7 +13,8 @@ struct Vsgl {
   face_spread: f32,      // 1; 0 for a cluster on a convex crease (vsgl_build.wgsl convex): its
                          // VPLs seen as lying in every receiver's plane (spread_along4)
   diffuse: vec3<f32>,    // S_Φd / π / (2πσ²): the clamped cosine's radiance scale, RGB
-  _pad1: f32,
+  refine: u32,           // its sub-lights in the near list (vsgl_receive.wgsl near_weight): the
+                         // non-empty clusters two levels down (one above the leaves), ≤ 16
   // The VPLs' plane: p̂ = Σ w n / |Σ w n| (0 if they face every way) and the spread of their
   // positions along it, t = p̂ᵀCp̂, C = S_yy/S_w − μμᵀ. The isotropic Gaussian has σ² along
   // every direction; a cluster on a wall has almost none along the wall's normal
@@ -49,7 +50,8 @@ struct VsglParams {
                         // 1 by the PDF at their centre (filtered importance sampling)
   fis_box: u32,         // fis placement: 1 the kernel is the cluster holding its centre, 0 a
                         // bilinear tent over four (as texture filtering gives)
-  _pad0: u32,
+  near_budget: u32,     // sub-light evaluations an invocation may spend on the near field
+                        // (lavapipe's loop cap less the light loops' own iterations; 2³²−1)
   _pad1: u32,
   _pad2: u32,
 }
@@ -65,6 +67,9 @@ fn vsgl_delta_scale(lambda: f32) -> f32 {
 fn vsgl_delta_scale4(lambda: vec4<f32>) -> vec4<f32> {
   return select(vec4<f32>(1.0), SG_MAX_SHARPNESS / lambda, lambda > vec4<f32>(SG_MAX_SHARPNESS));
 }
+
+// The near list holds NEAR_SUBLIGHTS slots per VSGL: its sub-lights (Vsgl.refine of them).
+const NEAR_SUBLIGHTS: u32 = 16u;
 
 // The VSGL list's header, written by the build: how many VSGLs the shading loops over.
 const VSGL_CUT_HEADER: u32 = 4u;

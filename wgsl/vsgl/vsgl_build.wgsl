@@ -31,6 +31,9 @@ struct MarkLevels {
   _pad1: u32,
 }
 @group(0) @binding(6) var<storage, read> mark_levels: MarkLevels;
+// the VSGLs' sub-lights, NEAR_SUBLIGHTS slots per VSGL (vsgl_receive.wgsl near_weight), for
+// the first arrayLength / NEAR_SUBLIGHTS VSGLs
+@group(0) @binding(7) var<storage, read_write> near: array<Vsgl>;
 
 // Clusters per block, each block one invocation's serial loop in cut_mark and cut_build. Blocks
 // of 256, counted and scanned in workgroup memory (atomics, barriers), took lavapipe 1.7× (mark)
@@ -53,8 +56,36 @@ fn level(@builtin(global_invocation_id) gid: vec3<u32>) {
     return;
   }
   let index = level_offset(u32(frame.rsm.x), params.level) + gid.x;
+  vsgls[gid.x] = build(gid.x, index, params.level);
+}
+
+// The VSGL of cluster `index` at pyramid level `mip`, in `slot`, with its sub-lights: the
+// non-empty clusters two levels down (one at level 1, none at the leaves), written to the near
+// list where it has room for the slot.
+fn build(slot: u32, index: u32, mip: u32) -> Vsgl {
   let c = clusters[index];
-  vsgls[gid.x] = vsgl_from_cluster(c, frame.light_pos.xyz, index, convex(c, index, params.level));
+  var v = vsgl_from_cluster(c, frame.light_pos.xyz, index, convex(c, index, mip));
+  if (mip == 0u || (slot + 1u) * NEAR_SUBLIGHTS > arrayLength(&near)) {
+    return v;
+  }
+  let r = u32(frame.rsm.x);
+  let n = max(r >> mip, 1u);
+  let j = index - level_offset(r, mip);
+  let down = min(mip, 2u);
+  let side = 1u << down;
+  let below = mip - down;
+  let width = r >> below;  // n · side
+  let first = level_offset(r, below) + side * (j / n) * width + side * (j % n);
+  for (var i = 0u; i < side * side; i++) {
+    let sub = first + (i / side) * width + i % side;
+    let cs = clusters[sub];
+    if (cluster_w(cs) > 0.0) {
+      near[slot * NEAR_SUBLIGHTS + v.refine] = vsgl_from_cluster(cs, frame.light_pos.xyz, sub,
+                                                                convex(cs, sub, below));
+      v.refine++;
+    }
+  }
+  return v;
 }
 
 // A cluster may stand for its VPLs if it carries little enough flux, its VPLs face about one
@@ -224,8 +255,7 @@ fn cut_build(@builtin(global_invocation_id) gid: vec3<u32>) {
   for (var i = b * BLOCK; i < min(b * BLOCK + BLOCK, params.clusters); i++) {
     if (cut[VSGL_CUT_HEADER + i] == IN_CUT) {
       cut[VSGL_CUT_HEADER + i] = slot;
-      let c = clusters[i];
-      vsgls[slot] = vsgl_from_cluster(c, frame.light_pos.xyz, i, convex(c, i, mip_of(i)));
+      vsgls[slot] = build(slot, i, mip_of(i));
       slot++;
     }
   }

@@ -29,6 +29,10 @@
 @group(0) @binding(5) var<storage, read> vsgls: array<Vsgl>;
 @group(0) @binding(6) var<storage, read> cut: array<u32>;  // cut[0]: how many VSGLs
 @group(0) @binding(7) var indirect_out: texture_storage_2d<rgba32float, write>;
+// the near-field passes (near_blocks, near_pixels): the VSGLs' sub-lights, and the light loops'
+// image they correct
+@group(0) @binding(8) var<storage, read> near: array<Vsgl>;  // NEAR_SUBLIGHTS per VSGL
+@group(0) @binding(9) var shaded: texture_2d<f32>;
 
 // Each invocation shades a block of BLOCK_X × BLOCK_Y pixels, so that one load of a VSGL serves
 // BLOCK pairs: Mesa 22.3's llvmpipe loads a storage buffer lane by lane and float by float even
@@ -67,9 +71,10 @@ fn row(r: ptr<function, array<Receiver, BLOCK>>, y: u32) -> Row {
              vec4<f32>(a.normal.z, b.normal.z, c.normal.z, d.normal.z));
 }
 
-// diffuse_scale · receive_diffuse for a row (face-on, without the receivers' w/π): the spatial
-// SG's axis ω_c = (μ − x)/d enters both cosines, so 1/d multiplies the two dot products instead.
-fn add_diffuse(acc: Rgb4, l: Vsgl, q: Row) -> Rgb4 {
+// diffuse_scale · receive_diffuse for a row (face-on, without the receivers' w/π), times a
+// weight per pixel: the spatial SG's axis ω_c = (μ − x)/d enters both cosines, so 1/d
+// multiplies the two dot products instead.
+fn add_diffuse(acc: Rgb4, l: Vsgl, q: Row, w: vec4<f32>) -> Rgb4 {
   let tx = l.mean.x - q.px;
   let ty = l.mean.y - q.py;
   let tz = l.mean.z - q.pz;
@@ -80,12 +85,51 @@ fn add_diffuse(acc: Rgb4, l: Vsgl, q: Row) -> Rgb4 {
   let lambda = d2 * l.inv_variance;
   let f = emit * vsgl_delta_scale4(lambda)
         * sg_unit_clamped_cosine4(m * rd, min(lambda, vec4<f32>(SG_MAX_SHARPNESS)))
-        * in_front4(m, spread_along4(l, q.nx, q.ny, q.nz), l.inv_variance);
+        * in_front4(m, spread_along4(l, q.nx, q.ny, q.nz), l.inv_variance) * w;
   return Rgb4(acc.r + l.diffuse.r * f, acc.g + l.diffuse.g * f, acc.b + l.diffuse.b * f);
 }
 
 fn rgb(a: Rgb4, i: u32) -> vec3<f32> {
   return vec3<f32>(a.r[i], a.g[i], a.b[i]);
+}
+
+// The block's eight rows, their sums and a weight per pixel, as named fields (an array that a
+// loop indexes would stay in scratch memory, above).
+struct Rows {
+  q0: Row, q1: Row, q2: Row, q3: Row, q4: Row, q5: Row, q6: Row, q7: Row,
+}
+
+struct Sums {
+  a0: Rgb4, a1: Rgb4, a2: Rgb4, a3: Rgb4, a4: Rgb4, a5: Rgb4, a6: Rgb4, a7: Rgb4,
+}
+
+struct Weights {
+  w0: vec4<f32>, w1: vec4<f32>, w2: vec4<f32>, w3: vec4<f32>,
+  w4: vec4<f32>, w5: vec4<f32>, w6: vec4<f32>, w7: vec4<f32>,
+}
+
+fn rows(r: ptr<function, array<Receiver, BLOCK>>) -> Rows {
+  return Rows(row(r, 0u), row(r, 1u), row(r, 2u), row(r, 3u), row(r, 4u), row(r, 5u), row(r, 6u),
+              row(r, 7u));
+}
+
+fn no_sums() -> Sums {
+  let zero = vec4<f32>(0.0);
+  let a = Rgb4(zero, zero, zero);
+  return Sums(a, a, a, a, a, a, a, a);
+}
+
+fn uniform_weights(w: f32) -> Weights {
+  let v = vec4<f32>(w);
+  return Weights(v, v, v, v, v, v, v, v);
+}
+
+// add_diffuse for every row of the block
+fn add_diffuse_rows(a: Sums, l: Vsgl, q: Rows, w: Weights) -> Sums {
+  return Sums(add_diffuse(a.a0, l, q.q0, w.w0), add_diffuse(a.a1, l, q.q1, w.w1),
+              add_diffuse(a.a2, l, q.q2, w.w2), add_diffuse(a.a3, l, q.q3, w.w3),
+              add_diffuse(a.a4, l, q.q4, w.w4), add_diffuse(a.a5, l, q.q5, w.w5),
+              add_diffuse(a.a6, l, q.q6, w.w6), add_diffuse(a.a7, l, q.q7, w.w7));
 }
 
 // The pixels of row y get the row's sums times their w/π.
@@ -101,42 +145,20 @@ fn finish_row(r: ptr<function, array<Receiver, BLOCK>>,
 // The common loop: face-on diffuse clusters, the receivers' diffuse lobes.
 fn shade_diffuse(r: ptr<function, array<Receiver, BLOCK>>,
                  radiance: ptr<function, array<vec3<f32>, BLOCK>>, count: u32) {
-  let q0 = row(r, 0u);
-  let q1 = row(r, 1u);
-  let q2 = row(r, 2u);
-  let q3 = row(r, 3u);
-  let q4 = row(r, 4u);
-  let q5 = row(r, 5u);
-  let q6 = row(r, 6u);
-  let q7 = row(r, 7u);
-  let zero = vec4<f32>(0.0);
-  var a0 = Rgb4(zero, zero, zero);
-  var a1 = a0;
-  var a2 = a0;
-  var a3 = a0;
-  var a4 = a0;
-  var a5 = a0;
-  var a6 = a0;
-  var a7 = a0;
+  let q = rows(r);
+  let one = uniform_weights(1.0);
+  var a = no_sums();
   for (var j = 0u; j < count; j++) {
-    let l = vsgls[j];  // only the fields add_diffuse reads are loaded
-    a0 = add_diffuse(a0, l, q0);
-    a1 = add_diffuse(a1, l, q1);
-    a2 = add_diffuse(a2, l, q2);
-    a3 = add_diffuse(a3, l, q3);
-    a4 = add_diffuse(a4, l, q4);
-    a5 = add_diffuse(a5, l, q5);
-    a6 = add_diffuse(a6, l, q6);
-    a7 = add_diffuse(a7, l, q7);
+    a = add_diffuse_rows(a, vsgls[j], q, one);  // only the fields add_diffuse reads are loaded
   }
-  finish_row(r, radiance, a0, 0u);
-  finish_row(r, radiance, a1, 1u);
-  finish_row(r, radiance, a2, 2u);
-  finish_row(r, radiance, a3, 3u);
-  finish_row(r, radiance, a4, 4u);
-  finish_row(r, radiance, a5, 5u);
-  finish_row(r, radiance, a6, 6u);
-  finish_row(r, radiance, a7, 7u);
+  finish_row(r, radiance, a.a0, 0u);
+  finish_row(r, radiance, a.a1, 1u);
+  finish_row(r, radiance, a.a2, 2u);
+  finish_row(r, radiance, a.a3, 3u);
+  finish_row(r, radiance, a.a4, 4u);
+  finish_row(r, radiance, a.a5, 5u);
+  finish_row(r, radiance, a.a6, 6u);
+  finish_row(r, radiance, a.a7, 7u);
 }
 
 // VSGL l's pairs with every pixel of the block, written out without a loop over the pixels:
@@ -289,4 +311,163 @@ fn shade_pixels(@builtin(global_invocation_id) gid: vec3<u32>,
     }
   }
   store(r, radiance, gid.xy, size);
+}
+
+// The near field. A receiver within a few σ of a VSGL sees it cover a wide cone, over which the
+// emission varies, and the light loops evaluate it at the mean's direction only. A floor cluster
+// σ from a wall thus sees a receiver h ≪ σ up that wall at elevation h/σ, though its VPLs
+// nearest the wall see it far higher: VSGL was 0.38-0.45× the reference in the lowest 5 mm of
+// the Cornell blocks' faces and 0.65× at 5-10 mm (docs/contacts.md), where sixteen times the
+// lights gave 0.97× and 1.00×. So near a VSGL its sub-lights, the clusters two pyramid levels
+// down (σ/4), shade in its stead, as Lightcuts (Walter et al. 2005) refines its cut per receiver
+// where a cluster's error is large: between d = 4σ and 2σ (λ = d²/σ² from 16 to 4) the VSGL's
+// weight w goes from 1 to 0, the sub-lights' 1 − w the other way, so the image stays continuous.
+// Only where the error lies: receivers within 2σ of the VSGL's plane that do not lie in it (a
+// receiver in the plane sees every VPL edge-on), blended the same way. Only the face-on diffuse
+// light is refined: SG lobes integrate their emission over the spatial SG's directions already.
+// Tried first: the emitter's cosine averaged over those directions, one light as before, which
+// lifted the lowest 5 mm to 0.49-0.55× only and lit receivers in the cluster's own plane and
+// behind convex edges (docs/contacts.md).
+const NEAR_FULL: f32 = 4.0;
+const NEAR_START: f32 = 16.0;
+const NEAR_LIST: u32 = 64u;  // VSGLs a block (a pixel) refines at most; the rest as before
+
+// The VSGL's own weight at a row's receivers (positions q.p, normals q.n): 1 away from it.
+fn near_weight4(l: Vsgl, q: Row) -> vec4<f32> {
+  let tx = q.px - l.mean.x;
+  let ty = q.py - l.mean.y;
+  let tz = q.pz - l.mean.z;
+  let lambda = (tx * tx + ty * ty + tz * tz) * l.inv_variance;
+  let far = (lambda - NEAR_FULL) * (1.0 / (NEAR_START - NEAR_FULL));
+  // the height over the plane in σ (1 to 2: blended), the normals' alignment (0.8 to 0.95)
+  let height = abs(tx * l.plane.x + ty * l.plane.y + tz * l.plane.z) * sqrt(l.inv_variance) - 1.0;
+  let coplanar = (abs(q.nx * l.plane.x + q.ny * l.plane.y + q.nz * l.plane.z) - 0.8) / 0.15;
+  return clamp(max(max(far, height), coplanar), vec4<f32>(0.0), vec4<f32>(1.0));
+}
+
+fn near_weights(l: Vsgl, q: Rows) -> Weights {
+  return Weights(near_weight4(l, q.q0), near_weight4(l, q.q1), near_weight4(l, q.q2),
+                 near_weight4(l, q.q3), near_weight4(l, q.q4), near_weight4(l, q.q5),
+                 near_weight4(l, q.q6), near_weight4(l, q.q7));
+}
+
+// Whether VSGL l's sub-lights take part where its smallest weight is `nearest` < 1, within the
+// invocation's budget of sub-light loop iterations (lavapipe's loop cap, Gpu.loop_cap; *spent
+// so far), which it then charges.
+fn refines(l: Vsgl, nearest: f32, spent: ptr<function, u32>) -> bool {
+  let yes = nearest < 1.0 && l.refine > 0u && *spent + l.refine <= params.near_budget;
+  if (yes) {
+    *spent += l.refine;
+  }
+  return yes;
+}
+
+// One row of a block as a Row of one pixel (the pixel shape's receiver).
+fn pixel_row(s: Surface) -> Row {
+  return Row(vec4<f32>(s.position.x), vec4<f32>(s.position.y), vec4<f32>(s.position.z),
+             vec4<f32>(s.normal.x), vec4<f32>(s.normal.y), vec4<f32>(s.normal.z));
+}
+
+fn store_near(r: Receiver, c: vec3<f32>, px: vec2<u32>, size: vec2<u32>) {
+  if (all(px < size)) {
+    let light = select(vec3<f32>(0.0), c * (r.s.material.diffuse_weight / PI)
+                                       * r.s.material.albedo, r.s.covered);
+    textureStore(indirect_out, vec2<i32>(px), textureLoad(shaded, vec2<i32>(px), 0)
+                                              + vec4<f32>(light, 0.0));
+  }
+}
+
+// The near field in the block shape: the light loops' image plus the corrections of the VSGLs
+// that some pixel of the block sees near. A pass of its own, not a loop in shade_blocks: there
+// its code alone, never run, doubled the light loops' time on lavapipe (register pressure).
+@compute @workgroup_size(8, 8)
+fn near_blocks(@builtin(global_invocation_id) gid: vec3<u32>) {
+  let size = textureDimensions(indirect_out);
+  let origin = gid.xy * vec2<u32>(BLOCK_X, BLOCK_Y);
+  if (any(origin >= size)) {
+    return;
+  }
+  var r: array<Receiver, BLOCK>;
+  let flags = read_row(&r, origin, size, 0u) | read_row(&r, origin, size, 1u)
+            | read_row(&r, origin, size, 2u) | read_row(&r, origin, size, 3u)
+            | read_row(&r, origin, size, 4u) | read_row(&r, origin, size, 5u)
+            | read_row(&r, origin, size, 6u) | read_row(&r, origin, size, 7u);
+  let q = rows(&r);
+  var a = no_sums();
+  // first the VSGLs that some pixel sees near, then their sums: a loop that only lists, and
+  // one that only refines (the refinement inside the first, never run, took 2.5× the light
+  // loops' time on lavapipe, which runs an untaken branch's code under a mask)
+  var listed: array<u32, NEAR_LIST>;
+  var n = 0u;
+  var spent = 0u;
+  let count = select(0u, cut[0], flags.x);
+  for (var j = 0u; j < count; j++) {
+    let l = vsgls[j];
+    let w = near_weights(l, q);
+    let least = min(min(min(w.w0, w.w1), min(w.w2, w.w3)), min(min(w.w4, w.w5), min(w.w6, w.w7)));
+    if (n < NEAR_LIST && refines(l, min(min(least.x, least.y), min(least.z, least.w)), &spent)) {
+      listed[n] = j;
+      n++;
+    }
+  }
+  for (var i = 0u; i < n; i++) {
+    let j = listed[i];
+    let l = vsgls[j];
+    let w = near_weights(l, q);
+    // the sub-lights at the share 1 − w, the VSGL itself at −(1 − w)
+    let share = Weights(1.0 - w.w0, 1.0 - w.w1, 1.0 - w.w2, 1.0 - w.w3, 1.0 - w.w4, 1.0 - w.w5,
+                        1.0 - w.w6, 1.0 - w.w7);
+    a = add_diffuse_rows(a, l, q, Weights(-share.w0, -share.w1, -share.w2, -share.w3,
+                                          -share.w4, -share.w5, -share.w6, -share.w7));
+    for (var k = 0u; k < l.refine; k++) {
+      a = add_diffuse_rows(a, near[j * NEAR_SUBLIGHTS + k], q, share);
+    }
+  }
+  store_near_row(&r, a.a0, origin, size, 0u);
+  store_near_row(&r, a.a1, origin, size, 1u);
+  store_near_row(&r, a.a2, origin, size, 2u);
+  store_near_row(&r, a.a3, origin, size, 3u);
+  store_near_row(&r, a.a4, origin, size, 4u);
+  store_near_row(&r, a.a5, origin, size, 5u);
+  store_near_row(&r, a.a6, origin, size, 6u);
+  store_near_row(&r, a.a7, origin, size, 7u);
+}
+
+fn store_near_row(r: ptr<function, array<Receiver, BLOCK>>, a: Rgb4, origin: vec2<u32>,
+                  size: vec2<u32>, y: u32) {
+  let k = y * BLOCK_X;
+  let p = origin + vec2<u32>(0u, y);
+  store_near((*r)[k], rgb(a, 0u), p, size);
+  store_near((*r)[k + 1u], rgb(a, 1u), p + vec2<u32>(1u, 0u), size);
+  store_near((*r)[k + 2u], rgb(a, 2u), p + vec2<u32>(2u, 0u), size);
+  store_near((*r)[k + 3u], rgb(a, 3u), p + vec2<u32>(3u, 0u), size);
+}
+
+// The near field in the pixel shape: one pixel per invocation, the same sums (where no block
+// lists more than NEAR_LIST VSGLs).
+@compute @workgroup_size(8, 8)
+fn near_pixels(@builtin(global_invocation_id) gid: vec3<u32>) {
+  let size = textureDimensions(indirect_out);
+  if (any(gid.xy >= size)) {
+    return;
+  }
+  let r = receiver(gid.xy);
+  let q = pixel_row(r.s);
+  let zero = vec4<f32>(0.0);
+  var a = Rgb4(zero, zero, zero);
+  let count = select(0u, cut[0], r.s.covered);
+  var n = 0u;
+  var spent = 0u;
+  for (var j = 0u; j < count; j++) {
+    let l = vsgls[j];
+    let w = vec4<f32>(1.0) - near_weight4(l, q);
+    if (n < NEAR_LIST && refines(l, 1.0 - w.x, &spent)) {
+      n++;
+      a = add_diffuse(a, l, q, -w);
+      for (var k = 0u; k < l.refine; k++) {
+        a = add_diffuse(a, near[j * NEAR_SUBLIGHTS + k], q, w);
+      }
+    }
+  }
+  store_near(r, rgb(a, 0u), gid.xy, size);
 }

@@ -11,7 +11,7 @@ from ..rsm.rsm_blur import rsm_blur_pass
 from .rsm_mips import rsm_mips_pass
 from .settings import VsglSettings
 from .vsgl_build import vsgl_build_passes
-from .vsgl_shade import light_loops, vsgl_shade_pass
+from .vsgl_shade import NEAR_LIST, light_loops, vsgl_near_pass, vsgl_shade_pass
 from .vsgl_shade_visible import ClassLight, vsgl_shade_visible_pass
 from .vsgl_shadow_ratio import vsgl_shadow_ratio_pass
 from .vsgl_visibility import vsgl_visibility_passes
@@ -32,11 +32,23 @@ def build_vsgl(g: FrameGraph, inp: FrameInputs, s: VsglSettings) -> Texture:
                           f"loop(s) ({shape} kernel shape)",
                           f"use --vsgl-count {(inp.loop_cap or 0) // (loops * per_count)} or less")
     r = inp.rsm.size
-    params = storage(inp.device, "vsgl.params", s.params_bytes(r, glossy))
+    # the near field's sub-light loops share the cap with its own two loops, one over the
+    # VSGLs and one over those it lists (vsgl_shade.wgsl near_blocks, NEAR_LIST)
+    budget = (0xFFFFFFFF if inp.loop_cap is None
+              else max(inp.loop_cap - per_count * s.count - NEAR_LIST, 0))
+    params = storage(inp.device, "vsgl.params", s.params_bytes(r, glossy, budget))
     clusters = rsm_mips_pass(g, inp.frame, inp.rsm, sg_diffuse=s.lobes == "sg")
-    vsgls = vsgl_build_passes(g, inp.frame, params, clusters, r, s.placement, s.count)
+    vsgls = vsgl_build_passes(g, inp.frame, params, clusters, r, s.placement, s.count,
+                              s.capacity(r))
+
+    def shade():
+        light = vsgl_shade_pass(g, inp.frame, params, inp.gbuffer, vsgls, shape)
+        if not s.refines_near():
+            return light
+        return vsgl_near_pass(g, inp.frame, params, inp.gbuffer, vsgls, light, shape)
+
     if s.visibility == "none":
-        return vsgl_shade_pass(g, inp.frame, params, inp.gbuffer, vsgls, shape)
+        return shade()
     ism = s.visibility_maps()
     maps = vsgl_visibility_passes(g, inp, vsgls, ism, s.capacity(r))
     classes = vsgl_visibility_classes_pass(g, maps.params, vsgls)
@@ -44,7 +56,7 @@ def build_vsgl(g: FrameGraph, inp: FrameInputs, s: VsglSettings) -> Texture:
     if ism.interleave == 1:
         return light.shadowed
     # interleaved: every VSGL's exact unshadowed light times its class's blurred visibility
-    unshadowed = vsgl_shade_pass(g, inp.frame, params, inp.gbuffer, vsgls, shape)
+    unshadowed = shade()
     blur = storage(inp.device, "vsgl.blur_params", blur_params(ism.normal_cos, ism.distance_rel))
     blurred = ClassLight(*(rsm_blur_pass(g, inp.frame, blur, inp.gbuffer, t, name=name)
                            for t, name in ((light.shadowed, "vsgl_blur"),

@@ -39,6 +39,11 @@ class VsglSettings:
         "cosine", "VSGL: diffuse VPLs emit as a clamped cosine about the cluster's mean normal "
         "('cosine', exact for coplanar VPLs) or as an SG lobe of sharpness 2.29 ('sg', the "
         "paper); glossy VPLs always as SG lobes", choices=("cosine", "sg"))
+    near: str = setting(
+        "refine", "VSGL: 'refine': where a pixel lies within 4σ of a VSGL and near its plane, "
+        "its sub-lights (the clusters two levels down) shade in its stead, as a light cut is "
+        "refined per receiver (contacts: a block's base); 'none' shades every VSGL as one "
+        "light (the paper)", choices=("refine", "none"))
     visibility: str = setting(
         "none", "VSGL: y→x visibility; 'none' as the paper (light passes through walls), 'ism' "
         "an imperfect shadow map per VSGL at its mean from the shared point cloud",
@@ -61,6 +66,12 @@ class VsglSettings:
     def lights_per_count(self) -> int:
         """The most VSGLs per --vsgl-count the build emits: a cut holds about 1-3×."""
         return 3 if self.placement == "cut" else 1
+
+    def refines_near(self) -> bool:
+        """Whether the near-field pass runs (vsgl_shade.wgsl near_blocks): asked for, VSGLs of
+        the pyramid (fis kernels have no sub-lights), face-on."""
+        return (self.near == "refine" and not self.placement.startswith("fis")
+                and self.foreshortening == "none")
 
     def capacity(self, rsm_size: int) -> int:
         """VSGLs the visibility maps are made for (a cut beyond it: the rest are shaded
@@ -91,7 +102,10 @@ class VsglSettings:
                             f"texels, got {self.count}")
         return int(math.log2(rsm_size // side))
 
-    def params_bytes(self, rsm_size: int, glossy_reflectors: bool) -> np.ndarray:
+    def params_bytes(self, rsm_size: int, glossy_reflectors: bool,
+                     near_budget: int = 0xFFFFFFFF) -> np.ndarray:
+        """`near_budget`: the sub-light loop iterations a near-field invocation may spend (what
+        lavapipe's loop cap leaves, Gpu.loop_cap; unbounded elsewhere)."""
         levels = int(rsm_size).bit_length()
         return PARAMS_LAYOUT.pack({
             "count": self.count, "level": self.level(rsm_size),
@@ -99,5 +113,6 @@ class VsglSettings:
             "clusters": sum(4**k for k in range(levels)), "levels": levels,
             "glossy": int(glossy_reflectors or self.lobes == "sg"),
             "fis_kernel": int(self.placement == "fis-centre"),
-            "fis_box": int(self.fis_filter == "box"), "_pad0": 0, "_pad1": 0, "_pad2": 0,
+            "fis_box": int(self.fis_filter == "box"), "near_budget": near_budget, "_pad1": 0,
+            "_pad2": 0,
         })

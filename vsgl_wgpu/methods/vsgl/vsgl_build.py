@@ -1,7 +1,8 @@
 """VSGL construction from the RSM mip pyramid: every cluster of one level, an importance-driven
 cut through the pyramid (marked top-down level by level, its blocks' members scanned, then every
 member given its slot and built: three passes), or kernels filtered around importance samples
-(vsgl_fis.wgsl, one dispatch)."""
+(vsgl_fis.wgsl, one dispatch). A pyramid VSGL also gets its sub-lights, the clusters two levels
+down, which shade in its stead near it (vsgl_receive.wgsl near_weight)."""
 
 from __future__ import annotations
 
@@ -18,6 +19,7 @@ VSGL_BYTES = VSGL.size
 CUT_HEADER = 16  # [VSGL count, 0, 0, 0]
 NOT_IN_CUT, ABOVE_CUT = 0xFFFFFFFF, 0xFFFFFFFE  # a cluster outside the cut: below it, above it
 BLOCK = 64  # clusters per block of the cut (vsgl_build.wgsl)
+NEAR_SUBLIGHTS = 16  # near-list slots per VSGL (common/vsgl.wgsl)
 SHADER = "vsgl/vsgl_build.wgsl"
 
 
@@ -27,17 +29,30 @@ class Vsgls:
     # [VSGL count, 0, 0, 0, per pyramid cluster: its slot in the cut placement, NOT_IN_CUT or
     # ABOVE_CUT (vsgl_build.wgsl)]
     cut: Buffer
+    near: Buffer  # struct Vsgl, NEAR_SUBLIGHTS per VSGL: its sub-lights
+
+
+def near_lights(placement: str, capacity: int, rsm_size: int) -> int:
+    """The VSGLs that get sub-lights (the first ones built; none for fis kernels, which are no
+    pyramid clusters): every one the placement builds, up to one per 16 texels, so that the
+    near list never outgrows the VSGL list itself (R² lights)."""
+    return 0 if placement.startswith("fis") else min(capacity, max(rsm_size * rsm_size // 16, 1))
 
 
 def vsgl_build_passes(g: FrameGraph, frame, params, clusters: Buffer, rsm_size: int,
-                      placement: str, count: int) -> Vsgls:
+                      placement: str, count: int, capacity: int) -> Vsgls:
+    """`capacity`: the most VSGLs the placement builds (VsglSettings.capacity)."""
     n = cluster_count(rsm_size)
+    near = max(near_lights(placement, capacity, rsm_size), 1)  # a binding holds ≥ 1 slot
     out = Vsgls(g.buffer("vsgl.lights", VSGL_BYTES * rsm_size * rsm_size),
-                g.buffer("vsgl.cut", CUT_HEADER + 4 * n))
+                g.buffer("vsgl.cut", CUT_HEADER + 4 * n),
+                g.buffer("vsgl.near", VSGL_BYTES * NEAR_SUBLIGHTS * near))
 
     def stage(entry, name, shader=SHADER, **dispatch):
         bindings = {"frame": frame, "params": params, "clusters": clusters, "cut": out.cut,
                     "vsgls": out.lights}
+        if shader == SHADER:
+            bindings["near"] = out.near
         add_compute(g, name, shader, bindings, entry_point=entry, **dispatch)
 
     if placement == "level":
@@ -64,5 +79,5 @@ def cut_passes(g: FrameGraph, frame, params, clusters: Buffer, rsm_size: int, ou
     add_level_steps(g, "vsgl_cut_mark", SHADER, "mark_levels", {"cut_mark": common}, steps)
     add_compute(g, "vsgl_cut_scan", SHADER, {"cut": out.cut, "blocks": members},
                 entry_point="cut_scan", workgroups=(1, 1, 1))
-    add_compute(g, "vsgl_build", SHADER, {**common, "vsgls": out.lights},
+    add_compute(g, "vsgl_build", SHADER, {**common, "vsgls": out.lights, "near": out.near},
                 entry_point="cut_build", invocations=blocks)

@@ -1,6 +1,8 @@
 """VSGL shading: every pixel's indirect light from every VSGL, analytically (diffuse, glossy), in
 the kernel shape of the adapter (RenderSettings.kernel_shape): a block of pixels per invocation
-on CPU adapters, one pixel per invocation with the VSGLs staged in workgroup memory on GPUs."""
+on CPU adapters, one pixel per invocation with the VSGLs staged in workgroup memory on GPUs. Then
+the near field: where a pixel lies within a few σ of a VSGL, near its plane, its sub-lights
+(vsgl_build.wgsl) shade in its stead (vsgl_shade.wgsl near_blocks / near_pixels)."""
 
 from __future__ import annotations
 
@@ -15,11 +17,17 @@ from .vsgl_build import Vsgls
 SHADER = "vsgl/vsgl_shade.wgsl"
 
 
+def _constant(name: str) -> int:
+    return int(re.search(rf"const {name}: u32 = (\d+)u;", load_shader(SHADER)).group(1))
+
+
+NEAR_LIST = _constant("NEAR_LIST")  # VSGLs a block's near field refines at most
+
+
 def shader_block() -> tuple[int, int]:
     """The pixels each invocation of the block shape shades (BLOCK_X, BLOCK_Y), read from the
     shader so that the dispatch cannot drift from it."""
-    code = load_shader(SHADER)
-    return tuple(int(re.search(rf"const BLOCK_{a}: u32 = (\d+)u;", code).group(1)) for a in "XY")
+    return _constant("BLOCK_X"), _constant("BLOCK_Y")
 
 
 def light_loops(shape: str, pairs: int) -> int:
@@ -28,15 +36,30 @@ def light_loops(shape: str, pairs: int) -> int:
     return pairs if shape == "cpu" else 1
 
 
+def _add_shading(g: FrameGraph, name: str, entry_points: tuple[str, str], frame, params,
+                 gbuffer: GBuffer, vsgls: Vsgls, shape: str, **bindings) -> Texture:
+    """One of the two kernels' passes over the G-buffer and the VSGLs, in `shape`'s entry point
+    (block shape, pixel shape), into a new indirect texture."""
+    out = g.texture(f"{name}.out", "rgba32float", gbuffer.size)
+    blocks = shape == "cpu"
+    add_compute(g, name, SHADER, {
+        "frame": frame, "params": params, "gbuffer_position": gbuffer.position,
+        "gbuffer_normal": gbuffer.normal, "gbuffer_material": gbuffer.material,
+        "vsgls": vsgls.lights, "cut": vsgls.cut, "indirect_out": out, **bindings,
+    }, entry_point=entry_points[0 if blocks else 1], size=out.size,
+        block=shader_block() if blocks else (1, 1))
+    return out
+
+
 def vsgl_shade_pass(g: FrameGraph, frame, params, gbuffer: GBuffer, vsgls: Vsgls,
                     shape: str) -> Texture:
     """`shape`: "cpu" (shade_blocks) or "gpu" (shade_pixels), see Gpu.kernel_shape."""
-    out = g.texture("vsgl_shade.out", "rgba32float", gbuffer.size)
-    blocks = shape == "cpu"
-    add_compute(g, "vsgl_shade", SHADER, {
-        "frame": frame, "params": params, "gbuffer_position": gbuffer.position,
-        "gbuffer_normal": gbuffer.normal, "gbuffer_material": gbuffer.material,
-        "vsgls": vsgls.lights, "cut": vsgls.cut, "indirect_out": out,
-    }, entry_point="shade_blocks" if blocks else "shade_pixels", size=out.size,
-        block=shader_block() if blocks else (1, 1))
-    return out
+    return _add_shading(g, "vsgl_shade", ("shade_blocks", "shade_pixels"), frame, params,
+                        gbuffer, vsgls, shape)
+
+
+def vsgl_near_pass(g: FrameGraph, frame, params, gbuffer: GBuffer, vsgls: Vsgls, shaded: Texture,
+                   shape: str) -> Texture:
+    """`shaded` (vsgl_shade_pass) with the VSGLs' near fields refined by their sub-lights."""
+    return _add_shading(g, "vsgl_near", ("near_blocks", "near_pixels"), frame, params, gbuffer,
+                        vsgls, shape, near=vsgls.near, shaded=shaded)
