@@ -329,3 +329,45 @@ def test_a_convex_edge_does_not_light_its_own_faces(gpu, write_scene, light_pos)
     for band in (edge, lower):
         assert abs(ours[band].mean() / truth[band].mean() - 1) < 0.1
     assert ours[edge].max() < 1.15 * truth[edge].mean()
+
+
+@pytest.mark.parametrize("placement,count", [("cut", 256), ("level", 64), ("level", 1024)])
+def test_sub_lights_partition_their_vsgl(gpu, cornell, placement, count):
+    """The near field's sub-lights (vsgl_build.wgsl build): each VSGL's are the non-empty
+    clusters two levels below it (one at level 1, none at the leaves), so their diffuse flux
+    sums to its own, their flux-weighted mean is its mean, and no two VSGLs share a sub-light
+    (a wrong index into the pyramid would give another cluster's flux or one cluster twice).
+    The near list holds the first R²/16 VSGLs' (here 256)."""
+    from vsgl_wgpu.methods.vsgl.vsgl_build import NEAR_SUBLIGHTS
+
+    r, _ = render(gpu, cornell, "vsgl", (16, 16), count=count, placement=placement)
+    n = int(np.frombuffer(r.graph.read_buffer("vsgl.cut").tobytes(), np.uint32)[0])
+    words = VSGL.size // 4
+    lights = np.frombuffer(r.graph.read_buffer("vsgl.lights").tobytes(), np.float32).reshape(
+        -1, words)[:n]
+    subs = np.frombuffer(r.graph.read_buffer("vsgl.near").tobytes(), np.float32).reshape(
+        -1, NEAR_SUBLIGHTS, words)
+    refine = lights[:, VSGL.offset("refine") // 4].view(np.uint32)
+    ids = VSGL.offset("id") // 4
+    mean = slice(VSGL.offset("mean") // 4, VSGL.offset("mean") // 4 + 3)
+    inv_var = VSGL.offset("inv_variance") // 4
+    assert refine.max() <= (16 if count < RSM * RSM // 4 else 4) and refine.sum() > 0
+    flux = vsgl_flux(r, n)
+    seen = set()
+    for i in np.nonzero(refine)[0]:
+        k = int(refine[i])
+        block = subs[i, :k]
+        sub_flux = block[:, VSGL.offset("diffuse") // 4:VSGL.offset("diffuse") // 4 + 3] * (
+            np.pi * 2 * np.pi) / block[:, inv_var:inv_var + 1]
+        assert np.allclose(sub_flux.sum(0), flux[i], rtol=2e-3, atol=1e-12), i
+        w = sub_flux.sum(1)
+        centre = (block[:, mean] * w[:, None]).sum(0) / w.sum()
+        assert np.linalg.norm(centre - lights[i, mean]) <= 1e-3 / np.sqrt(lights[i, inv_var]) + 1e-6
+        sub_ids = set(block[:, ids].view(np.uint32).tolist())
+        assert len(sub_ids) == k and not sub_ids & seen
+        seen |= sub_ids
+    # every lit VSGL above the leaves (its cluster's index past the R² texels) that the near
+    # list has room for has some
+    head = slice(0, RSM * RSM // 16)
+    above = (flux[head].sum(1) > 0) & (lights[head, ids].view(np.uint32) >= RSM * RSM)
+    assert above.any() and np.all(refine[head][above] >= 1)

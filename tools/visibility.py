@@ -193,7 +193,7 @@ def write_docs(results: list[dict], out: Path, args_line: str, machine: str) -> 
                  f"({lk.size} inst.) | {_fmt(np.median(col['relmse']))} | {_fmt(col['relmse'].max())} | "
                  f"{np.median(col['energy']):.3f} | {col['energy'].min():.3f}–{col['energy'].max():.3f} | "
                  f"{np.median(col['flicker']):.4f} | {col['flicker'].max():.4f} | {np.median(col['flicker_p99']):.4f} | "
-                 f"{np.median(col['flicker_fine']):.4f} | {col['flicker_fine'].max():.4f} | "
+                 f"{np.median(col['flicker_fine']):.6f} | {col['flicker_fine'].max():.4f} | "
                  f"{np.nanmax(col['flicker_fine_own']):.4f} |")
     direct = {k: np.array([r[f"direct_step_{k}"] for r in results]) for k in ("coarse", "fine")}
     L += ["", "Goals (the issue): leak ≤ 0.10 of RSM's on every instance for ISM and VSGL with "
