@@ -13,7 +13,7 @@ struct Vsgl {
   face_spread: f32,      // 1; 0 for a cluster on a convex crease (vsgl_build.wgsl convex): its
                          // VPLs seen as lying in every receiver's plane (spread_along4)
   diffuse: vec3<f32>,    // S_Φd / π / (2πσ²): the clamped cosine's radiance scale, RGB
-  refine: u32,           // its sub-lights in the near list (vsgl_receive.wgsl near_weight): the
+  refine: u32,           // its sub-lights in the near list (vsgl_shade.wgsl near_weight4): the
                          // non-empty clusters two levels down (one above the leaves), ≤ 16
   // The VPLs' plane: p̂ = Σ w n / |Σ w n| (0 if they face every way) and the spread of their
   // positions along it, t = p̂ᵀCp̂, C = S_yy/S_w − μμᵀ. The isotropic Gaussian has σ² along
@@ -50,8 +50,8 @@ struct VsglParams {
                         // 1 by the PDF at their centre (filtered importance sampling)
   fis_box: u32,         // fis placement: 1 the kernel is the cluster holding its centre, 0 a
                         // bilinear tent over four (as texture filtering gives)
-  near_budget: u32,     // sub-light evaluations an invocation may spend on the near field
-                        // (lavapipe's loop cap less the light loops' own iterations; 2³²−1)
+  near_budget: u32,     // sub-light loop iterations a near-field invocation may spend
+                        // (lavapipe's loop cap less its own two loops'; 2³²−1 elsewhere)
   _pad1: u32,
   _pad2: u32,
 }

@@ -31,7 +31,7 @@ struct MarkLevels {
   _pad1: u32,
 }
 @group(0) @binding(6) var<storage, read> mark_levels: MarkLevels;
-// the VSGLs' sub-lights, NEAR_SUBLIGHTS slots per VSGL (vsgl_receive.wgsl near_weight), for
+// the VSGLs' sub-lights, NEAR_SUBLIGHTS slots per VSGL (vsgl_shade.wgsl near_weight4), for
 // the first arrayLength / NEAR_SUBLIGHTS VSGLs
 @group(0) @binding(7) var<storage, read_write> near: array<Vsgl>;
 

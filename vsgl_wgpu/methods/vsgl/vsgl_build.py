@@ -2,7 +2,7 @@
 cut through the pyramid (marked top-down level by level, its blocks' members scanned, then every
 member given its slot and built: three passes), or kernels filtered around importance samples
 (vsgl_fis.wgsl, one dispatch). A pyramid VSGL also gets its sub-lights, the clusters two levels
-down, which shade in its stead near it (vsgl_receive.wgsl near_weight)."""
+down, which shade in its stead near it (vsgl_shade.wgsl near_weight4)."""
 
 from __future__ import annotations
 
