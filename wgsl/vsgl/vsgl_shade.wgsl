@@ -124,12 +124,12 @@ fn uniform_weights(w: f32) -> Weights {
   return Weights(v, v, v, v, v, v, v, v);
 }
 
-// add_diffuse for every row of the block
-fn add_diffuse_rows(a: Sums, l: Vsgl, q: Rows, w: Weights) -> Sums {
-  return Sums(add_diffuse(a.a0, l, q.q0, w.w0), add_diffuse(a.a1, l, q.q1, w.w1),
-              add_diffuse(a.a2, l, q.q2, w.w2), add_diffuse(a.a3, l, q.q3, w.w3),
-              add_diffuse(a.a4, l, q.q4, w.w4), add_diffuse(a.a5, l, q.q5, w.w5),
-              add_diffuse(a.a6, l, q.q6, w.w6), add_diffuse(a.a7, l, q.q7, w.w7));
+// add_diffuse for every row of the block, at the weights w times `sign`
+fn add_diffuse_rows(a: Sums, l: Vsgl, q: Rows, w: Weights, sign: f32) -> Sums {
+  return Sums(add_diffuse(a.a0, l, q.q0, sign * w.w0), add_diffuse(a.a1, l, q.q1, sign * w.w1),
+              add_diffuse(a.a2, l, q.q2, sign * w.w2), add_diffuse(a.a3, l, q.q3, sign * w.w3),
+              add_diffuse(a.a4, l, q.q4, sign * w.w4), add_diffuse(a.a5, l, q.q5, sign * w.w5),
+              add_diffuse(a.a6, l, q.q6, sign * w.w6), add_diffuse(a.a7, l, q.q7, sign * w.w7));
 }
 
 // The pixels of row y get the row's sums times their w/π.
@@ -149,7 +149,7 @@ fn shade_diffuse(r: ptr<function, array<Receiver, BLOCK>>,
   let one = uniform_weights(1.0);
   var a = no_sums();
   for (var j = 0u; j < count; j++) {
-    a = add_diffuse_rows(a, vsgls[j], q, one);  // only the fields add_diffuse reads are loaded
+    a = add_diffuse_rows(a, vsgls[j], q, one, 1.0);  // only the fields add_diffuse reads load
   }
   finish_row(r, radiance, a.a0, 0u);
   finish_row(r, radiance, a.a1, 1u);
@@ -417,10 +417,9 @@ fn near_blocks(@builtin(global_invocation_id) gid: vec3<u32>) {
     // the sub-lights at the share 1 − w, the VSGL itself at −(1 − w)
     let share = Weights(1.0 - w.w0, 1.0 - w.w1, 1.0 - w.w2, 1.0 - w.w3, 1.0 - w.w4, 1.0 - w.w5,
                         1.0 - w.w6, 1.0 - w.w7);
-    a = add_diffuse_rows(a, l, q, Weights(-share.w0, -share.w1, -share.w2, -share.w3,
-                                          -share.w4, -share.w5, -share.w6, -share.w7));
+    a = add_diffuse_rows(a, l, q, share, -1.0);
     for (var k = 0u; k < l.refine; k++) {
-      a = add_diffuse_rows(a, near[j * NEAR_SUBLIGHTS + k], q, share);
+      a = add_diffuse_rows(a, near[j * NEAR_SUBLIGHTS + k], q, share, 1.0);
     }
   }
   store_near_row(&r, a.a0, origin, size, 0u);

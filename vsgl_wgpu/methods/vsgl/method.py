@@ -39,7 +39,7 @@ def build_vsgl(g: FrameGraph, inp: FrameInputs, s: VsglSettings) -> Texture:
     params = storage(inp.device, "vsgl.params", s.params_bytes(r, glossy, budget))
     clusters = rsm_mips_pass(g, inp.frame, inp.rsm, sg_diffuse=s.lobes == "sg")
     vsgls = vsgl_build_passes(g, inp.frame, params, clusters, r, s.placement, s.count,
-                              s.capacity(r))
+                              s.near_lights(r))
 
     def shade():
         light = vsgl_shade_pass(g, inp.frame, params, inp.gbuffer, vsgls, shape)

@@ -73,6 +73,14 @@ class VsglSettings:
         return (self.near == "refine" and not self.placement.startswith("fis")
                 and self.foreshortening == "none")
 
+    def near_lights(self, rsm_size: int) -> int:
+        """The VSGLs that get sub-lights (the first ones built): none without the near pass,
+        else every one the placement builds, up to one per 16 texels, so that the near list
+        never outgrows the VSGL list itself (R² lights)."""
+        if not self.refines_near():
+            return 0
+        return min(self.capacity(rsm_size), rsm_size * rsm_size // 16)
+
     def capacity(self, rsm_size: int) -> int:
         """VSGLs the visibility maps are made for (a cut beyond it: the rest are shaded
         without visibility)."""

@@ -32,21 +32,14 @@ class Vsgls:
     near: Buffer  # struct Vsgl, NEAR_SUBLIGHTS per VSGL: its sub-lights
 
 
-def near_lights(placement: str, capacity: int, rsm_size: int) -> int:
-    """The VSGLs that get sub-lights (the first ones built; none for fis kernels, which are no
-    pyramid clusters): every one the placement builds, up to one per 16 texels, so that the
-    near list never outgrows the VSGL list itself (R² lights)."""
-    return 0 if placement.startswith("fis") else min(capacity, max(rsm_size * rsm_size // 16, 1))
-
-
 def vsgl_build_passes(g: FrameGraph, frame, params, clusters: Buffer, rsm_size: int,
-                      placement: str, count: int, capacity: int) -> Vsgls:
-    """`capacity`: the most VSGLs the placement builds (VsglSettings.capacity)."""
+                      placement: str, count: int, near_lights: int) -> Vsgls:
+    """`near_lights`: the VSGLs that get sub-lights (VsglSettings.near_lights); with 0 the near
+    list holds one Vsgl, too few for any VSGL's slots, and the build writes none."""
     n = cluster_count(rsm_size)
-    near = max(near_lights(placement, capacity, rsm_size), 1)  # a binding holds ≥ 1 slot
     out = Vsgls(g.buffer("vsgl.lights", VSGL_BYTES * rsm_size * rsm_size),
                 g.buffer("vsgl.cut", CUT_HEADER + 4 * n),
-                g.buffer("vsgl.near", VSGL_BYTES * NEAR_SUBLIGHTS * near))
+                g.buffer("vsgl.near", VSGL_BYTES * max(NEAR_SUBLIGHTS * near_lights, 1)))
 
     def stage(entry, name, shader=SHADER, **dispatch):
         bindings = {"frame": frame, "params": params, "clusters": clusters, "cut": out.cut,
