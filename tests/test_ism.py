@@ -173,15 +173,19 @@ def replay_visibility(tiles, vi, y, n, x, nx, s: IsmSettings, area: float):
     return np.where(v[:, 2] > 0, vis, 0.0)
 
 
-def facing_pairs(r, count, seed=0):
+def facing_pairs(r, count, seed=0, receivers=None):
     """Of `count` random (VPL, receiver pixel) pairs of an ISM renderer, those that face each
-    other: VPL ids, y, n, x, nx, distance and unit direction y → x."""
+    other: VPL ids, y, n, x, nx, distance and unit direction y → x. `receivers(position,
+    normal)`: which covered pixels may be drawn (default all)."""
     vpls, _ = ism_state(r)
     pos = r.graph.read_texture("gbuffer.position").reshape(-1, 4).astype(np.float64)
     nrm = r.graph.read_texture("gbuffer.normal").reshape(-1, 4)[:, :3].astype(np.float64)
     rng = np.random.default_rng(seed)
     vi = rng.choice(np.nonzero(vpls[:, 3] > 0)[0], count)
-    pi = rng.choice(np.nonzero(pos[:, 3] > 0)[0], count)
+    pixels = pos[:, 3] > 0
+    if receivers is not None:
+        pixels &= receivers(pos[:, :3], nrm)
+    pi = rng.choice(np.nonzero(pixels)[0], count)
     y, n = vpls[vi, :3].astype(np.float64), vpls[vi, 4:7].astype(np.float64)
     x, nx = pos[pi, :3], nrm[pi] / np.linalg.norm(nrm[pi], axis=1)[:, None]
     d = np.linalg.norm(x - y, axis=1)
@@ -214,6 +218,32 @@ def test_visibility_agrees_with_exact_segments(gpu, cornell):
           f"wrongly occluded {wrong_dark:.3f}, wrongly lit {wrong_lit:.3f}")
     assert wrong_dark < 0.07 and wrong_lit < 0.02, (wrong_dark, wrong_lit)
     assert abs(vis.mean() - exact.mean()) < 0.07
+
+
+def test_visibility_at_the_foot_of_faces(gpu, cornell):
+    """Receivers on the upright faces of the Cornell box (walls, blocks) within 1 cm of the
+    floor, where ISM's light is 0.58× the reference's (docs/contacts.md): ISM visibility at the
+    defaults (replayed on the read-back maps) against exact segments, weighted by the unshadowed
+    transfer cos·cos/d² (d² ≥ 1e-4). Measured (96×72, 7935 facing pairs): the maps darken 1.9 %
+    of the visible pairs' light and let 1.5 % of the blocked pairs' through, so the dark foot of
+    a face is the VPLs' near field (their count and the d² clamp), not the lookup; and the
+    lookup's 2×2 filter reaching the floor past a crease receiver costs about half of that 1.9 %
+    (taking each occluding texel's plane, from the ray-traced normal, along x's own direction:
+    1.0 %, but blocked pairs let through 3.0 %)."""
+    r = Renderer(gpu, cornell, 96, 72, "ism", RenderSettings(ism=IsmSettings(interleave=1)))
+    r.frame()
+    _, tiles = ism_state(r)
+    vi, y, n, x, nx, d, w = facing_pairs(
+        r, 20000, receivers=lambda p, nrm: (np.abs(nrm[:, 1]) < 0.3) & (p[:, 1] < 0.01))
+    blocked = first_hits(y, w, cornell.triangles.astype(np.float64), t_min=1e-4, t_max=d)
+    transfer = np.sum(n * w, 1) * -np.sum(nx * w, 1) / np.maximum(d**2, 1e-4)
+    vis = replay_visibility(tiles, vi, y, n, x, nx, r.settings.ism, scene_area(cornell.triangles))
+    dark = float((transfer * (1 - vis))[~blocked].sum() / transfer[~blocked].sum())
+    lit = float((transfer * vis)[blocked].sum() / transfer[blocked].sum())
+    print(f"{len(d)} pairs at the foot of faces: visible pairs' light darkened {dark:.4f}, "
+          f"blocked pairs' let through {lit:.4f}")
+    assert len(d) > 4000 and blocked.sum() > 400
+    assert dark < 0.03 and lit < 0.03, (dark, lit)
 
 
 def blocked_light_let_through(gpu, tmp_path, seed):
