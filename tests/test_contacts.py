@@ -63,9 +63,10 @@ def test_ism_at_contacts(measured):
     """Measured (relMSE − noise in the band; outside for scale): before the blur filled the
     classes that a crease cuts off (rsm_blur.wgsl) 0.0086 (outside 0.0019), after 0.0082
     (0.0018); since the lookup leaves the receiver's own plane out of its filter 0.0078
-    (0.0016); with stratified points (ism/settings.py sample_points) 0.0082 (0.0015)."""
+    (0.0016); with stratified points (ism/settings.py sample_points) 0.0082 (0.0015); 0.0046
+    (0.0015) with the near field (IsmSettings.near)."""
     (band, outside) = measured[0]["ism"]
-    assert band < 0.0084 and outside < 0.0020, (band, outside)
+    assert band < 0.0060 and outside < 0.0020, (band, outside)
 
 
 def test_vsgl_visibility_at_contacts(measured):
@@ -98,3 +99,15 @@ def test_vsgl_lights_the_foot_of_a_face(measured):
     for label in ("vsgl", "vsgl+ism"):
         foot, above = heights[label][1], heights[label][2]
         assert foot >= 0.85 and above >= 0.92, (label, foot, above)
+
+
+def test_ism_lights_the_foot_of_a_face(measured):
+    """ISM's VPLs stand for ~1/256 of the lit area each, and their d² clamp cut off what the
+    nearest would give the foot of a face: 0.847 and 0.902 of the reference's light 5-10 and
+    10-20 mm above the floor without the near field (IsmSettings.near = "none"), 1.100 and 1.120
+    with it (the near field has no visibility: the reference without it is 1-3 % brighter
+    there). At 256² (tools/contacts.py, 64 spp) the lowest 5 mm: 0.548 → 0.779, 5-10 mm 0.713 →
+    0.977. Bounds: 0.95-1.2 in both bands (the upper one: with the gather's reach and the
+    VPLs' share computed from different areas, a bug on the way, 1.29-1.44 at 192²)."""
+    foot, above = measured[2]["ism"][1], measured[2]["ism"][2]
+    assert 0.95 <= foot <= 1.2 and 0.95 <= above <= 1.2, (foot, above)

@@ -357,7 +357,7 @@ def test_whole_frame_in_the_browser(page, exported):
     apart move every downstream value by that fraction of its screen gradient (measured: 0.2 % on
     the top of the tall block, next to the light), and edge pixels see other surfaces. So every
     output gets the compute tolerance plus 0.1 × its local pixel step, and at most 5 % of its
-    pixels may be beyond that; 13 % after a blur of binary visibility tests (ISM lookups flip at
+    pixels may be beyond that; 15 % after a blur of binary visibility tests (ISM lookups flip at
     shadow edges where a position moved, measured 1.73 % of ism.raw, and the blur spreads
     each flip to its neighbours: 5.7 % of ism_blur.out with the 4×4 window, 7.3 % since it
     fills classes from a 6×6 window near creases; with the receiver-plane lookup 2.44 % of
@@ -365,7 +365,10 @@ def test_whole_frame_in_the_browser(page, exported):
     pass on identical inputs agrees: test_each_pass_matches_python). VSGL's shadow ratio is
     its blurred visibility and gets the same bound (measured 5.0 %, vsgl_blur.out 5.5 %), as does
     the temporal average of the indirect image, which holds its input's differences (ISM 9.25 %
-    as ism_blur.out, VSGL with visibility 6.88 % as its shadow ratio)."""
+    as ism_blur.out, VSGL with visibility 6.88 % as its shadow ratio), and ISM's near field,
+    which adds its light to ism_blur.out's. Since ISM's VPLs give up their near field's share,
+    a weight that moves with the VPLs' and receivers' positions near contacts, ism.raw differs
+    on 3.74 % and ism_blur.out on 13.8 % (ism_near.out 9.2 %, the total 0.7 %), hence 15 %."""
     out, manifests = exported
     problems = []
     for meth, m in manifests.items():
@@ -413,8 +416,8 @@ def test_whole_frame_in_the_browser(page, exported):
                 print(f"  {meth}: frame {name:<24} {bad.mean() * 100:5.2f} % beyond tolerance")
                 write_pngs(f"{meth}_frame_{name}", py, br, bad)
                 blurred = (name.endswith("_blur.out") or name == "vsgl_shadow_ratio.out"
-                           or name in ("temporal.filtered", "temporal.history"))
-                if bad.mean() > (0.13 if blurred else 0.05):
+                           or name in ("ism_near.out", "temporal.filtered", "temporal.history"))
+                if bad.mean() > (0.15 if blurred else 0.05):
                     problems.append(f"{meth}: {name}: {bad.mean() * 100:.1f} % differ")
     assert not problems, "\n".join(problems)
 

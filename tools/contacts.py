@@ -7,6 +7,7 @@ crops of the problem area next to the reference's.
 
     .venv/bin/python tools/contacts.py --size 96 --spp 256
     .venv/bin/python tools/contacts.py --size 256 --spp 64 --png docs/contacts/after.png
+    .venv/bin/python tools/contacts.py --size 256 --spp 64 --ism-near none --vsgl-near none
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ sys.path.insert(0, str(ROOT))
 
 from vsgl_wgpu.core.device import get_gpu  # noqa: E402
 from vsgl_wgpu.frame.renderer import Renderer, RenderSettings  # noqa: E402
+from vsgl_wgpu.methods.ism.settings import IsmSettings  # noqa: E402
 from vsgl_wgpu.methods.vsgl.settings import VsglSettings  # noqa: E402
 from vsgl_wgpu.scene.loader import load_scene  # noqa: E402
 from vsgl_wgpu.truth.metrics import (  # noqa: E402
@@ -30,21 +32,25 @@ from vsgl_wgpu.truth.metrics import (  # noqa: E402
 from vsgl_wgpu.truth.reference import ReferenceRenderer, ReferenceSettings  # noqa: E402
 
 # label, method, settings, which reference image it is measured against
-CASES = (("ism", "ism", {}, "indirect"),
+CASES = (("ism", "ism", {"ism": IsmSettings()}, "indirect"),
          ("vsgl+ism", "vsgl", {"vsgl": VsglSettings(visibility="ism")}, "indirect"),
          ("vsgl", "vsgl", {"vsgl": VsglSettings()}, "indirect_novis"))
 
 
-def measure(gpu, scene, size: int, spp: int, k: int, rsm_size: int = 256, near: str = "refine"):
+def measure(gpu, scene, size: int, spp: int, k: int, rsm_size: int = 256, near: str = "refine",
+            ism_near: str = "gather"):
     """{label: (band excess relMSE, outside excess relMSE)}, the band, the images, and
     {label: its light over the reference's on upright faces by height above the floor}
-    (metrics.light_by_height, bands CONTACT_HEIGHTS)."""
+    (metrics.light_by_height, bands CONTACT_HEIGHTS). `near`: VSGL's near field, `ism_near`
+    ISM's."""
     ref = ReferenceRenderer(gpu, scene, size, size, ReferenceSettings(spp=spp, seed=5)).render()
     out, images, heights = {}, {"reference": ref.indirect}, {}
     band = None
     for label, method, extra, against in CASES:
         if "vsgl" in extra:
             extra = {"vsgl": dataclasses.replace(extra["vsgl"], near=near)}
+        if "ism" in extra:
+            extra = {"ism": dataclasses.replace(extra["ism"], near=ism_near)}
         r = Renderer(gpu, scene, size, size, method, RenderSettings(rsm_size=rsm_size, **extra))
         r.frame()
         img = r.images().indirect
@@ -72,10 +78,12 @@ def main() -> None:
     ap.add_argument("--png", help="write reference | ism | vsgl+ism | vsgl, lower half, here")
     ap.add_argument("--vsgl-near", choices=("refine", "none"), default="refine",
                     help="the VSGL near field (VsglSettings.near)")
+    ap.add_argument("--ism-near", choices=("gather", "none"), default="gather",
+                    help="the ISM near field (IsmSettings.near)")
     args = ap.parse_args()
     scene = load_scene(Path(args.scene))
     out, band, images, heights = measure(get_gpu(), scene, args.size, args.spp, args.k,
-                                        near=args.vsgl_near)
+                                        near=args.vsgl_near, ism_near=args.ism_near)
     print(f"band: {band.mean():.1%} of the pixels (k = {args.k})")
     for label, (b, o) in out.items():
         print(f"{label:9s} relMSE − noise: band {b:.4f}  outside {o:.4f}")

@@ -116,6 +116,11 @@ ISM_CDF_TEXEL = Ops(alu=10, near_texels=2, iterations=1)  # a row, texel after t
 ISM_CDF_ROW = Ops(alu=2, storage_loads=1, iterations=1)
 ISM_SELECT = Ops(rsqrt=5, alu=100, texel_loads=3)  # read_vpl + the IsmVpl fields
 ISM_SEARCH_STEP = Ops(alu=4, storage_loads=1, iterations=1)
+# ism_near.wgsl per window texel: read_vpl (3 textureLoads, normalize, a division),
+# ism_near_weight (a length, a square root, two smoothsteps), vpl_radiance
+ISM_NEAR_TEXEL = Ops(rsqrt=9, alu=150, texel_loads=3, iterations=1)
+# ism_shade.wgsl's share of it per pair: the texel unpacked, ism_near_weight
+ISM_NEAR_SHARE = Ops(rsqrt=2, alu=30)
 ISM_VISIBILITY_VPL = Ops(rsqrt=2, alu=40, storage_loads=20)  # vsgl_visibility_vpls.wgsl
 # ism_splat.wgsl: a point into the VPL's paraboloid (the basis twice, length, a division, sqrt),
 # its plane's depth gradient (a division, a length); the VPL and the settings are read once per
@@ -446,8 +451,16 @@ def _ism_pull_push(f, p):
 def _ism_shade(f, p):
     s = f.ism()
     per = s.vpl_count(f.s.rsm_size) / s.interleave ** 2
-    return (f.covered * per * (ISM_VPL_PAIR + ISM_LOOKUP),
+    share = ISM_NEAR_SHARE if s.gathers_near() else Ops()
+    return (f.covered * per * (ISM_VPL_PAIR + ISM_LOOKUP + share),
             f"covered px × {per:g} VPLs with an ISM lookup")
+
+
+def _ism_near(f, p):
+    s, r = f.ism(), f.rsm_size(p)
+    cells = 2 * math.ceil(s.near_half(r) / s.near_stride(r)) + 1
+    return (f.covered * cells * cells * ISM_NEAR_TEXEL,
+            f"covered px × {cells}² RSM texels (every {s.near_stride(r)}th)")
 
 
 MODELS = {
@@ -465,6 +478,7 @@ MODELS = {
     "vsgl_visibility_vpls": _vsgl_visibility_vpls, "ism_points": _ism_points,
     "ism_cdf_rows": _ism_cdf_rows, "ism_cdf_total": _ism_cdf_total, "ism_vpls": _ism_vpls,
     "ism_splat": _ism_splat, "ism_pull_push": _ism_pull_push, "ism_shade": _ism_shade,
+    "ism_near": _ism_near,
 }
 
 _CONTENDED = {"rsm_interpolate"}  # its atomics all hit the refine list's 4-word header

@@ -21,6 +21,11 @@ struct IsmParams {
   vpl_offset: f32,      // VplGuard.offset
   vpl_clamp: f32,       // VplGuard.clamp
   push_threshold: f32,  // push: replace a texel behind the interpolation by this slope (δ_l)
+  near_half: f32,       // the near field (ism_near.wgsl): its RSM window's half-width in
+                        // texels (0: none), ...
+  near_radius: f32,     // ... its world radius over sqrt(the area a VPL there stands for), ...
+  near_stride: u32,     // ... the texels it gathers: every near_stride-th in each axis
+  _pad2: u32,
 }
 
 // Empty depth-buffer texel (positive f32 depths order as their u32 bits; this is above all).
@@ -36,7 +41,8 @@ struct IsmVpl {
   alpha: f32,
   window: u32,           // which window of the point cloud its map is splatted from: the
                          // same from frame to frame for the same light (no flicker)
-  _pad_a: u32, _pad_b: u32, _pad_c: u32,
+  texel: u32,            // its RSM texel, x | y << 16 (the near field's window)
+  _pad_b: u32, _pad_c: u32,
 }
 
 // Orthonormal basis with n as z (Duff et al., JCGT 6(1) 2017); ism_settings.py mirrors it.

@@ -37,6 +37,19 @@ fn read_vpl(rsm_position: texture_2d<f32>, rsm_normal: texture_2d<f32>,
   return vpl;
 }
 
+// Where x falls in the RSM, in texel units (row 0 at the top).
+// Receivers outside the light view's frustum (e.g. the ceiling above a spot aimed down) get the
+// nearest point of the map, and receivers behind the light's plane (where the projection is
+// meaningless) the map's centre: the gathers around it still light them.
+fn rsm_coords(f: Frame, x: vec3<f32>) -> vec2<f32> {
+  let clip = f.light_view_proj * vec4<f32>(x, 1.0);
+  if (clip.w <= 0.0) {
+    return vec2<f32>(0.5 * f.rsm.x);
+  }
+  let ndc = clamp(clip.xy / clip.w, vec2<f32>(-1.0), vec2<f32>(1.0));
+  return vec2<f32>(0.5 * ndc.x + 0.5, 0.5 - 0.5 * ndc.y) * f.rsm.x;
+}
+
 // Answers to the VPL singularity (REFERENCE.md): the VPL is moved `offset`·sqrt(area) behind its
 // surface (along −n_p), and d² is clamped to at least `clamp`·area, i.e. a VPL never lights a
 // receiver more strongly than a disc of its own size would (clamp = 1/π is that disc's bound).

@@ -2,13 +2,15 @@
 // The lookup (normal offset, depth test, 2×2 filter) is ism_visibility of ism_lookup.wgsl.
 // Interleaved sampling: pixel class c = (y mod I)·I + (x mod I) sums the VPLs i ≡ c (mod I²),
 // weighted by N / (their count); the geometry-aware 4×4 blur (rsm_blur.wgsl) then averages the
-// I² classes.
+// I² classes. Each VPL gives up the share w of its light that the near field (ism_near.wgsl)
+// gathers from the RSM texels around x (ism_near_weight).
 #include "common/frame.wgsl"
 #include "common/brdf.wgsl"
 #include "common/gbuffer_read.wgsl"
 #include "common/vpl.wgsl"
 #include "common/ism_params.wgsl"
 #include "common/ism_lookup.wgsl"
+#include "common/ism_near.wgsl"
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<storage, read> ism: IsmParams;
@@ -35,6 +37,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let c = (gid.y % il) * il + gid.x % il;
     let n = ism.vpl_count;
     let k = ism_lookup_settings();
+    let near = ism_near_settings(s.position);
     for (var i = c; i < n; i += stride) {
       let p = vpls[i];
       if (p.area <= 0.0) {
@@ -49,7 +52,9 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
       vpl.shape.alpha = p.alpha;
       vpl.shape.diffuse_weight = p.diffuse_weight;
       vpl.area = p.area;
-      let l = vpl_radiance(vpl, light_dir_at(frame, vpl.position), s, v, g);
+      let texel = vec2<f32>(f32(p.texel & 0xffffu), f32(p.texel >> 16u));
+      let far = 1.0 - ism_near_weight(near, texel, s.position, p.position, p.area);
+      let l = vpl_radiance(vpl, light_dir_at(frame, vpl.position), s, v, g) * far;
       if (any(l > vec3<f32>(0.0))) {
         radiance += l * ism_visibility(k, i, p.position, p.normal, s.position, s.normal);
       }

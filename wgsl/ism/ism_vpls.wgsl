@@ -76,9 +76,10 @@ fn search(lo: u32, n: u32, t: f32) -> u32 {
   return a;
 }
 
-fn pack(vpl: Vpl, scale: f32, i: u32) -> IsmVpl {
+fn pack(vpl: Vpl, scale: f32, i: u32, texel: vec2<i32>) -> IsmVpl {
   var o: IsmVpl;
   o.window = i;  // VPL i is always pattern point i
+  o.texel = u32(texel.x) | (u32(texel.y) << 16u);
   o.position = vpl.position;
   o.area = select(0.0, vpl.area * scale, vpl.covered && scale > 0.0);
   o.normal = vpl.normal;
@@ -98,7 +99,7 @@ fn select_vpls(@builtin(global_invocation_id) gid: vec3<u32>) {
   let r = params.rsm_size;
   if (params.selection == 1u) {
     let texel = vec2<i32>(i32(i % r), i32(i / r));
-    vpls[i] = pack(read_vpl(rsm_position, rsm_normal, rsm_flux, texel, frame), 1.0, i);
+    vpls[i] = pack(read_vpl(rsm_position, rsm_normal, rsm_flux, texel, frame), 1.0, i, texel);
     return;
   }
   let total = cdf[r * r + r - 1u];
@@ -110,5 +111,5 @@ fn select_vpls(@builtin(global_invocation_id) gid: vec3<u32>) {
   let texel = vec2<i32>(i32(x), i32(y));
   let w = weight(texel);
   let scale = select(0.0, total / (f32(n) * w), w > 0.0 && total > 0.0);
-  vpls[i] = pack(read_vpl(rsm_position, rsm_normal, rsm_flux, texel, frame), scale, i);
+  vpls[i] = pack(read_vpl(rsm_position, rsm_normal, rsm_flux, texel, frame), scale, i, texel);
 }

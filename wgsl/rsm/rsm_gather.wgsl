@@ -32,19 +32,6 @@ fn shaded_pixel(gid: vec2<u32>) -> vec2<i32> {
   return low_res_pixel(vec2<i32>(gid), i32(params.low_factor), vec2<i32>(frame.screen.xy));
 }
 
-// The centre of the pattern: where x falls in the RSM, in texel units (row 0 at the top).
-// Receivers outside the light view's frustum (e.g. the ceiling above a spot aimed down) still
-// receive indirect light: they sample around the nearest point of the map, and receivers behind
-// the light's plane (where the projection is meaningless) around the map's centre.
-fn rsm_coords(x: vec3<f32>) -> vec2<f32> {
-  let clip = frame.light_view_proj * vec4<f32>(x, 1.0);
-  if (clip.w <= 0.0) {
-    return vec2<f32>(0.5 * frame.rsm.x);
-  }
-  let ndc = clamp(clip.xy / clip.w, vec2<f32>(-1.0), vec2<f32>(1.0));
-  return vec2<f32>(0.5 * ndc.x + 0.5, 0.5 - 0.5 * ndc.y) * frame.rsm.x;
-}
-
 // A 4×4 ordered-dither index: neighbouring pixels get 16 different rotations of the pattern.
 fn interleave_rotation(px: vec2<i32>) -> f32 {
   let b = array<f32, 16>(0.0, 8.0, 2.0, 10.0, 12.0, 4.0, 14.0, 6.0,
@@ -54,7 +41,7 @@ fn interleave_rotation(px: vec2<i32>) -> f32 {
 
 fn gather_pattern(s: Surface, v: vec3<f32>, rotation: f32) -> vec3<f32> {
   let size = vec2<i32>(textureDimensions(rsm_position));
-  let centre = rsm_coords(s.position);
+  let centre = rsm_coords(frame, s.position);  // the centre of the pattern
   let g = guard();
   var sum = vec3<f32>(0.0);
   // the bound in a let: llvmpipe reloads a storage-buffer bound on every iteration

@@ -3,6 +3,8 @@ prefix over rows) and the inversion of a fixed low-discrepancy set through it.""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 from ...core.graph import Buffer, FrameGraph
 from ...core.passes import add_compute
 from ...frame.rsm import Rsm
@@ -11,8 +13,14 @@ VPL_BYTES = 64  # struct IsmVpl
 ROW_TOTALS = 4096  # the CDF's second part: prefix sums of up to this many row totals
 
 
+@dataclass(frozen=True)
+class IsmVpls:
+    vpls: Buffer  # struct IsmVpl × count
+    cdf: Buffer   # the flux CDF they were sampled from: [R² row prefix sums | row totals]
+
+
 def ism_vpl_passes(g: FrameGraph, frame, params, pattern, rsm: Rsm, count: int,
-                   importance: bool) -> Buffer:
+                   importance: bool) -> IsmVpls:
     """The `count` VPLs (struct IsmVpl), importance-sampled from the flux or one per texel."""
     r = rsm.size
     cdf = g.buffer("ism.cdf", 4 * (r * r + ROW_TOTALS))  # [R² row prefix sums | row totals]
@@ -27,4 +35,4 @@ def ism_vpl_passes(g: FrameGraph, frame, params, pattern, rsm: Rsm, count: int,
         "frame": frame, "params": params, "pattern": pattern, "rsm_position": rsm.position,
         "rsm_normal": rsm.normal, "rsm_flux": rsm.flux, "cdf": cdf, "vpls": vpls,
     }, entry_point="select_vpls", invocations=count)
-    return vpls
+    return IsmVpls(vpls, cdf)

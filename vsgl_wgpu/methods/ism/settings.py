@@ -62,6 +62,14 @@ class IsmSettings:
                                 "when lighting", 0, 10)
     vpl_clamp: float = setting(0.3, "ISM: VPL singularity: d² clamped to ≥ this × the area a "
                                "VPL stands for", 0, 100)
+    near: str = setting("gather", "ISM: 'gather': the light of the RSM texels within the VPLs' "
+                        "spacing of a receiver is gathered texel by texel (no visibility) and the "
+                        "VPLs give up that share (contacts: the foot of a face); 'none': VPLs only",
+                        choices=("gather", "none"))
+    near_radius: float = setting(1.0, "ISM near field: its reach as a multiple of sqrt(the area "
+                                 "a VPL stands for)", 0.05, 4)
+    near_cells: int = setting(4, "ISM near field: RSM texels gathered per half-width of its "
+                              "window, in each axis ((2n + 1)² per pixel, evenly spaced)", 1, 16)
     seed: int = setting(1, "ISM: seed of the point samples and the VPL pattern", 0, 2**31 - 1)
 
     def vpl_count(self, rsm_size: int) -> int:
@@ -99,7 +107,26 @@ class IsmSettings:
             "splat_max": self.splat_max, "pull_threshold": self.pull_threshold,
             "bias": self.bias, "push_threshold": self.push_threshold,
             "vpl_offset": self.vpl_offset, "vpl_clamp": self.vpl_clamp,
+            "near_half": self.near_half(rsm_size), "near_radius": self.near_radius,
+            "near_stride": self.near_stride(rsm_size), "_pad2": 0,
         })
+
+    def gathers_near(self) -> bool:
+        """Whether the near-field pass runs (ism_near.wgsl): asked for, with VPLs sampled from
+        the RSM (with every texel a VPL there is nothing to gather)."""
+        return self.near == "gather" and self.selection == "flux"
+
+    def near_half(self, rsm_size: int) -> float:
+        """The near field's RSM window, half-width in texels: its reach where the lit texels
+        fill the map (R²/N texels per VPL), 0 without it."""
+        if not self.gathers_near():
+            return 0.0
+        return self.near_radius * rsm_size / math.sqrt(self.vpls)
+
+    def near_stride(self, rsm_size: int) -> int:
+        """Every this-many-th texel of the window is gathered: at most 2·near_cells + 1 per
+        axis."""
+        return max(1, math.ceil(self.near_half(rsm_size) / self.near_cells))
 
     def point_radius(self, scene_area: float) -> float:
         """A point's disc: M of them cover the scene's area."""

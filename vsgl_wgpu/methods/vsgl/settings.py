@@ -92,7 +92,7 @@ class VsglSettings:
 
         return IsmSettings(tile=self.visibility_tile, points=self.visibility_points,
                            points_per_vpl=self.visibility_points_per_light,
-                           interleave=self.visibility_interleave)
+                           interleave=self.visibility_interleave, near="none")
 
     def level(self, rsm_size: int) -> int:
         if self.placement == "cut":
