@@ -1,5 +1,5 @@
 // ISM shading: the VPL sum of vpl.wgsl with each VPL's visibility from its imperfect shadow map.
-// The lookup (normal offset, depth test, 2×2 filter) is ism_visibility of ism_lookup.wgsl.
+// The lookup (receiver-plane test, 2×2 filter) is ism_visibility of ism_lookup.wgsl.
 // Interleaved sampling: pixel class c = (y mod I)·I + (x mod I) sums the VPLs i ≡ c (mod I²),
 // weighted by N / (their count); the geometry-aware 4×4 blur (rsm_blur.wgsl) then averages the
 // I² classes. Each VPL gives up the share w of its light that the near field (ism_near.wgsl)
