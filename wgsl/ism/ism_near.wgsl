@@ -2,8 +2,14 @@
 // x, each × w(x, t), without visibility (within the VPLs' spacing, centimetres at the Cornell
 // box's scale), added to the VPLs' share (ism_shade.wgsl, then the interleave's blur). Every
 // near_stride-th texel of the window in each axis, the same grid for every receiver (so the
-// sum moves smoothly with x), each standing for the stride² texels of its cell: its flux and
-// its clamp's area × stride².
+// sum moves smoothly with x), each standing for the stride² texels of its cell, and shaded as
+// the patch that cell is on its surface, not as a point (cell_radiance): the floor beside a
+// wall's foot lies within a cell's width of the receivers there, where a point's cos·cos/d²
+// peaked at the gathered texels (a line of bright dots along every base) and its d² clamp cut
+// what lay between them. Measured (tools/contacts.py, Cornell box 256², 64 spp): relMSE within
+// 4 px of the creases 0.0075 → 0.0048, light on upright faces 0-5 mm above the floor 0.78 →
+// 0.85 of the reference's, 1-2 cm 1.05 → 1.00; the pass 22 → 33-40 ms of a 190-210 ms frame
+// (lavapipe, 128²).
 #include "common/frame.wgsl"
 #include "common/brdf.wgsl"
 #include "common/gbuffer_read.wgsl"
@@ -23,6 +29,95 @@
 @group(0) @binding(9) var far: texture_2d<f32>;  // the VPLs' share
 @group(0) @binding(10) var indirect_out: texture_storage_2d<rgba32float, write>;
 
+// A side of the light view's texel at y, in the light's image plane, as a world vector: the
+// view's right (row 0 of light_view_proj) or up (row 1) axis × the texel's size there.
+fn texel_edge(row: vec3<f32>, y: vec3<f32>) -> vec3<f32> {
+  var side = 2.0 * frame.light_cone.z * frame.rsm.y;  // orthographic: 2 · half side / R
+  if (!view_is_ortho(frame)) {
+    side *= dot(y - frame.light_pos.xyz, frame.light_axis.xyz);  // 2 · tan(half fov) · depth / R
+  }
+  return normalize(row) * side;
+}
+
+// Lambert's formula (Baum et al. 1989), an edge's term: the angle it subtends from the receiver
+// times its plane's normal · n_x (a, b relative to the receiver).
+fn edge_term(a: vec3<f32>, b: vec3<f32>, n: vec3<f32>) -> f32 {
+  let c = cross(a, b);
+  let len = length(c);
+  if (len <= 0.0) {
+    return 0.0;
+  }
+  let theta = acos(clamp(dot(a, b) / (length(a) * length(b)), -1.0, 1.0));
+  return theta * dot(c, n) / len;
+}
+
+// The clipped polygon's corners as they come, and Lambert's sum over the edges between them.
+struct Outline {
+  first: vec3<f32>,
+  last: vec3<f32>,
+  started: bool,
+  omega: f32,
+}
+
+fn outline_add(o: Outline, q: vec3<f32>, n: vec3<f32>) -> Outline {
+  if (!o.started) {
+    return Outline(q, q, true, 0.0);
+  }
+  return Outline(o.first, q, true, o.omega + edge_term(o.last, q, n));
+}
+
+// The light that the cell of `cells` texels around texel vpl sends to s: the texel's footprint
+// on its surface (its image-plane square carried along the light's rays, × √cells a side) as a
+// parallelogram of constant radiance Φ·f_p / A, its projected solid angle at s by Lambert's
+// formula after clipping it to s's hemisphere (Sutherland–Hodgman, ≤ 5 corners). Far away this
+// is the point's Φ·f_p·cos_p·cos_x / d² (vpl_radiance), and it stays finite at d → 0 without a
+// clamp: next to a wall's foot a cell subtends up to half the hemisphere.
+fn cell_radiance(vpl: Vpl, cells: f32, s: Surface, v: vec3<f32>) -> vec3<f32> {
+  let to_cell = vpl.position - s.position;
+  let l_p = light_dir_at(frame, vpl.position);
+  let w = normalize(to_cell);
+  // s in front of the cell's surface, by more than 1 % of its side: a receiver on that very
+  // surface seen from behind (a camera inside a block, a panel's unlit face) lies on the plane
+  // up to rounding, where the polygon from the front would fill its hemisphere (a tiny box's
+  // property test: 65× the reference's light)
+  if (-dot(vpl.normal, to_cell) <= 0.01 * sqrt(vpl.area * cells)) {
+    return vec3<f32>(0.0);
+  }
+  // the image plane's square carried along the light's ray through y onto y's plane
+  let m = frame.light_view_proj;
+  let ray = -l_p;
+  let k = sqrt(cells) * 0.5;
+  let a = texel_edge(vec3<f32>(m[0][0], m[1][0], m[2][0]), vpl.position) * k;
+  let b = texel_edge(vec3<f32>(m[0][1], m[1][1], m[2][1]), vpl.position) * k;
+  let down = min(dot(vpl.normal, ray), -1e-3);  // the VPL faces the light (read_vpl's bound)
+  let eu = a - ray * (dot(vpl.normal, a) / down);
+  let ev = b - ray * (dot(vpl.normal, b) / down);
+  var corner = array<vec3<f32>, 4>(to_cell - eu - ev, to_cell + eu - ev, to_cell + eu + ev,
+                                   to_cell - eu + ev);
+  // clipped to n_x · q ≥ 0, summed edge by edge
+  let n = s.normal;
+  var o = Outline(vec3<f32>(0.0), vec3<f32>(0.0), false, 0.0);
+  for (var i = 0u; i < 4u; i++) {
+    let p = corner[i];
+    let q = corner[(i + 1u) % 4u];
+    let hp = dot(n, p);
+    let hq = dot(n, q);
+    // the part of edge p → q above the plane: its ends, in order
+    if (hp >= 0.0) {
+      o = outline_add(o, p, n);
+    }
+    if ((hp >= 0.0) != (hq >= 0.0)) {
+      o = outline_add(o, p + (q - p) * (hp / (hp - hq)), n);
+    }
+  }
+  if (!o.started) {
+    return vec3<f32>(0.0);
+  }
+  let omega = o.omega + edge_term(o.last, o.first, n);
+  let radiance = vpl.flux * brdf_eval(vpl.shape, vpl.normal, l_p, -w) / vpl.area;
+  return brdf_eval(s.material, s.normal, w, v) * radiance * (0.5 * abs(omega));
+}
+
 @compute @workgroup_size(8, 8)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
   let px = vec2<i32>(gid.xy);
@@ -33,7 +128,6 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
   var radiance = textureLoad(far, px, 0).rgb;
   if (s.covered) {
     let v = normalize(frame.eye.xyz - s.position);
-    let g = VplGuard(ism.vpl_offset, ism.vpl_clamp);
     let k = ism_near_settings(s.position);
     let r = i32(ism.rsm_size);
     // a VPL at t stands for area_t × W / (N w_t), w_t = Φ.r + Φ.g + Φ.b as stored (read_vpl
@@ -58,9 +152,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
       let w = ism_near_weight(k, vec2<f32>(texel), s.position, vpl.position,
                               vpl.area * per_weight / w_t);
       if (w > 0.0) {
-        vpl.flux *= cell;
-        vpl.area *= cell;
-        sum += w * vpl_radiance(vpl, light_dir_at(frame, vpl.position), s, v, g);
+        sum += w * cell_radiance(vpl, cell, s, v);
       }
     }
     radiance += sum;
