@@ -65,7 +65,8 @@ def test_ism_at_contacts(measured):
     (0.0018); since the lookup leaves the receiver's own plane out of its filter 0.0078
     (0.0016); with stratified points (ism/settings.py sample_points) 0.0082 (0.0015); 0.0046
     (0.0015) with the near field (IsmSettings.near); 0.0041 (0.0015) since its cells are
-    shaded as patches (ism_near.wgsl cell_radiance; at 256², 64 spp: 0.0075 → 0.0048)."""
+    shaded as patches (ism_near.wgsl cell_radiance; at 256², 64 spp: 0.0075 → 0.0048), 0.0032
+    (0.0015) with its reach 1.25 (IsmSettings.near_radius; 256²: 0.0043)."""
     (band, outside) = measured[0]["ism"]
     assert band < 0.0060 and outside < 0.0020, (band, outside)
 
@@ -111,7 +112,7 @@ def test_ism_lights_the_foot_of_a_face(measured):
     0.977. With the near field's cells shaded as points, whose cos·cos/d² peaks at each gathered
     texel beside a face (a line of bright dots along the bases), 1.100 and 1.120; as the
     patches they are (ism_near.wgsl cell_radiance) 1.034 and 1.071 (at 256² the lowest 5 mm
-    0.779 → 0.850, 1-2 cm 1.051 → 1.002). Bounds: 0.95-1.09 in both bands (with the gather's
+    0.779 → 0.850, 1-2 cm 1.051 → 1.002), and 1.004 and 1.020 with the reach 1.25. Bounds: 0.95-1.09 in both bands (with the gather's
     reach and the VPLs' share computed from different areas, a bug on the way, 1.29-1.44 at
     192²)."""
     foot, above = measured[2]["ism"][1], measured[2]["ism"][2]

@@ -66,8 +66,8 @@ class IsmSettings:
                         "spacing of a receiver is gathered texel by texel (no visibility) and the "
                         "VPLs give up that share (contacts: the foot of a face); 'none': VPLs only",
                         choices=("gather", "none"))
-    near_radius: float = setting(1.0, "ISM near field: its reach as a multiple of sqrt(the area "
-                                 "a VPL stands for)", 0.05, 4)
+    near_radius: float = setting(1.25, "ISM near field: its reach as a multiple of sqrt(the area "
+                                  "a VPL stands for)", 0.05, 4)
     near_cells: int = setting(4, "ISM near field: RSM texels gathered per half-width of its "
                               "window, in each axis ((2n + 1)² per pixel, evenly spaced)", 1, 16)
     seed: int = setting(1, "ISM: seed of the point samples and the VPL pattern", 0, 2**31 - 1)
