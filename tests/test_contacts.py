@@ -112,8 +112,8 @@ def test_ism_lights_the_foot_of_a_face(measured):
     0.977. With the near field's cells shaded as points, whose cos·cos/d² peaks at each gathered
     texel beside a face (a line of bright dots along the bases), 1.100 and 1.120; as the
     patches they are (ism_near.wgsl cell_radiance) 1.034 and 1.071 (at 256² the lowest 5 mm
-    0.779 → 0.850, 1-2 cm 1.051 → 1.002), and 1.004 and 1.020 with the reach 1.25. Bounds: 0.95-1.09 in both bands (with the gather's
-    reach and the VPLs' share computed from different areas, a bug on the way, 1.29-1.44 at
-    192²)."""
+    0.779 → 0.850, 1-2 cm 1.051 → 1.002), and 1.004 and 1.020 with the reach 1.25. Bounds:
+    0.95-1.09 in both bands (with the gather's reach and the VPLs' share computed from
+    different areas, a bug on the way, 1.29-1.44 at 192²)."""
     foot, above = measured[2]["ism"][1], measured[2]["ism"][2]
     assert 0.95 <= foot <= 1.09 and 0.95 <= above <= 1.09, (foot, above)

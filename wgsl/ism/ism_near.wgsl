@@ -77,9 +77,9 @@ fn cell_radiance(vpl: Vpl, cells: f32, s: Surface, v: vec3<f32>) -> vec3<f32> {
   let l_p = light_dir_at(frame, vpl.position);
   let w = normalize(to_cell);
   // s in front of the cell's surface, by more than 1 % of its side: a receiver on that very
-  // surface seen from behind (a camera inside a block, a panel's unlit face) lies on the plane
-  // up to rounding, where the polygon from the front would fill its hemisphere (a tiny box's
-  // property test: 65× the reference's light)
+  // surface (seen from behind: a camera inside a block, a panel's unlit face; or from the front)
+  // lies on the plane up to rounding, where the polygon would fill its hemisphere
+  // (tests/test_properties.py: a camera inside a block got 65× the reference's light)
   if (-dot(vpl.normal, to_cell) <= 0.01 * sqrt(vpl.area * cells)) {
     return vec3<f32>(0.0);
   }
@@ -144,7 +144,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
       if (any(texel < vec2<i32>(0)) || any(texel >= vec2<i32>(r))) {
         continue;
       }
-      var vpl = read_vpl(rsm_position, rsm_normal, rsm_flux, texel, frame);
+      let vpl = read_vpl(rsm_position, rsm_normal, rsm_flux, texel, frame);
       let w_t = vpl.flux.r + vpl.flux.g + vpl.flux.b;
       if (!vpl.covered || w_t <= 0.0) {
         continue;
