@@ -1,5 +1,6 @@
 """ISM's near field (wgsl/ism/ism_near.wgsl): the RSM texels within the VPLs' spacing of each
-receiver, gathered one by one and added to the VPLs' share (the split: common/ism_near.wgsl)."""
+receiver, gathered in cells shaded as surface patches and added to the VPLs' share (the split:
+common/ism_near.wgsl)."""
 
 from __future__ import annotations
 

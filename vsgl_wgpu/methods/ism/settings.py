@@ -63,8 +63,9 @@ class IsmSettings:
     vpl_clamp: float = setting(0.3, "ISM: VPL singularity: d² clamped to ≥ this × the area a "
                                "VPL stands for", 0, 100)
     near: str = setting("gather", "ISM: 'gather': the light of the RSM texels within the VPLs' "
-                        "spacing of a receiver is gathered texel by texel (no visibility) and the "
-                        "VPLs give up that share (contacts: the foot of a face); 'none': VPLs only",
+                        "spacing of a receiver is gathered in cells, each shaded as its surface "
+                        "patch (no visibility), and the VPLs give up that share (contacts: the "
+                        "foot of a face); 'none': VPLs only",
                         choices=("gather", "none"))
     near_radius: float = setting(1.25, "ISM near field: its reach as a multiple of sqrt(the area "
                                   "a VPL stands for)", 0.05, 4)
