@@ -75,18 +75,21 @@ def test_vsgl_visibility_at_contacts(measured):
     """Measured: before the blur's class filling 0.0078 (outside 0.0033), after 0.0072 (0.0031);
     since the shadow ratio (vsgl_shadow_ratio.wgsl: the classes' visibility is blurred, not
     their light) 0.0032 (0.0010); with stratified points 0.0030 (0.0009); 0.0029 (0.0008) since
-    the convex-crease VSGLs; 0.0017 (0.0007) with the near field (VsglSettings.near)."""
+    the convex-crease VSGLs; 0.0017 (0.0007) with the near field (VsglSettings.near); 0.0013
+    (0.0006) since it reaches 6σ and 4σ from the plane (vsgl_shade.wgsl NEAR_START)."""
     (band, outside) = measured[0]["vsgl+ism"]
-    assert band < 0.0024 and outside < 0.0012, (band, outside)
+    assert band < 0.0016 and outside < 0.0010, (band, outside)
 
 
 def test_vsgl_at_contacts(measured):
     """The paper's VSGL (no interleave, so no blur) against the reference without visibility:
     measured 0.0028 (outside 0.0014) before and after; 0.0017 (0.0005) since the clusters'
     second moments (the cut's flatness test, the VSGL's plane); 0.0004 (0.0002) with the near
-    field (VsglSettings.near, 0.0016 / 0.0003 without it)."""
+    field (VsglSettings.near, 0.0016 / 0.0003 without it); 0.0001 (0.0001) since it reaches 6σ
+    and 4σ from the plane, for receivers of every orientation (at 256², 64 spp: 0.0023 →
+    0.0006)."""
     (band, outside) = measured[0]["vsgl"]
-    assert band < 0.0008 and outside < 0.0005, (band, outside)
+    assert band < 0.0003 and outside < 0.0003, (band, outside)
 
 
 def test_vsgl_lights_the_foot_of_a_face(measured):
@@ -96,11 +99,13 @@ def test_vsgl_lights_the_foot_of_a_face(measured):
     at grazing elevation. Measured without the near field (VsglSettings.near = "none") VSGL
     0.744 and 0.892, VSGL + ISM 0.735 and 0.870; with it 0.911 and 0.957, 0.901 and 0.933 (the
     reference with visibility; ISM 0.847 and 0.902). At 256² (tools/contacts.py, 64 spp) the
-    lowest 5 mm: VSGL 0.385 → 0.835. Bounds: ≥ 0.85 and ≥ 0.92."""
+    lowest 5 mm: VSGL 0.385 → 0.835. Since the near field reaches 6σ and 4σ from the plane, for
+    receivers of every orientation: 0.964 and 0.980, 0.953 and 0.955 (256², lowest 5 mm:
+    0.835 → 0.953). Bounds: ≥ 0.93 and ≥ 0.945."""
     heights = measured[2]
     for label in ("vsgl", "vsgl+ism"):
         foot, above = heights[label][1], heights[label][2]
-        assert foot >= 0.85 and above >= 0.92, (label, foot, above)
+        assert foot >= 0.93 and above >= 0.945, (label, foot, above)
 
 
 def test_ism_lights_the_foot_of_a_face(measured):

@@ -97,11 +97,14 @@ def test_cut_partitions_the_vpls_and_beats_one_level(gpu, cornell, cornell_ref):
     """The importance-driven cut covers every lit RSM texel exactly once (no flux lost or
     doubled), holds a few times `count` lights (clusters across edges split further), and errs
     less than one mip level of as many lights (measured at RSM 128²: 192 lights 7.6e-3 against
-    256 of a level 2.4e-2; 561 lights 3.1e-3 against 1024 of a level 4.8e-3)."""
+    256 of a level 2.4e-2; 561 lights 3.1e-3 against 1024 of a level 4.8e-3). The placements
+    compared as placements, without the near field, which refines a level's equal clusters
+    further than the cut's (at RSM 64²: 219 lights 5.1e-3 against 256 of a level 8.1e-3; with
+    it 3.9e-3 against 3.1e-3)."""
 
     from vsgl_wgpu.methods.vsgl.vsgl_build import ABOVE_CUT
 
-    r, img = render(gpu, cornell, "vsgl", (48, 48), rsm_size=RSM, count=64)
+    r, img = render(gpu, cornell, "vsgl", (48, 48), rsm_size=RSM, count=64, near="none")
     cut = np.frombuffer(r.graph.read_buffer("vsgl.cut").tobytes(), np.uint32)
     clusters = np.frombuffer(r.graph.read_buffer("rsm.clusters").tobytes(), np.float32).reshape(
         -1, CLUSTER.size // 4)
@@ -123,7 +126,8 @@ def test_cut_partitions_the_vpls_and_beats_one_level(gpu, cornell, cornell_ref):
     m = mask_of(r)
     ref = cornell_ref.indirect_novis
     assert n_lights < 256
-    _, level = render(gpu, cornell, "vsgl", (48, 48), rsm_size=RSM, count=256, placement="level")
+    _, level = render(gpu, cornell, "vsgl", (48, 48), rsm_size=RSM, count=256, placement="level",
+                      near="none")
     assert relmse(img.indirect, ref, m) < relmse(level.indirect, ref, m)
 
 

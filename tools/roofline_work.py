@@ -99,9 +99,9 @@ FIS_LEVEL = Ops(exp=1, rsqrt=2, alu=70, storage_loads=112, iterations=1)  # a ke
 VSGL_PAIR = Ops(exp=1, rsqrt=9, alu=100)
 VSGL_LIGHT_LOAD = Ops(storage_loads=15, iterations=1)  # per invocation (a 4×8 block) and VSGL
 # vsgl_shade.wgsl near_blocks, its listing loop per block and VSGL: near_weight4 for 8 rows of 4
-# pixels (distance, height over the plane, normals' alignment; a square root per pixel) and the
-# VSGL's mean, σ, plane and sub-light count; the listed VSGLs' sub-lights (data-dependent) not
-NEAR_TEST = Ops(rsqrt=32, alu=32 * 16, storage_loads=9, iterations=1)
+# pixels (distance and height over the plane; a square root per pixel) and the VSGL's mean, σ,
+# plane and sub-light count; the listed VSGLs' sub-lights (data-dependent) not
+NEAR_TEST = Ops(rsqrt=32, alu=32 * 13, storage_loads=9, iterations=1)
 # vsgl_visibility_classes.wgsl: per class, every VSGL's id hashed, twice (count, place)
 CLASS_VISIT = Ops(alu=12, storage_loads=1, iterations=1)
 # vsgl_shade_visible.wgsl: the pixel's class's slots, each VSGL's fields and its tile's origin

@@ -320,29 +320,41 @@ fn shade_pixels(@builtin(global_invocation_id) gid: vec3<u32>,
 // the Cornell blocks' faces and 0.65× at 5-10 mm (docs/contacts.md), where sixteen times the
 // lights gave 0.97× and 1.00×. So near a VSGL its sub-lights, the clusters two pyramid levels
 // down (σ/4), shade in its stead, as Lightcuts (Walter et al. 2005) refines its cut per receiver
-// where a cluster's error is large: between d = 4σ and 2σ (λ = d²/σ² from 16 to 4) the VSGL's
-// weight w goes from 1 to 0, the sub-lights' 1 − w the other way, so the image stays continuous.
-// Only where the error lies: receivers within 2σ of the VSGL's plane that do not lie in it (a
-// receiver in the plane sees every VPL edge-on), blended the same way. Only the face-on diffuse
-// light is refined: SG lobes integrate their emission over the spatial SG's directions already.
-// Tried first: the emitter's cosine averaged over those directions, one light as before, which
-// lifted the lowest 5 mm to 0.49-0.55× only and lit receivers in the cluster's own plane and
-// behind convex edges (docs/contacts.md).
-const NEAR_FULL: f32 = 4.0;
-const NEAR_START: f32 = 16.0;
-const NEAR_LIST: u32 = 64u;  // VSGLs a block (a pixel) refines at most; the rest as before
+// where a cluster's error is large: between d = 6σ and 3σ (λ = d²/σ² from 36 to 9) the VSGL's
+// weight w goes from 1 to 0, the sub-lights' 1 − w the other way, so the image stays continuous,
+// and the same between 4σ and 2σ from the VSGL's plane. Only the face-on diffuse light is
+// refined: SG lobes integrate their emission over the spatial SG's directions already. Tried
+// first: the emitter's cosine averaged over those directions, one light as before, which lifted
+// the lowest 5 mm to 0.49-0.55× only and lit receivers in the cluster's own plane and behind
+// convex edges (docs/contacts.md).
+// The reach: first 2-4σ from the mean and 1-2σ from the plane, and no receiver whose normal
+// lay within 37° of the plane's (as if only one in the plane, seeing every VPL edge-on, could
+// be that near). That left the lowest 5 mm at 0.84× and bright and dark spots along the blocks'
+// bases: seen from a receiver h ≪ d up a face, a floor cluster's VPLs at d ± σ give ∝ 1/d³,
+// whose mean over the cluster exceeds its value at the mean by 4σ²/d² to second order (+25 % at
+// 4σ); the normals' test alone left the tall block's base dark in patches. Measured
+// (tools/contacts.py, Cornell box 256², 64 spp, against the reference without visibility; the
+// pass's time on lavapipe): relMSE in the contact band 0.0023 → 0.0006, over the image
+// 0.00059 → 0.00027, the lowest 5 mm 0.84× → 0.95×, at 1.7-2× the time; the reach 2-4σ
+// without the normals' test: 0.0011, 0.00036, 0.91× at 1.1×; every pair refined: 0.0006,
+// 0.00027, 0.97×. Each sub-light shaded as the patch of surface it is (as ism_near.wgsl shades
+// its cells) instead of a Gaussian: no gain, at 4.6×.
+const NEAR_FULL: f32 = 9.0;
+const NEAR_START: f32 = 36.0;
+const NEAR_PLANE_FULL: f32 = 2.0;   // the height over the VSGL's plane in σ, refined whole
+const NEAR_PLANE_START: f32 = 4.0;  // and not at all
+const NEAR_LIST: u32 = 128u;  // VSGLs a block (a pixel) refines at most; the rest as before
 
-// The VSGL's own weight at a row's receivers (positions q.p, normals q.n): 1 away from it.
+// The VSGL's own weight at a row's receivers (positions q.p): 1 away from it.
 fn near_weight4(l: Vsgl, q: Row) -> vec4<f32> {
   let tx = q.px - l.mean.x;
   let ty = q.py - l.mean.y;
   let tz = q.pz - l.mean.z;
   let lambda = (tx * tx + ty * ty + tz * tz) * l.inv_variance;
   let far = (lambda - NEAR_FULL) * (1.0 / (NEAR_START - NEAR_FULL));
-  // the height over the plane in σ (1 to 2: blended), the normals' alignment (0.8 to 0.95)
-  let height = abs(tx * l.plane.x + ty * l.plane.y + tz * l.plane.z) * sqrt(l.inv_variance) - 1.0;
-  let coplanar = (abs(q.nx * l.plane.x + q.ny * l.plane.y + q.nz * l.plane.z) - 0.8) / 0.15;
-  return clamp(max(max(far, height), coplanar), vec4<f32>(0.0), vec4<f32>(1.0));
+  let height = (abs(tx * l.plane.x + ty * l.plane.y + tz * l.plane.z) * sqrt(l.inv_variance)
+                - NEAR_PLANE_FULL) * (1.0 / (NEAR_PLANE_START - NEAR_PLANE_FULL));
+  return clamp(max(far, height), vec4<f32>(0.0), vec4<f32>(1.0));
 }
 
 fn near_weights(l: Vsgl, q: Rows) -> Weights {

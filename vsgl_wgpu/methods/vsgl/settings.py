@@ -40,7 +40,7 @@ class VsglSettings:
         "('cosine', exact for coplanar VPLs) or as an SG lobe of sharpness 2.29 ('sg', the "
         "paper); glossy VPLs always as SG lobes", choices=("cosine", "sg"))
     near: str = setting(
-        "refine", "VSGL: 'refine': where a pixel lies within 4σ of a VSGL and near its plane, "
+        "refine", "VSGL: 'refine': where a pixel lies within 6σ of a VSGL and 4σ of its plane, "
         "its sub-lights (the clusters two levels down) shade in its stead, as a light cut is "
         "refined per receiver (contacts: a block's base); 'none' shades every VSGL as one "
         "light (the paper)", choices=("refine", "none"))
