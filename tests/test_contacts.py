@@ -28,6 +28,15 @@ def measured(gpu):
     return out, band, heights
 
 
+@pytest.fixture(scope="module")
+def measured_ism_256(gpu):
+    """ISM alone at 256², 64 spp: the lowest 5 mm of a face is below one pixel at 96²."""
+    scene = load_scene(Path(__file__).resolve().parent.parent / "scenes" / "cornell_box.json")
+    ism = [c for c in contacts.CASES if c[0] == "ism"]
+    out, _, _, heights = contacts.measure(gpu, scene, 256, 64, 4, cases=ism)
+    return out["ism"], heights["ism"]
+
+
 def _corner(h: int, ledge: float | None):
     """G-buffer of a wall z = −1 (normal +z) above a floor y = −0.25 (normal +y), seen from the
     origin along −z with tan(fov/2) = 0.5; the floor ends at z = −ledge if given."""
@@ -122,3 +131,13 @@ def test_ism_lights_the_foot_of_a_face(measured):
     different areas, a bug on the way, 1.29-1.44 at 192²)."""
     foot, above = measured[2]["ism"][1], measured[2]["ism"][2]
     assert 0.95 <= foot <= 1.09 and 0.95 <= above <= 1.09, (foot, above)
+
+
+def test_ism_splits_the_cells_across_a_crease(measured_ism_256):
+    """A near-field cell whose centre lies on one side of a crease carried the texels beyond it
+    on its own plane: at 256², 64 spp the lowest 5 mm of the upright faces got 0.844 of the
+    reference's light, 5-10 mm 0.891, and the contact band's relMSE was 0.0043; with such cells
+    near x shaded as their four quarters (ism_near.wgsl flat_cell) 0.907, 0.932 and 0.0033.
+    Bounds: ≥ 0.88, ≥ 0.91 and < 0.0038."""
+    (band, _), heights = measured_ism_256
+    assert heights[0] >= 0.88 and heights[1] >= 0.91 and band < 0.0038, (heights[:2], band)

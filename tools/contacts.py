@@ -38,15 +38,15 @@ CASES = (("ism", "ism", {"ism": IsmSettings()}, "indirect"),
 
 
 def measure(gpu, scene, size: int, spp: int, k: int, rsm_size: int = 256, near: str = "refine",
-            ism_near: str = "gather"):
+            ism_near: str = "gather", cases=CASES):
     """{label: (band excess relMSE, outside excess relMSE)}, the band, the images, and
     {label: its light over the reference's on upright faces by height above the floor}
     (metrics.light_by_height, bands CONTACT_HEIGHTS). `near`: VSGL's near field, `ism_near`
-    ISM's."""
+    ISM's; `cases`: some of CASES."""
     ref = ReferenceRenderer(gpu, scene, size, size, ReferenceSettings(spp=spp, seed=5)).render()
     out, images, heights = {}, {"reference": ref.indirect}, {}
     band = None
-    for label, method, extra, against in CASES:
+    for label, method, extra, against in cases:
         if "vsgl" in extra:
             extra = {"vsgl": dataclasses.replace(extra["vsgl"], near=near)}
         if "ism" in extra:

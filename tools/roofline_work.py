@@ -119,8 +119,9 @@ ISM_SEARCH_STEP = Ops(alu=4, storage_loads=1, iterations=1)
 # ism_near.wgsl per window texel: read_vpl (3 textureLoads, normalize, a division),
 # ism_near_weight (a length, a square root, two smoothsteps), cell_radiance (two texel edges
 # normalised, the parallelogram clipped to the receiver's hemisphere, Lambert's formula over
-# ≤ 5 edges: a cross product, three lengths and an acos each, and two BRDFs)
-ISM_NEAR_TEXEL = Ops(rsqrt=25, alu=380, texel_loads=3, iterations=1)
+# ≤ 5 edges: a cross product, three lengths and an acos each, and two BRDFs), the distance
+# test for a split; the split cells' two corner loads and quarters (data-dependent) not
+ISM_NEAR_TEXEL = Ops(rsqrt=25, alu=390, texel_loads=3, iterations=1)
 # ism_shade.wgsl's share of it per pair: the texel unpacked, ism_near_weight
 ISM_NEAR_SHARE = Ops(rsqrt=2, alu=30)
 ISM_VISIBILITY_VPL = Ops(rsqrt=2, alu=40, storage_loads=20)  # vsgl_visibility_vpls.wgsl

@@ -9,7 +9,8 @@
 // what lay between them. Measured (tools/contacts.py, Cornell box 256², 64 spp): relMSE within
 // 4 px of the creases 0.0075 → 0.0048, light on upright faces 0-5 mm above the floor 0.78 →
 // 0.85 of the reference's, 1-2 cm 1.05 → 1.00; the pass 22 → 33-40 ms of a 190-210 ms frame
-// (lavapipe, 128²).
+// (lavapipe, 128²). A cell across a crease within two of its sides of x is shaded as its four
+// quarters instead, each on its own surface (flat_cell, the second loop in main).
 #include "common/frame.wgsl"
 #include "common/brdf.wgsl"
 #include "common/gbuffer_read.wgsl"
@@ -118,6 +119,42 @@ fn cell_radiance(vpl: Vpl, cells: f32, s: Surface, v: vec3<f32>) -> vec3<f32> {
   return brdf_eval(s.material, s.normal, w, v) * radiance * (0.5 * abs(omega));
 }
 
+// Whether the cell around `texel` (its centre's VPL `vpl`) lies on one surface: its two
+// diagonal corners (h texels off) on its centre's plane. A cell whose centre lies on one side of
+// a crease carries the texels beyond it on its own plane (clipped where they fall behind the
+// receiver): at a face's foot the cells across the corner lit the lowest 5 mm 0.84× the
+// reference's; their quarters 0.91× (Cornell box 256², 64 spp; the contact band's relMSE 0.0043
+// → 0.0033), for 1.0-1.4× the pass's time on lavapipe (A/B at 128² and 256²). Far from x,
+// beyond two of its sides, which surface its texels lie on hardly matters, and a cell is not
+// split there.
+fn flat_cell(vpl: Vpl, texel: vec2<i32>, h: i32, size: i32) -> bool {
+  let a = textureLoad(rsm_position, clamp(texel - h, vec2<i32>(0), vec2<i32>(size - 1)), 0);
+  let b = textureLoad(rsm_position, clamp(texel + h, vec2<i32>(0), vec2<i32>(size - 1)), 0);
+  let da = a.xyz - vpl.position;
+  let db = b.xyz - vpl.position;
+  return a.w > 0.0 && b.w > 0.0 && abs(dot(vpl.normal, da)) <= 0.1 * length(da)
+      && abs(dot(vpl.normal, db)) <= 0.1 * length(db);
+}
+
+// w(x, t) × the light of the cell of `cells` texels around texel t (its VPL `vpl`).
+fn gathered(k: IsmNear, per_weight: f32, vpl: Vpl, texel: vec2<i32>, cells: f32, s: Surface,
+            v: vec3<f32>) -> vec3<f32> {
+  let w_t = vpl.flux.r + vpl.flux.g + vpl.flux.b;
+  if (!vpl.covered || w_t <= 0.0) {
+    return vec3<f32>(0.0);
+  }
+  let w = ism_near_weight(k, vec2<f32>(texel), s.position, vpl.position,
+                          vpl.area * per_weight / w_t);
+  if (w <= 0.0) {
+    return vec3<f32>(0.0);
+  }
+  return w * cell_radiance(vpl, cells, s, v);
+}
+
+// The cells a receiver splits at most (the rest are shaded whole): within two sides of x a
+// crease crosses a few; a corner of three faces, more.
+const SPLIT_LIST: u32 = 8u;
+
 @compute @workgroup_size(8, 8)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
   let px = vec2<i32>(gid.xy);
@@ -139,21 +176,34 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let first = vec2<i32>(ceil((k.centre - k.half - 0.5) / f32(stride))) * stride;
     let cells = 2 * i32(ceil(k.half / f32(stride))) + 1;
     var sum = vec3<f32>(0.0);
+    // first the cells, those across a crease near x only listed (a loop that splits, inside
+    // this one, took lavapipe 2.5-3× the pass's time even where it split nothing: the untaken
+    // branch runs under a mask), then the listed cells' quarters
+    var split: array<vec2<i32>, SPLIT_LIST>;
+    var n = 0u;
     for (var j = 0; j < cells * cells; j++) {
       let texel = first + vec2<i32>(j % cells, j / cells) * stride;
       if (any(texel < vec2<i32>(0)) || any(texel >= vec2<i32>(r))) {
         continue;
       }
       let vpl = read_vpl(rsm_position, rsm_normal, rsm_flux, texel, frame);
-      let w_t = vpl.flux.r + vpl.flux.g + vpl.flux.b;
-      if (!vpl.covered || w_t <= 0.0) {
+      let to_x = s.position - vpl.position;
+      if (stride >= 2 && n < SPLIT_LIST && vpl.covered
+          && dot(to_x, to_x) <= 4.0 * vpl.area * cell && !flat_cell(vpl, texel, stride / 2, r)) {
+        split[n] = texel;
+        n++;
         continue;
       }
-      let w = ism_near_weight(k, vec2<f32>(texel), s.position, vpl.position,
-                              vpl.area * per_weight / w_t);
-      if (w > 0.0) {
-        sum += w * cell_radiance(vpl, cell, s, v);
-      }
+      sum += gathered(k, per_weight, vpl, texel, cell, s, v);
+    }
+    // the cells across a crease near x: their four quarters, each on its own surface
+    let q = max(stride / 4, 1);
+    for (var i = 0u; i < 4u * n; i++) {
+      let c = split[i / 4u];
+      let t = clamp(c + vec2<i32>(select(-q, q, (i & 1u) != 0u), select(-q, q, (i & 2u) != 0u)),
+                    vec2<i32>(0), vec2<i32>(r - 1));
+      let vpl = read_vpl(rsm_position, rsm_normal, rsm_flux, t, frame);
+      sum += gathered(k, per_weight, vpl, t, 0.25 * cell, s, v);
     }
     radiance += sum;
   }
