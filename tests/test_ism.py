@@ -105,9 +105,9 @@ def depth_agreement(r, scene, vpl_ids, rel=0.1):
 
 def test_ism_against_ray_traced_paraboloid_map(gpu, cornell):
     """8 VPLs (flux-sampled, T = 64, 8192 points each, 2 pull-push levels), surface texels within
-    10 % of the exact depth. Measured: raw splats 82.0 % (8.7 % of the surface texels empty),
-    after pull-push 89.3 % (0.5 % empty); of the open texels (no surface) 96.4 % stay empty in
-    the raw splats, 77.1 % after pull-push (the fill reaches into 4×4 blocks that hold a splat).
+    10 % of the exact depth. Measured: raw splats 86.3 % (8.0 % of the surface texels empty),
+    after pull-push 93.4 % (0.4 % empty); of the open texels (no surface) 96.2 % stay empty in
+    the raw splats, 78.6 % after pull-push (the fill reaches into 4×4 blocks that hold a splat).
     The misses are depth edges (splats bleed 1-2 texels over them) and atomicMin's front-most
     bias on slanted surfaces."""
     opts = dict(vpls=64, tile=64, points_per_vpl=8192, pull_levels=2)
@@ -197,9 +197,10 @@ def facing_pairs(r, count, seed=0, receivers=None):
 def test_visibility_agrees_with_exact_segments(gpu, cornell):
     """Every RSM texel a VPL (32²), T = 64, 8192 points per VPL: 12000 random (receiver pixel,
     VPL) pairs facing each other, ISM visibility (the shader's test, replayed in numpy on the
-    read-back maps) against exact segment tests. Measured: 73.9 % visible exactly, 70.4 % by the
-    ISM; wrongly occluded 3.8 % (mostly lookups beside the blocks' silhouettes, which splats
-    widen), wrongly lit 0.5 % (with uniform random points and a bound of a whole texel: 70.8 %,
+    read-back maps) against exact segment tests. Measured: 73.9 % visible exactly, 70.7 % by the
+    ISM; wrongly occluded 3.6 % (mostly lookups beside the blocks' silhouettes, which splats
+    widen), wrongly lit 0.6 % (before holes on depth edges took the surface behind: 70.4 %, 3.8 %,
+    0.5 %; with uniform random points and a bound of a whole texel: 70.8 %,
     3.7 %, 0.9 %; before texels of the receiver's own plane were left out of the filter: 68.6 %,
     5.2 %, 0.9 %). (With the normal offset that the receiver-plane test replaced,
     6.7 % and 1.1 %; with the slope-scaled depth bias before it, 2.8 % and 1.0 %, but a
@@ -220,30 +221,58 @@ def test_visibility_agrees_with_exact_segments(gpu, cornell):
     assert abs(vis.mean() - exact.mean()) < 0.07
 
 
+def transfer_errors(gpu, scene, size, count, receivers):
+    """ISM at the defaults without interleave, its visibility replayed on the read-back maps for
+    `count` random facing (VPL, receiver) pairs whose receivers pass `receivers(position,
+    normal)`, against exact segments, weighted by the unshadowed transfer cos·cos/d²
+    (d² ≥ 1e-4): (pairs, blocked pairs, the share of the visible pairs' light darkened, the
+    share of the blocked pairs' light let through)."""
+    r = Renderer(gpu, scene, *size, "ism", RenderSettings(ism=IsmSettings(interleave=1)))
+    r.frame()
+    _, tiles = ism_state(r)
+    vi, y, n, x, nx, d, w = facing_pairs(r, count, receivers=receivers)
+    blocked = first_hits(y, w, scene.triangles.astype(np.float64), t_min=1e-4, t_max=d)
+    transfer = np.sum(n * w, 1) * -np.sum(nx * w, 1) / np.maximum(d**2, 1e-4)
+    vis = replay_visibility(tiles, vi, y, n, x, nx, r.settings.ism, scene_area(scene.triangles))
+    dark = float((transfer * (1 - vis))[~blocked].sum() / transfer[~blocked].sum())
+    lit = float((transfer * vis)[blocked].sum() / transfer[blocked].sum())
+    return len(d), int(blocked.sum()), dark, lit
+
+
 def test_visibility_at_the_foot_of_faces(gpu, cornell):
     """Receivers on the upright faces of the Cornell box (walls, blocks) within 1 cm of the
     floor, where ISM's light is 0.58× the reference's (docs/contacts.md): ISM visibility at the
     defaults (replayed on the read-back maps) against exact segments, weighted by the unshadowed
-    transfer cos·cos/d² (d² ≥ 1e-4). Measured (96×72, 7935 facing pairs): the maps darken 1.9 %
-    of the visible pairs' light and let 1.5 % of the blocked pairs' through, so the dark foot of
+    transfer cos·cos/d² (d² ≥ 1e-4). Measured (96×72, 7935 facing pairs): the maps darken 1.7 %
+    of the visible pairs' light and let 1.7 % of the blocked pairs' through (1.9 % and 1.5 % before
+    holes on depth edges took the surface behind), so the dark foot of
     a face is the VPLs' near field (their count and the d² clamp), not the lookup; and the
     lookup's 2×2 filter reaching the floor past a crease receiver costs about half of that 1.9 %
     (taking each occluding texel's plane, from the ray-traced normal, along x's own direction:
     1.0 %, but blocked pairs let through 3.0 %)."""
-    r = Renderer(gpu, cornell, 96, 72, "ism", RenderSettings(ism=IsmSettings(interleave=1)))
-    r.frame()
-    _, tiles = ism_state(r)
-    vi, y, n, x, nx, d, w = facing_pairs(
-        r, 20000, receivers=lambda p, nrm: (np.abs(nrm[:, 1]) < 0.3) & (p[:, 1] < 0.01))
-    blocked = first_hits(y, w, cornell.triangles.astype(np.float64), t_min=1e-4, t_max=d)
-    transfer = np.sum(n * w, 1) * -np.sum(nx * w, 1) / np.maximum(d**2, 1e-4)
-    vis = replay_visibility(tiles, vi, y, n, x, nx, r.settings.ism, scene_area(cornell.triangles))
-    dark = float((transfer * (1 - vis))[~blocked].sum() / transfer[~blocked].sum())
-    lit = float((transfer * vis)[blocked].sum() / transfer[blocked].sum())
-    print(f"{len(d)} pairs at the foot of faces: visible pairs' light darkened {dark:.4f}, "
+    pairs, blocked, dark, lit = transfer_errors(
+        gpu, cornell, (96, 72), 20000, lambda p, nrm: (np.abs(nrm[:, 1]) < 0.3) & (p[:, 1] < 0.01))
+    print(f"{pairs} pairs at the foot of faces: visible pairs' light darkened {dark:.4f}, "
           f"blocked pairs' let through {lit:.4f}")
-    assert len(d) > 4000 and blocked.sum() > 400
+    assert pairs > 4000 and blocked > 400
     assert dark < 0.03 and lit < 0.03, (dark, lit)
+
+
+def test_holes_on_depth_edges_take_the_surface_behind(gpu, cornell):
+    """Receivers low on the Cornell box's side walls, many of them seen past a block's edge:
+    ISM visibility at the defaults (replayed on the read-back maps, 64², 37374 facing pairs)
+    against exact segments, weighted by the unshadowed transfer. A hole that pull-push filled
+    with the front surface beside a silhouette widened it (ism_pull_push.wgsl): the visible
+    pairs' light darkened 4.6 %, 3.1 % since such holes take the surface behind, while the
+    blocked pairs' let through stayed 1.5 %."""
+    top = cornell.bounds[1][1]
+    pairs, blocked, dark, lit = transfer_errors(
+        gpu, cornell, (64, 64), 60000,
+        lambda p, nrm: (np.abs(nrm[:, 0]) > 0.9) & (p[:, 1] < 0.35 * top))
+    print(f"{pairs} pairs low on the side walls: visible pairs' light darkened {dark:.4f}, "
+          f"blocked pairs' let through {lit:.4f}")
+    assert pairs > 20000 and blocked > 8000
+    assert dark < 0.038 and lit < 0.02, (dark, lit)
 
 
 def blocked_light_let_through(gpu, tmp_path, seed):

@@ -129,7 +129,7 @@ def test_splat_is_the_disc_definition(gpu, cornell, tile, points):
 
 def pull_push_model(level0, levels, pull_slope, push_slope):
     """ism_pull_push.wgsl in float32, operation for operation: (N, T, T) uint32 raw splats →
-    level 0 after pull-push."""
+    level 0 after pull-push (an empty texel on a depth edge takes the back surface's depth)."""
     t = level0.shape[1]
     f32 = np.float32
 
@@ -172,6 +172,16 @@ def pull_push_model(level0, levels, pull_slope, push_slope):
                 total = np.where(ok, total + f32(w) * depth(ck), total)
                 wsum = np.where(ok, wsum + f32(w), wsum)
             interp = (total / wsum).astype(f32)
+            # an empty texel on a depth edge: the mean of the depths near the back-most one
+            k = f32(1) + f32(pull_slope) * (f32(2**level) * f32(4) / f32(t))
+            back = np.fmax.reduce([depth(ck) for ck in c])
+            edge = (fine == EMPTY) & (back > f * k)
+            total, wsum = np.zeros(front.shape, f32), np.zeros(front.shape, f32)
+            for w, ck in zip((9, 3, 3, 1), c):
+                ok = (ck != EMPTY) & (depth(ck) * k >= back)
+                total = np.where(ok, total + f32(w) * depth(ck), total)
+                wsum = np.where(ok, wsum + f32(w), wsum)
+            interp = np.where(edge, (total / wsum).astype(f32), interp)
             behind = (push_slope > 0) & ~near(depth(fine), interp, level, push_slope)
         fill = (c[0] != EMPTY) & ((fine == EMPTY) | behind)
         fine[fill] = interp.view(np.uint32)[fill]

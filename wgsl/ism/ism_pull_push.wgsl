@@ -8,7 +8,13 @@
 // - push: a finer texel is replaced by the coarser level's bilinear interpolation (weights
 //   9/3/3/1 of its parent and the parent's neighbours towards it, ÷16, renormalised over the valid
 //   ones within δ_l of their front-most, inside the tile) where it is empty or lies behind that
-//   interpolation by more than δ'_l (a back surface seen through a hole in the front one).
+//   interpolation by more than δ'_l (a back surface seen through a hole in the front one). An
+//   empty texel on a depth edge (the four span more than δ_l) takes the back surface's: the
+//   front one's fill widened every silhouette by the holes beside it, and receivers seen past an
+//   occluder's edge fell into its shadow. Measured on the Cornell box (160², defaults, no
+//   interleave; pairs of VPLs and receivers low on the side walls, against exact segments): the
+//   light of visible pairs darkened 4.9 % → 3.3 % (no pull-push: 3.1 %), blocked pairs' light let
+//   through 1.60 % → 1.62 %; family instances 12 and 13 let 0.087 and 0.026 through, unchanged.
 // δ_l = pull_threshold × d × 2^l × 4/T: the depth range of a surface of slope pull_threshold
 // (tan of the incidence angle) across one level-l texel (4/T radians at the map's centre) at
 // depth d; δ'_l the same with push_threshold. A threshold independent of the level rejects
@@ -50,6 +56,12 @@ struct Mean {
 
 fn add_near(m: Mean, c: u32, w: f32, front: f32, k: f32) -> Mean {
   let ok = (c != ISM_EMPTY) & (bitcast<f32>(c) <= front * k);
+  return Mean(select(m.sum, m.sum + w * bitcast<f32>(c), ok), select(m.weight, m.weight + w, ok));
+}
+
+// The same for the back-most depth: d is near it where d ≥ back / reach(l, slope).
+fn add_far(m: Mean, c: u32, w: f32, back: f32, k: f32) -> Mean {
+  let ok = (c != ISM_EMPTY) & (bitcast<f32>(c) * k >= back);
   return Mean(select(m.sum, m.sum + w * bitcast<f32>(c), ok), select(m.weight, m.weight + w, ok));
 }
 
@@ -95,11 +107,20 @@ struct PushRule {
 
 // The fine texel `cur` (level l − 1) below `parent` (level l) with the parent's neighbours
 // towards it, sx, sy and sxy: the interpolation where it is empty or behind it, else itself.
+fn far_valid(a: u32, b: u32) -> u32 {
+  return select(select(max(a, b), a, b == ISM_EMPTY), b, a == ISM_EMPTY);
+}
+
 fn push_texel(cur: u32, parent: u32, sx: u32, sy: u32, sxy: u32, rule: PushRule) -> u32 {
   let f = bitcast<f32>(min(min(parent, sx), min(sy, sxy)));
   let k = rule.k;
-  let m = add_near(add_near(add_near(add_near(Mean(0.0, 0.0), parent, 9.0, f, k), sx, 3.0, f, k),
+  var m = add_near(add_near(add_near(add_near(Mean(0.0, 0.0), parent, 9.0, f, k), sx, 3.0, f, k),
                             sy, 3.0, f, k), sxy, 1.0, f, k);
+  let b = bitcast<f32>(far_valid(far_valid(parent, sx), far_valid(sy, sxy)));
+  if (cur == ISM_EMPTY && b > f * k) {
+    m = add_far(add_far(add_far(add_far(Mean(0.0, 0.0), parent, 9.0, b, k), sx, 3.0, b, k),
+                        sy, 3.0, b, k), sxy, 1.0, b, k);
+  }
   let interp = m.sum / m.weight;
   let behind = rule.behind && !(bitcast<f32>(cur) <= interp * rule.k_behind);
   return select(cur, bitcast<u32>(interp), cur == ISM_EMPTY || behind);
