@@ -105,12 +105,14 @@ struct PushRule {
   behind: bool,
 }
 
-// The fine texel `cur` (level l − 1) below `parent` (level l) with the parent's neighbours
-// towards it, sx, sy and sxy: the interpolation where it is empty or behind it, else itself.
+// The farther of two depths, an EMPTY one ignored (EMPTY orders above every depth).
 fn far_valid(a: u32, b: u32) -> u32 {
   return select(select(max(a, b), a, b == ISM_EMPTY), b, a == ISM_EMPTY);
 }
 
+// The fine texel `cur` (level l − 1) below `parent` (level l) with the parent's neighbours
+// towards it, sx, sy and sxy: the interpolation where it is empty or behind it, else itself;
+// an empty texel on a depth edge (the four span more than δ_l) interpolates the back surface.
 fn push_texel(cur: u32, parent: u32, sx: u32, sy: u32, sxy: u32, rule: PushRule) -> u32 {
   let f = bitcast<f32>(min(min(parent, sx), min(sy, sxy)));
   let k = rule.k;
