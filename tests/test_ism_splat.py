@@ -136,23 +136,26 @@ def pull_push_model(level0, levels, pull_slope, push_slope):
     def depth(u):
         return np.where(u == EMPTY, f32(np.nan), u.view(np.float32))
 
-    def near(d, front, level, slope):
-        footprint = f32(2**level) * f32(4) / f32(t)
-        return d <= front * (f32(1) + f32(slope) * footprint)
+    def reach(level, slope):
+        return f32(1) + f32(slope) * (f32(2**level) * f32(4) / f32(t))
+
+    def mean_in(c, weights, lo, hi):
+        """add_in's weighted mean of the depths of `c` within [lo, hi], summed in order."""
+        total, wsum = np.zeros(c[0].shape, f32), np.zeros(c[0].shape, f32)
+        with np.errstate(invalid="ignore"):
+            for w, ck in zip(weights, c):
+                d = depth(ck)
+                ok = (ck != EMPTY) & (d >= lo) & (d <= hi)
+                total = np.where(ok, total + f32(w) * d, total)
+                wsum = np.where(ok, wsum + f32(w), wsum)
+            return (total / wsum).astype(f32)
 
     pyramid = [level0]
     for level in range(1, levels + 1):
         fine = pyramid[-1]
         c = [fine[:, a::2, b::2] for a, b in ((0, 0), (0, 1), (1, 0), (1, 1))]
         front = np.minimum.reduce(c)
-        f = depth(front)
-        total, count = np.zeros(front.shape, f32), np.zeros(front.shape, f32)
-        with np.errstate(invalid="ignore"):
-            for ck in c:
-                ok = (ck != EMPTY) & near(depth(ck), f, level, pull_slope)
-                total = np.where(ok, total + depth(ck), total)
-                count += ok
-            mean = (total / count).astype(f32)
+        mean = mean_in(c, (1, 1, 1, 1), f32(0), depth(front) * reach(level, pull_slope))
         pyramid.append(np.where(front == EMPTY, EMPTY, mean.view(np.uint32)))
     for level in range(levels, 0, -1):
         coarse, fine = pyramid[level], pyramid[level - 1].copy()
@@ -163,26 +166,16 @@ def pull_push_model(level0, levels, pull_slope, push_slope):
         sy, sx = np.where(fy & 1, 1, -1), np.where(fx & 1, 1, -1)
         c = [padded[:, py, px], padded[:, py, px + sx], padded[:, py + sy, px],
              padded[:, py + sy, px + sx]]
-        front = np.minimum.reduce(c)
-        f = depth(front)
-        total, wsum = np.zeros(front.shape, f32), np.zeros(front.shape, f32)
+        k = reach(level, pull_slope)
+        f = depth(np.minimum.reduce(c))
         with np.errstate(invalid="ignore"):
-            for w, ck in zip((9, 3, 3, 1), c):
-                ok = (ck != EMPTY) & near(depth(ck), f, level, pull_slope)
-                total = np.where(ok, total + f32(w) * depth(ck), total)
-                wsum = np.where(ok, wsum + f32(w), wsum)
-            interp = (total / wsum).astype(f32)
-            # an empty texel on a depth edge: the mean of the depths near the back-most one
-            k = f32(1) + f32(pull_slope) * (f32(2**level) * f32(4) / f32(t))
+            # an empty texel on a depth edge: the depths near the back-most one
             back = np.fmax.reduce([depth(ck) for ck in c])
             edge = (fine == EMPTY) & (back > f * k)
-            total, wsum = np.zeros(front.shape, f32), np.zeros(front.shape, f32)
-            for w, ck in zip((9, 3, 3, 1), c):
-                ok = (ck != EMPTY) & (depth(ck) * k >= back)
-                total = np.where(ok, total + f32(w) * depth(ck), total)
-                wsum = np.where(ok, wsum + f32(w), wsum)
-            interp = np.where(edge, (total / wsum).astype(f32), interp)
-            behind = (push_slope > 0) & ~near(depth(fine), interp, level, push_slope)
+            lo = np.where(edge, (back / k).astype(f32), f32(0))
+            hi = np.where(edge, back, f * k)
+            interp = mean_in(c, (9, 3, 3, 1), lo, hi)
+            behind = (push_slope > 0) & ~(depth(fine) <= interp * reach(level, push_slope))
         fill = (c[0] != EMPTY) & ((fine == EMPTY) | behind)
         fine[fill] = interp.view(np.uint32)[fill]
         pyramid[level - 1] = fine

@@ -48,21 +48,18 @@ fn reach(level: u32, slope: f32) -> f32 {
   return 1.0 + slope * footprint;
 }
 
-// A weighted mean of the depths within δ_l of the front-most one.
+// A weighted mean of the depths of one surface: those within δ_l of the front-most one, or of
+// the back-most (push, on a depth edge).
 struct Mean {
   sum: f32,
   weight: f32,
 }
 
-fn add_near(m: Mean, c: u32, w: f32, front: f32, k: f32) -> Mean {
-  let ok = (c != ISM_EMPTY) & (bitcast<f32>(c) <= front * k);
-  return Mean(select(m.sum, m.sum + w * bitcast<f32>(c), ok), select(m.weight, m.weight + w, ok));
-}
-
-// The same for the back-most depth: d is near it where d ≥ back / reach(l, slope).
-fn add_far(m: Mean, c: u32, w: f32, back: f32, k: f32) -> Mean {
-  let ok = (c != ISM_EMPTY) & (bitcast<f32>(c) * k >= back);
-  return Mean(select(m.sum, m.sum + w * bitcast<f32>(c), ok), select(m.weight, m.weight + w, ok));
+// m plus depth c with weight w where it lies in [lo, hi] (an EMPTY one never does).
+fn add_in(m: Mean, c: u32, w: f32, lo: f32, hi: f32) -> Mean {
+  let d = bitcast<f32>(c);
+  let ok = (c != ISM_EMPTY) & (d >= lo) & (d <= hi);
+  return Mean(select(m.sum, m.sum + w * d, ok), select(m.weight, m.weight + w, ok));
 }
 
 fn pull(base: u32, l: u32, li: u32) {
@@ -80,9 +77,9 @@ fn pull(base: u32, l: u32, li: u32) {
     let front = min(min(c0, c1), min(c2, c3));
     var out = ISM_EMPTY;
     if (front != ISM_EMPTY) {
-      let f = bitcast<f32>(front);
-      let m = add_near(add_near(add_near(add_near(Mean(0.0, 0.0), c0, 1.0, f, k), c1, 1.0, f, k),
-                                c2, 1.0, f, k), c3, 1.0, f, k);
+      let hi = bitcast<f32>(front) * k;
+      let m = add_in(add_in(add_in(add_in(Mean(0.0, 0.0), c0, 1.0, 0.0, hi), c1, 1.0, 0.0, hi),
+                            c2, 1.0, 0.0, hi), c3, 1.0, 0.0, hi);
       out = bitcast<u32>(m.sum / m.weight);
     }
     depth[coarse + idx] = out;
@@ -116,13 +113,12 @@ fn far_valid(a: u32, b: u32) -> u32 {
 fn push_texel(cur: u32, parent: u32, sx: u32, sy: u32, sxy: u32, rule: PushRule) -> u32 {
   let f = bitcast<f32>(min(min(parent, sx), min(sy, sxy)));
   let k = rule.k;
-  var m = add_near(add_near(add_near(add_near(Mean(0.0, 0.0), parent, 9.0, f, k), sx, 3.0, f, k),
-                            sy, 3.0, f, k), sxy, 1.0, f, k);
   let b = bitcast<f32>(far_valid(far_valid(parent, sx), far_valid(sy, sxy)));
-  if (cur == ISM_EMPTY && b > f * k) {
-    m = add_far(add_far(add_far(add_far(Mean(0.0, 0.0), parent, 9.0, b, k), sx, 3.0, b, k),
-                        sy, 3.0, b, k), sxy, 1.0, b, k);
-  }
+  let edge = cur == ISM_EMPTY && b > f * k;
+  let lo = select(0.0, b / k, edge);
+  let hi = select(f * k, b, edge);
+  let m = add_in(add_in(add_in(add_in(Mean(0.0, 0.0), parent, 9.0, lo, hi), sx, 3.0, lo, hi),
+                        sy, 3.0, lo, hi), sxy, 1.0, lo, hi);
   let interp = m.sum / m.weight;
   let behind = rule.behind && !(bitcast<f32>(cur) <= interp * rule.k_behind);
   return select(cur, bitcast<u32>(interp), cur == ISM_EMPTY || behind);
