@@ -1,6 +1,7 @@
 """The roofline tool (tools/roofline.py, tools/roofline_work.py, tools/bench.py): the rate
 microbenchmarks run and give positive finite rates, the work model's bytes are the pass's
-textures' bytes, and the table has a row for every pass of every method (32², one frame)."""
+textures' bytes, the table has a row for every pass of every method (32², one frame), and the
+near field's model lists the VSGLs the shader refines."""
 
 from __future__ import annotations
 
@@ -11,6 +12,7 @@ from dataclasses import fields
 from pathlib import Path
 from types import SimpleNamespace
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -18,7 +20,7 @@ sys.path.insert(0, str(ROOT / "tools"))
 
 import bench  # noqa: E402
 from roofline import Rates, Work, measure_rates  # noqa: E402
-from roofline_work import Frame, base_name, graph_bytes, pass_work  # noqa: E402
+from roofline_work import Frame, base_name, graph_bytes, near_lists, pass_work  # noqa: E402
 from vsgl_wgpu.frame.renderer import Renderer, RenderSettings  # noqa: E402
 from vsgl_wgpu.scene.loader import load_scene  # noqa: E402
 
@@ -84,3 +86,26 @@ def test_table_has_every_pass_of_every_method(gpu, scene, rates):
             assert row.startswith(f"| {p.name} | 32² | "), (name, row)
             assert p.work.model and "op model failed" not in row, (name, row)
             assert math.isfinite(p.work.bound(rates)[0])
+
+
+@pytest.mark.parametrize("shape", ["cpu", "gpu"])
+def test_near_field_model_lists_what_the_shader_refines(gpu, scene, shape):
+    """vsgl_near's work model counts the sub-lights from a CPU replica of the shader's listing:
+    on the Cornell box at 64², an invocation (a 4×8 block, or a pixel) changes the light loops'
+    image exactly where the replica lists a VSGL for it, in both kernel shapes."""
+    s = dataclasses.replace(RenderSettings(), kernel_shape=shape)
+    r = Renderer(gpu, scene, 64, 64, "vsgl", s)
+    r.frame()
+    f = Frame(r)
+    p = next(p for p in r.graph.passes if base_name(p.name) == "vsgl_near")
+    listed, subs = near_lists(f, p, f.word(p, "vsgl.cut"))
+    changed = np.any(r.graph.read_texture("vsgl_near.out")[..., :3]
+                     != r.graph.read_texture("vsgl_shade.out")[..., :3], axis=-1)
+    bx, by = p.block
+    rows, cols = listed.shape
+    padded = np.zeros((rows * by, cols * bx), bool)
+    padded[:64, :64] = changed
+    per_invocation = padded.reshape(rows, by, cols, bx).any(axis=(1, 3))
+    assert (listed > 0).any()
+    np.testing.assert_array_equal(per_invocation, listed > 0)
+    assert (subs >= listed).all() and subs.sum() > 4 * listed.sum()

@@ -6,8 +6,10 @@ magnitude and the limiting resource, not the last FMA).
 
 A model sees the pass's dimensions: image and RSM sizes, the method's settings, and what the
 frame decided on the GPU (covered pixels, the VSGL cut's length, the pixels left to refinement),
-read back after the timed frames. A pass without a model (a name added after this tool) gets its
-bytes only, marked "no op model"; a model whose assumptions no longer hold (a constant gone from
+read back after the timed frames; where the work depends on what each invocation decided, a CPU
+replica of that decision (the VSGLs each near-field invocation refines). A pass without a model
+(a name added after this tool) gets its bytes only, marked "no op model"; a model whose
+assumptions no longer hold (a constant gone from
 its shader) says so in the same place instead of failing the table.
 """
 
@@ -24,7 +26,8 @@ from vsgl_wgpu.core.graph import Buffer, Pass, Texture
 from vsgl_wgpu.core.shaders import load_shader
 from vsgl_wgpu.methods.ism.settings import scene_area
 from vsgl_wgpu.methods.vsgl.rsm_mips import CLUSTER_BYTES
-from vsgl_wgpu.methods.vsgl.vsgl_build import VSGL_BYTES
+from vsgl_wgpu.methods.vsgl.method import near_budget
+from vsgl_wgpu.methods.vsgl.vsgl_build import NEAR_SUBLIGHTS, VSGL, VSGL_BYTES
 
 TEXEL_BYTES = {"rgba32float": 16, "rgba16float": 8, "rgba8unorm": 4, "r32float": 4,
                "r32uint": 4, "depth32float": 4}
@@ -98,10 +101,12 @@ FIS_LEVEL = Ops(exp=1, rsqrt=2, alu=70, storage_loads=112, iterations=1)  # a ke
 # VSGL's plane, two heights: 2 square roots, 4 divisions), the RGB accumulation
 VSGL_PAIR = Ops(exp=1, rsqrt=9, alu=100)
 VSGL_LIGHT_LOAD = Ops(storage_loads=15, iterations=1)  # per invocation (a 4×8 block) and VSGL
-# vsgl_shade.wgsl near_blocks, its listing loop per block and VSGL: near_weight4 for 8 rows of 4
-# pixels (distance and height over the plane; a square root per pixel) and the VSGL's mean, σ,
-# plane and sub-light count; the listed VSGLs' sub-lights (data-dependent) not
-NEAR_TEST = Ops(rsqrt=32, alu=32 * 13, storage_loads=9, iterations=1)
+# vsgl_shade.wgsl near_weight4 per pixel (distance and height over the VSGL's plane: a square
+# root) and, per invocation (a 4×8 block or a pixel) and VSGL, its mean, σ, plane and
+# sub-light count loaded; the VSGLs listed and their sub-lights each add a VSGL_PAIR per pixel
+VSGL_SHADE = "vsgl/vsgl_shade.wgsl"
+NEAR_PIXEL_TEST = Ops(rsqrt=1, alu=13)
+NEAR_LIGHT_LOAD = Ops(storage_loads=9, iterations=1)
 # vsgl_visibility_classes.wgsl: per class, every VSGL's id hashed, twice (count, place)
 CLASS_VISIT = Ops(alu=12, storage_loads=1, iterations=1)
 # vsgl_shade_visible.wgsl: the pixel's class's slots, each VSGL's fields and its tile's origin
@@ -179,12 +184,17 @@ class Frame:
         return float(facing.sum()), simd_lanes(facing & (footprint >= near * d_light),
                                                self.simd)
 
-    def word(self, p: Pass, prefix: str, index: int = 0) -> int:
-        """A u32 of the buffer that `p` binds whose name starts with `prefix`."""
+    def buffer(self, p: Pass, prefix: str) -> Buffer:
+        """The buffer that `p` binds whose name starts with `prefix`."""
         for h in (*p.reads, *p.writes):
             if isinstance(h, Buffer) and h.name.startswith(prefix):
-                return int(self.r.graph.read_buffer(h)[4 * index: 4 * index + 4].view(np.uint32)[0])
+                return h
         raise LookupError(f"binds no buffer {prefix}*")
+
+    def word(self, p: Pass, prefix: str, index: int = 0) -> int:
+        """A u32 of the buffer that `p` binds whose name starts with `prefix`."""
+        raw = self.r.graph.read_buffer(self.buffer(p, prefix))
+        return int(raw[4 * index: 4 * index + 4].view(np.uint32)[0])
 
     def texture(self, p: Pass, prefix: str) -> Texture:
         for h in (*p.reads, *p.writes):
@@ -226,6 +236,13 @@ def shader_const(shader: str, name: str) -> int:
     if not m:
         raise LookupError(f"{shader} no longer declares {name}")
     return int(m.group(1))
+
+
+def shader_const_f(shader: str, name: str) -> float:
+    m = re.search(rf"const {name}: f32 = ([0-9.eE+-]+);", load_shader(shader))
+    if not m:
+        raise LookupError(f"{shader} no longer declares {name}")
+    return float(m.group(1))
 
 
 # --- the models: pass name → (Ops, how they were counted) -------------------------------------
@@ -373,12 +390,61 @@ def _vsgl_shade(f, p):
             f"px × {n} VSGLs; one VSGL load per {bx}×{by} block", _vsgl_touched(n))
 
 
+def near_lists(f: Frame, p: Pass, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """(VSGLs listed, sub-lights shaded) per invocation of the vsgl_near pass `p` (rows ×
+    columns of its blocks, or of pixels): a CPU replica of vsgl_shade.wgsl's near_blocks /
+    near_pixels listing (near_weight4, `refines` with its NEAR_LIST and loop budget) on the
+    frame's read-back G-buffer and VSGLs."""
+    raw = f.r.graph.read_buffer(f.buffer(p, "vsgl.lights"))[:n * VSGL_BYTES].reshape(n, -1)
+
+    def field(name, width, dtype=np.float32):
+        off = VSGL.offset(name)
+        return raw[:, off: off + 4 * width].copy().view(dtype).astype(np.float64)
+
+    mean, inv_var, plane = field("mean", 3), field("inv_variance", 1)[:, 0], field("plane", 3)
+    refine = field("refine", 1, np.uint32)[:, 0].astype(np.int64)
+    full, start = (shader_const_f(VSGL_SHADE, k) for k in ("NEAR_FULL", "NEAR_START"))
+    plane_full, plane_start = (shader_const_f(VSGL_SHADE, k) for k in ("NEAR_PLANE_FULL",
+                                                                   "NEAR_PLANE_START"))
+    cap = shader_const(VSGL_SHADE, "NEAR_LIST")
+    budget = near_budget(f.r.gpu.loop_cap, f.s.vsgl)
+    bx, by = p.block
+    # each invocation's pixels, clamped at the image's edge as read_row does
+    ys = np.minimum(np.arange(-(-f.h // by) * by), f.h - 1)
+    xs = np.minimum(np.arange(-(-f.w // bx) * bx), f.w - 1)
+    rows, cols = len(ys) // by, len(xs) // bx
+    q = f.position[ys][:, xs].reshape(rows, by, cols, bx, 3).transpose(0, 2, 1, 3, 4)
+    q = q.reshape(rows * cols, bx * by, 3)
+    active = f.mask[ys][:, xs].reshape(rows, by, cols, bx).any(axis=(1, 3)).ravel()
+    listed = np.zeros(len(q), np.int64)
+    spent = np.zeros(len(q), np.int64)
+    for j in range(n):
+        t = q - mean[j]
+        lam = np.einsum("bkc,bkc->bk", t, t) * inv_var[j]
+        height = np.abs(t @ plane[j]) * math.sqrt(max(inv_var[j], 0.0))
+        w = np.clip(np.maximum((lam - full) / (start - full),
+                               (height - plane_full) / (plane_start - plane_full)), 0.0, 1.0)
+        take = (active & (listed < cap) & (w.min(axis=1) < 1.0) & (refine[j] > 0)
+                & (spent + refine[j] <= budget))
+        listed += take
+        spent += take * refine[j]
+    return listed.reshape(rows, cols), spent.reshape(rows, cols)
+
+
 def _vsgl_near(f, p):
     n = f.word(p, "vsgl.cut")
+    listed, subs = near_lists(f, p, n)
+    invocations, listed, subs = listed.size, int(listed.sum()), int(subs.sum())
     bx, by = p.block
-    blocks = -(-f.w // bx) * -(-f.h // by)
-    return (blocks * n * NEAR_TEST, f"{bx}×{by} blocks × {n} VSGLs listed (their sub-lights not "
-            "counted)", _vsgl_touched(n))
+    k = bx * by
+    test = k * NEAR_PIXEL_TEST + NEAR_LIGHT_LOAD
+    # the block shape lists first and then, per listed VSGL, takes its weights again
+    again = test if k > 1 else Ops()
+    pair = k * VSGL_PAIR + VSGL_LIGHT_LOAD
+    return (invocations * n * test + listed * (again + pair) + subs * pair,
+            f"{invocations} invocations ({bx}×{by} px) × {n} VSGLs tested, {listed} listed "
+            f"with {subs} sub-lights (a CPU replica of the listing)",
+            {**_vsgl_touched(n), "vsgl.near": VSGL_BYTES * NEAR_SUBLIGHTS * n})
 
 
 def _vsgl_shade_visible(f, p):

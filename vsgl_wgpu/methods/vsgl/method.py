@@ -20,6 +20,15 @@ from .vsgl_visibility_classes import vsgl_visibility_classes_pass
 _R = 256  # the sweep's RSM size
 
 
+def near_budget(loop_cap: int | None, s: VsglSettings) -> int:
+    """The sub-light loop iterations a near-field invocation may spend: its sub-light loops
+    share lavapipe's loop cap with its own two loops, one over the VSGLs and one over those it
+    lists (vsgl_shade.wgsl near_blocks, NEAR_LIST); unbounded without a cap."""
+    if loop_cap is None:
+        return 0xFFFFFFFF
+    return max(loop_cap - s.lights_per_count() * s.count - NEAR_LIST, 0)
+
+
 def build_vsgl(g: FrameGraph, inp: FrameInputs, s: VsglSettings) -> Texture:
     glossy = any(m.diffuse_weight < 1.0 for m in inp.scene.scene.materials)
     # the shading's pairs of lobes: diffuse, glossy receivers, SG lobes (glossy reflectors or
@@ -32,11 +41,8 @@ def build_vsgl(g: FrameGraph, inp: FrameInputs, s: VsglSettings) -> Texture:
                           f"loop(s) ({shape} kernel shape)",
                           f"use --vsgl-count {(inp.loop_cap or 0) // (loops * per_count)} or less")
     r = inp.rsm.size
-    # the near field's sub-light loops share the cap with its own two loops, one over the
-    # VSGLs and one over those it lists (vsgl_shade.wgsl near_blocks, NEAR_LIST)
-    budget = (0xFFFFFFFF if inp.loop_cap is None
-              else max(inp.loop_cap - per_count * s.count - NEAR_LIST, 0))
-    params = storage(inp.device, "vsgl.params", s.params_bytes(r, glossy, budget))
+    params = storage(inp.device, "vsgl.params",
+                     s.params_bytes(r, glossy, near_budget(inp.loop_cap, s)))
     clusters = rsm_mips_pass(g, inp.frame, inp.rsm, sg_diffuse=s.lobes == "sg")
     vsgls = vsgl_build_passes(g, inp.frame, params, clusters, r, s.placement, s.count,
                               s.near_lights(r))
