@@ -152,3 +152,26 @@ def test_light_steps_move_every_method_continuously():
     for label, m in out["methods"].items():
         print(f"{label}: flicker {m['flicker']:.4f}, fine {m['flicker_fine']:.5f}")
         assert m["flicker"] > 20 * m["flicker_fine"], (label, m)
+
+
+
+def _interleaved(gpu, scene, interleave):
+    return render_method(gpu, scene, "vsgl", (37, 29), 256, visibility="ism",
+                         visibility_interleave=interleave)
+
+
+@pytest.mark.parametrize("interleave", [2, 3, 4])
+def test_class_by_class_dispatch_shades_every_pixel_once(gpu, interleave):
+    """vsgl_shade_visible runs its invocations class by class (class_pixel: I × I sub-images
+    padded to whole workgroups): at an image size that no I or 8 divides, every pixel is written
+    (w = 1), and the interleaved classes' blurred light keeps the energy of I = 1, where every
+    pixel sums every VSGL. Measured at 37×29: energy against I = 1 0.997-0.999."""
+    scene = load_scene(Path(__file__).resolve().parent.parent / "scenes" / "cornell_box.json")
+    r1, full = _interleaved(gpu, scene, 1)
+    mask = mask_of(r1)
+    r, img = _interleaved(gpu, scene, interleave)
+    for name in ("vsgl_shade_visible.out", "vsgl_shade_visible.unshadowed"):
+        assert (r.graph.read_texture(name)[..., 3] == 1.0).all(), name
+    ratio = img.indirect[mask].sum() / full.indirect[mask].sum()
+    print(f"I = {interleave}: energy against I = 1 {ratio:.3f}")
+    assert 0.97 < ratio < 1.03, ratio

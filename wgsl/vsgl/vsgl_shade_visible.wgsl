@@ -13,7 +13,9 @@
 // shift as the light moves, and classes by slot flickered 0.067 per 1 mm step of the Cornell
 // box's spot against 0.010 by id (metrics.flicker_steps). On lavapipe a pair costs ~20× the
 // block kernel's (Vsgl loads lane by lane, measured: Cornell box 128², 1 187 ms against 35 ms
-// for all pairs), hence I = 4.
+// for all pairs), hence I = 4. Staging each batch of the class's VSGLs in workgroup memory, as
+// vsgl_shade.wgsl's shade_pixels does, made the pass 1.7× slower on lavapipe (its barriers;
+// bit-identical), so the lights are read from the storage buffer.
 #include "common/frame.wgsl"
 #include "common/brdf.wgsl"
 #include "common/gbuffer_read.wgsl"
@@ -37,21 +39,32 @@
 @group(0) @binding(11) var unshadowed_out: texture_storage_2d<rgba32float, write>;
 @group(0) @binding(12) var<storage, read> classes: array<u32>;  // counts, offsets, slots
 
+// Invocations class by class: I × I sub-images of the image, one per class, each padded to whole
+// workgroups (vsgl_shade_visible.py class_major_size), so that a workgroup's invocations share
+// their class and walk one VSGL list, loading the same lights and texels of the same tiles
+// instead of I classes' side by side (measured on lavapipe, Cornell box: the pass's time 0.70×
+// at 128², 0.84× at 256², 0.78× at 512²; bit-identical).
+fn class_pixel(gid: vec2<u32>, size: vec2<u32>, il: u32) -> vec2<u32> {
+  let span = ((size + il - 1u) / il + 7u) / 8u * 8u;
+  return (gid % span) * il + gid / span;
+}
+
 @compute @workgroup_size(8, 8)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
   let size = textureDimensions(indirect_out);
-  if (any(gid.xy >= size)) {
+  let il = ism.interleave;
+  let px = class_pixel(gid.xy, size, il);
+  if (any(px >= size)) {
     return;
   }
-  let r = receiver(gid.xy);
+  let r = receiver(px);
   var radiance = vec3<f32>(0.0);
   var unshadowed = vec3<f32>(0.0);
   if (r.s.covered) {
     // lights past the atlas (a cut longer than its capacity) are shaded unoccluded
     let count = cut[0];
     let shadowed = min(count, ism.vpl_count);
-    let il = ism.interleave;
-    let cls = (gid.y % il) * il + gid.x % il;
+    let cls = (px.y % il) * il + px.x % il;
     let k = ism_lookup_settings();
     let in_class = classes[VSGL_CLASS_COUNTS + cls];
     let first = classes[VSGL_CLASS_OFFSETS + cls];
@@ -69,6 +82,6 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     radiance *= scale;
     unshadowed *= scale;
   }
-  textureStore(indirect_out, vec2<i32>(gid.xy), vec4<f32>(radiance, 1.0));
-  textureStore(unshadowed_out, vec2<i32>(gid.xy), vec4<f32>(unshadowed, 1.0));
+  textureStore(indirect_out, vec2<i32>(px), vec4<f32>(radiance, 1.0));
+  textureStore(unshadowed_out, vec2<i32>(px), vec4<f32>(unshadowed, 1.0));
 }

@@ -58,7 +58,8 @@ def build_vsgl(g: FrameGraph, inp: FrameInputs, s: VsglSettings) -> Texture:
     ism = s.visibility_maps()
     maps = vsgl_visibility_passes(g, inp, vsgls, ism, s.capacity(r))
     classes = vsgl_visibility_classes_pass(g, maps.params, vsgls)
-    light = vsgl_shade_visible_pass(g, inp.frame, params, inp.gbuffer, vsgls, maps, classes)
+    light = vsgl_shade_visible_pass(g, inp.frame, params, inp.gbuffer, vsgls, maps, classes,
+                                    ism.interleave)
     if ism.interleave == 1:
         return light.shadowed
     # interleaved: every VSGL's exact unshadowed light times its class's blurred visibility

@@ -7,7 +7,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ...core.graph import Buffer, FrameGraph, Texture
-from ...core.passes import add_compute
+from ...core.passes import WORKGROUP, add_compute
 from ...frame.gbuffer import GBuffer
 from .vsgl_build import Vsgls
 from .vsgl_visibility import VsglShadowMaps
@@ -19,8 +19,19 @@ class ClassLight:
     unshadowed: Texture  # the same VSGLs without it
 
 
+def class_major_size(size: tuple[int, int], interleave: int) -> tuple[int, int]:
+    """The invocations' extent, class by class (vsgl_shade_visible.wgsl class_pixel): I × I
+    sub-images of ⌈W/I⌉ × ⌈H/I⌉ pixels, each padded to whole workgroups."""
+    def span(n):
+        sub = -(-n // interleave)
+        return -(-sub // WORKGROUP) * WORKGROUP
+    return interleave * span(size[0]), interleave * span(size[1])
+
+
 def vsgl_shade_visible_pass(g: FrameGraph, frame, params, gbuffer: GBuffer, vsgls: Vsgls,
-                            maps: VsglShadowMaps, classes: Buffer) -> ClassLight:
+                            maps: VsglShadowMaps, classes: Buffer,
+                            interleave: int) -> ClassLight:
+    """`interleave`: the maps' I (IsmSettings.interleave), which shapes the dispatch."""
     out = ClassLight(g.texture("vsgl_shade_visible.out", "rgba32float", gbuffer.size),
                      g.texture("vsgl_shade_visible.unshadowed", "rgba32float", gbuffer.size))
     add_compute(g, "vsgl_shade_visible", "vsgl/vsgl_shade_visible.wgsl", {
@@ -29,5 +40,5 @@ def vsgl_shade_visible_pass(g: FrameGraph, frame, params, gbuffer: GBuffer, vsgl
         "vsgls": vsgls.lights, "cut": vsgls.cut, "ism": maps.params, "tiles": maps.tiles,
         "depth": maps.depth, "indirect_out": out.shadowed, "unshadowed_out": out.unshadowed,
         "classes": classes,
-    }, size=gbuffer.size)
+    }, size=class_major_size(gbuffer.size, interleave))
     return out
