@@ -2,7 +2,7 @@
 // The lookup (receiver-plane test, 2×2 filter) is ism_visibility of ism_lookup.wgsl.
 // Interleaved sampling: pixel class c = (y mod I)·I + (x mod I) sums the VPLs i ≡ c (mod I²),
 // weighted by N / (their count); the geometry-aware 4×4 blur (rsm_blur.wgsl) then averages the
-// I² classes. Each VPL gives up the share w of its light that the near field (ism_near.wgsl)
+// I² classes; the invocations run class by class (interleave.wgsl). Each VPL gives up the share w of its light that the near field (ism_near.wgsl)
 // gathers from the RSM texels around x (ism_near_weight).
 #include "common/frame.wgsl"
 #include "common/brdf.wgsl"
@@ -11,6 +11,7 @@
 #include "common/ism_params.wgsl"
 #include "common/ism_lookup.wgsl"
 #include "common/ism_near.wgsl"
+#include "common/interleave.wgsl"
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<storage, read> ism: IsmParams;
@@ -23,18 +24,20 @@
 
 @compute @workgroup_size(8, 8)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
-  let px = vec2<i32>(gid.xy);
-  if (any(gid.xy >= textureDimensions(indirect_out))) {
+  let size = textureDimensions(indirect_out);
+  let il = ism.interleave;
+  let at = class_pixel(gid.xy, size, il);
+  if (any(at >= size)) {
     return;
   }
+  let px = vec2<i32>(at);
   let s = read_surface(gbuffer_position, gbuffer_normal, gbuffer_material, px);
   var radiance = vec3<f32>(0.0);
   if (s.covered) {
     let v = normalize(frame.eye.xyz - s.position);
     let g = VplGuard(ism.vpl_offset, ism.vpl_clamp);
-    let il = ism.interleave;
     let stride = il * il;
-    let c = (gid.y % il) * il + gid.x % il;
+    let c = pixel_class(at, il);
     let n = ism.vpl_count;
     let k = ism_lookup_settings();
     let near = ism_near_settings(s.position);

@@ -24,6 +24,7 @@
 #include "common/vsgl_receive.wgsl"
 #include "common/ism_params.wgsl"
 #include "common/ism_lookup.wgsl"
+#include "common/interleave.wgsl"
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<storage, read> params: VsglParams;
@@ -38,16 +39,6 @@
 @group(0) @binding(10) var indirect_out: texture_storage_2d<rgba32float, write>;
 @group(0) @binding(11) var unshadowed_out: texture_storage_2d<rgba32float, write>;
 @group(0) @binding(12) var<storage, read> classes: array<u32>;  // counts, offsets, slots
-
-// Invocations class by class: I × I sub-images of the image, one per class, each padded to whole
-// workgroups (vsgl_shade_visible.py class_major_size), so that a workgroup's invocations share
-// their class and walk one VSGL list, loading the same lights and texels of the same tiles
-// instead of I classes' side by side (measured on lavapipe, Cornell box: the pass's time 0.70×
-// at 128², 0.84× at 256², 0.78× at 512²; bit-identical).
-fn class_pixel(gid: vec2<u32>, size: vec2<u32>, il: u32) -> vec2<u32> {
-  let span = ((size + il - 1u) / il + 7u) / 8u * 8u;
-  return (gid % span) * il + gid / span;
-}
 
 @compute @workgroup_size(8, 8)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
@@ -64,7 +55,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     // lights past the atlas (a cut longer than its capacity) are shaded unoccluded
     let count = cut[0];
     let shadowed = min(count, ism.vpl_count);
-    let cls = (px.y % il) * il + px.x % il;
+    let cls = pixel_class(px, il);
     let k = ism_lookup_settings();
     let in_class = classes[VSGL_CLASS_COUNTS + cls];
     let first = classes[VSGL_CLASS_OFFSETS + cls];

@@ -32,7 +32,7 @@ def build_ism(g: FrameGraph, inp: FrameInputs, s: IsmSettings) -> Texture:
     depth = ism_splat_pass(g, params, points, vpls, n, s.tile, s.tile_words())
     if s.levels:
         ism_pull_push_pass(g, params, vpls, depth, n)
-    out = ism_shade_pass(g, inp.frame, params, inp.gbuffer, vpls, depth)
+    out = ism_shade_pass(g, inp.frame, params, inp.gbuffer, vpls, depth, s.interleave)
     if s.interleave > 1:
         gather = storage(inp.device, "ism.blur_params", blur_params(s.normal_cos, s.distance_rel))
         out = rsm_blur_pass(g, inp.frame, gather, inp.gbuffer, out, name="ism_blur")

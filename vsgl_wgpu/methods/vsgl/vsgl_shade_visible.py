@@ -7,8 +7,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ...core.graph import Buffer, FrameGraph, Texture
-from ...core.passes import WORKGROUP, add_compute
+from ...core.passes import add_compute
 from ...frame.gbuffer import GBuffer
+from ..ism.ism_shade import class_major_size
 from .vsgl_build import Vsgls
 from .vsgl_visibility import VsglShadowMaps
 
@@ -17,15 +18,6 @@ from .vsgl_visibility import VsglShadowMaps
 class ClassLight:
     shadowed: Texture    # the class's VSGLs times their visibility (× N / class size)
     unshadowed: Texture  # the same VSGLs without it
-
-
-def class_major_size(size: tuple[int, int], interleave: int) -> tuple[int, int]:
-    """The invocations' extent, class by class (vsgl_shade_visible.wgsl class_pixel): I × I
-    sub-images of ⌈W/I⌉ × ⌈H/I⌉ pixels, each padded to whole workgroups."""
-    def span(n):
-        sub = -(-n // interleave)
-        return -(-sub // WORKGROUP) * WORKGROUP
-    return interleave * span(size[0]), interleave * span(size[1])
 
 
 def vsgl_shade_visible_pass(g: FrameGraph, frame, params, gbuffer: GBuffer, vsgls: Vsgls,
