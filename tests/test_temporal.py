@@ -15,7 +15,8 @@ from conftest import SCENES, mask_of
 from vsgl_wgpu.frame.renderer import Renderer, RenderSettings
 from vsgl_wgpu.frame.temporal import VIEW_MOTION_STRIDE, TemporalSettings, blend_weight
 from vsgl_wgpu.scene.loader import load_scene
-from vsgl_wgpu.truth.metrics import flicker_steps
+from vsgl_wgpu.truth.metrics import flicker_steps, relmse
+from vsgl_wgpu.truth.reference import ReferenceRenderer, ReferenceSettings
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tools"))
 from bench_shadows import atrium  # noqa: E402
@@ -180,3 +181,61 @@ def test_a_moving_camera_reprojects_the_history(gpu, cornell):
     naive = np.abs(in_place - new)[mask].mean() / mean
     print(f"reprojected {err:.4f}, in place {naive:.4f} (a = {a:.3f})")
     assert err < 0.03 and err * 3 < naive
+
+
+def _panned(cam, pixels: float, height: int):
+    """`cam` turned about its eye to the right by `pixels` pixels at the image's centre."""
+    r, _, f = cam.basis()
+    a = pixels * np.arctan(2 * np.tan(np.radians(cam.fov_y_deg) / 2) / height)
+    d = np.linalg.norm(cam.target - cam.eye)
+    return dataclasses.replace(cam, target=cam.eye + d * (np.cos(a) * f + np.sin(a) * r))
+
+
+def _pan_flicker(images, mask):
+    """Mean change per frame of a pan by one pixel per frame: each frame against the one before
+    it shifted by a pixel, relative to the mean."""
+    both = mask[:, :-1] & mask[:, 1:]
+    return float(np.mean([np.abs(b[:, :-1] - a[:, 1:])[both].mean() / a[mask].mean()
+                          for a, b in zip(images, images[1:])]))
+
+
+def test_methods_declare_whether_their_estimate_follows_the_pixel_grid():
+    from vsgl_wgpu.methods.registry import REGISTRY
+    s = RenderSettings()
+    assert REGISTRY["rsm"].pixel_grid(s.rsm) and REGISTRY["ism"].pixel_grid(s.ism)
+    assert not REGISTRY["vsgl"].pixel_grid(s.vsgl)
+    assert REGISTRY["vsgl"].pixel_grid(dataclasses.replace(s.vsgl, visibility="ism"))
+    assert not REGISTRY["ism"].pixel_grid(dataclasses.replace(s.ism, interleave=1))
+    assert not REGISTRY["rsm"].pixel_grid(dataclasses.replace(s.rsm, gather="full"))
+
+
+@pytest.mark.parametrize("method", ["rsm", "ism"])
+def test_a_panning_camera_keeps_the_average_of_a_pixel_grid_estimate(gpu, cornell, method):
+    """A method whose estimate depends on the pixel grid (RSM's rotated pattern and its
+    low-resolution pass, ISM's interleaved classes) changes by more than the view under a
+    moving camera: its pattern slides over the surfaces. The average follows the camera for
+    diffuse pixels, its history clamped to each frame's neighbourhood, instead of restarting:
+    per frame of a one-pixel pan (48², after a still start) it changes at most 0.5× as much as
+    the single frames do, and its last frame is no farther from the reference (128 spp) than
+    the last single frame. Measured: flicker RSM 0.015 against 0.048, ISM 0.017 against 0.055
+    (0.034 and 0.038 when the camera's motion shortened every pixel's average); relMSE RSM
+    0.0303 against 0.0315, ISM 0.0091 against 0.0093."""
+    avg = _renderer(gpu, cornell, method)
+    raw = _renderer(gpu, cornell, method, temporal=OFF)
+    for _ in range(4):
+        avg.frame()
+    frames = {"avg": [], "raw": []}
+    for k in range(8):
+        cam = _panned(cornell.camera, k, 48)
+        for name, r in (("avg", avg), ("raw", raw)):
+            r.set_camera(cam)
+            frames[name].append(_indirect(r))
+    mask = mask_of(raw)
+    flicker = {name: _pan_flicker([f.sum(-1) for f in images[1:]], mask)
+               for name, images in frames.items()}
+    view = dataclasses.replace(cornell, camera=cam)
+    ref = ReferenceRenderer(gpu, view, 48, 48, ReferenceSettings(spp=128, seed=2)).render()
+    err = {name: relmse(images[-1], ref.indirect, mask) for name, images in frames.items()}
+    print(f"{method}: flicker {flicker}, relMSE {err}")
+    assert flicker["avg"] < 0.5 * flicker["raw"], flicker
+    assert err["avg"] <= err["raw"], err

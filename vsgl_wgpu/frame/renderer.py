@@ -128,6 +128,7 @@ class Renderer:
                                          self._receivers)
         self.shadows, self.rsms, direct, indirect = [], [], None, None
         averaged = m.needs_rsm and s.temporal.frames > 1
+        self._follow_camera = m.pixel_grid(getattr(s, m.name) if m.settings else None)
         self._temporal_steady = False  # new buffers: written at the next frame
         if averaged:
             temporal = temporal_inputs(g, len(self.views))
@@ -205,7 +206,7 @@ class Renderer:
             record[:2] = over_lag(s, delta), over_lag(s, theta)
         still = camera == 0
         pack_params(s, blend_weight(s, camera), self._view_proj if still else prev_view_proj,
-                    still, self._temporal_bytes)
+                    still, self._follow_camera, self._temporal_bytes)
         queue = self.gpu.device.queue
         queue.write_buffer(self.temporal.inputs.params, 0, self._temporal_bytes)
         queue.write_buffer(self.graph.gpu_buffer(self.temporal.inputs.motion), 0,

@@ -23,6 +23,22 @@ counts as χ = θ, a change of intensity by the relative change, and the camera'
 way (its distance to its target as r), since glossy indirect light changes with the view. A
 light that stands still converges to its current frame: every method is deterministic, so a
 still image is the same with or without the average.
+
+A method whose estimate depends on where the pixel grid lies (Method.pixel_grid: RSM's rotated
+pattern and low-resolution pass, interleaved classes of ISM and of VSGL's visibility) changes
+under a moving camera by more than the view: its pattern slides over the surfaces. For it the
+camera's χ shortens the average by the receiver's glossy share only, diffuse light being the
+same from every view, and the reprojected history is clamped to the range of the frame's own
+estimate over the pixel's 3 × 3 neighbours on the same surface (temporal antialiasing's
+neighbourhood clamp), so that what reprojection brought from another surface or smeared cannot
+stay. Measured (Cornell box 96², 12 frames of a pan after a still start; change per frame
+against the previous frame shifted by the pan, relMSE of the last frame against a 128-spp
+reference at its view), before → after: at 1 px per frame RSM 0.0098 → 0.0060, ISM 0.0092 →
+0.0055, VSGL with visibility 0.0043 → 0.0016 (VSGL without it, not on the pixel grid, 0.0022,
+most of it the shift's own resampling); at 2.5 px per frame 0.043 → 0.021, 0.039 → 0.021,
+0.023 → 0.015; relMSE within −6 % … +5 % at 0.4 and 1 px per frame, VSGL with visibility +11 %
+at 2.5 (0.0059 → 0.0066); on scenes/glossy.json lower in both, ISM at 2.5 px 0.158 → 0.089 and
+relMSE 0.0192 → 0.0136 (tests/test_temporal.py).
 """
 
 from __future__ import annotations
@@ -100,7 +116,8 @@ def temporal_pass(g: FrameGraph, frame, t: TemporalInputs, gbuffer: GBuffer,
     history_position = g.texture("temporal.history_position", "rgba32float", size, history=True)
     add_compute(g, "temporal", "frame/temporal.wgsl", {
         "frame": frame, "params": t.params, "light_weight": t.light_weight,
-        "indirect_in": indirect, "gbuffer_position": gbuffer.position, "history_in": history,
+        "indirect_in": indirect, "gbuffer_position": gbuffer.position,
+        "gbuffer_normal": gbuffer.normal, "history_in": history,
         "history_position": history_position, "filtered_out": filtered,
     }, entry_point="accumulate", size=size)
     add_compute(g, "temporal_keep", "frame/temporal.wgsl", {
@@ -161,7 +178,8 @@ def blend_weight(s: TemporalSettings, chi: float) -> float:
 
 
 def pack_params(s: TemporalSettings, alpha: float, prev_view_proj: np.ndarray,
-                camera_still: bool, out: np.ndarray) -> np.ndarray:
+                camera_still: bool, follow_camera: bool, out: np.ndarray) -> np.ndarray:
+    """`follow_camera`: the method's estimate depends on the pixel grid (Method.pixel_grid)."""
     return PARAMS_LAYOUT.pack({"prev_view_proj": prev_view_proj, "alpha": alpha,
                                "max_frames": float(s.frames), "camera_still": int(camera_still),
-                               "_pad": 0}, out=out)
+                               "follow_camera": int(follow_camera)}, out=out)

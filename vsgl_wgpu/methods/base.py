@@ -40,6 +40,11 @@ class Method:
     temporal: tuple[dict, ...] = ()
     colour: str = "#7f7f7f"  # in charts
     needs_rsm: bool = True  # False: no RSM is rendered, and `build` is not called
+    # whether its estimate at a surface point depends on where the pixel grid lies (patterns
+    # rotated per pixel, interleaved classes, a low-resolution pass), given its settings: then
+    # a moving camera moves that pattern over the surfaces, and the temporal average follows the
+    # camera (frame/temporal.py)
+    pixel_grid: Callable[[object], bool] = lambda settings: False
 
 
 def storage(device: wgpu.GPUDevice, label: str, data) -> wgpu.GPUBuffer:

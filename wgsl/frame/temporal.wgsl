@@ -15,7 +15,9 @@ struct TemporalParams {
   alpha: f32,                   // the smallest blend weight from the camera: max(1/N, χ_cam/lag)
   max_frames: f32,              // N, the most frames the average holds
   camera_still: u32,            // 1: the camera did not move, the history is at the same pixel
-  _pad: u32,
+  follow_camera: u32,           // 1: the method's estimate depends on the pixel grid (Method.
+                                // pixel_grid): under camera motion only glossy light shortens
+                                // the average, the history clamped to this frame's range
 }
 
 // One light view's motion since the previous frame, written by the host; lit_motion fills in
@@ -46,6 +48,8 @@ struct ViewMotion {
 @group(0) @binding(13) var<storage, read_write> view_motion: ViewMotion;
 // zeroed before the first view's dispatch; each view's raises it to its χ
 @group(0) @binding(14) var<storage, read_write> light_weight_out: array<f32>;
+// accumulate only: the receivers' diffuse weight (w), 1 − it their glossy share
+@group(0) @binding(15) var gbuffer_normal: texture_2d<f32>;
 
 const LIT_LANES: u32 = 256u;
 const LIT_SUBSET: u32 = 128u;  // at most LIT_SUBSET² texels of a map
@@ -89,6 +93,11 @@ fn lit_motion(@builtin(local_invocation_index) lane: u32) {
   }
 }
 
+// The size of a pixel on a surface at p facing the camera [world units].
+fn pixel_footprint(p: vec3<f32>) -> f32 {
+  return 2.0 * distance(p, frame.eye.xyz) * length(frame.cam_up.xyz) * frame.screen.w;
+}
+
 // Last frame's average at texel t if it saw the surface at p there: within two pixel footprints
 // (a disocclusion or another surface lies farther), else zeros (w = 0: no frames).
 fn history_at(t: vec2<i32>, p: vec3<f32>, footprint: f32) -> vec4<f32> {
@@ -107,7 +116,7 @@ fn history_at(t: vec2<i32>, p: vec3<f32>, footprint: f32) -> vec4<f32> {
 // (no resampling, so a still view converges to exactly the current frame), else bilinear at p's
 // position in the previous frame over the taps that saw the same surface.
 fn reprojected(px: vec2<i32>, p: vec3<f32>) -> vec4<f32> {
-  let footprint = 2.0 * distance(p, frame.eye.xyz) * length(frame.cam_up.xyz) * frame.screen.w;
+  let footprint = pixel_footprint(p);
   if (params.camera_still != 0u) {
     return history_at(px, p, footprint);
   }
@@ -133,6 +142,32 @@ fn reprojected(px: vec2<i32>, p: vec3<f32>) -> vec4<f32> {
   return select(vec4<f32>(0.0), sum / weight, weight > 0.01);
 }
 
+// The range of this frame's estimate around px: the box of its 3 × 3 neighbours on the same
+// surface (normals within 25°, on the pixel's tangent plane within two pixel footprints: a
+// crease's or an edge's other side would let that surface's history in). A reprojected history
+// outside it is clamped into it (the neighbourhood clamp of temporal antialiasing, Karis 2014):
+// what the camera's motion resampled from another surface, or smeared over frames of
+// reprojection, cannot stay, while the estimate's own spread between neighbours (interleaved
+// classes, rotated sampling patterns) is what the average keeps out of the moving image.
+fn clamped(px: vec2<i32>, p: vec3<f32>, history: vec3<f32>, current: vec3<f32>) -> vec3<f32> {
+  let size = vec2<i32>(textureDimensions(indirect_in));
+  let n = normalize(textureLoad(gbuffer_normal, px, 0).xyz);
+  let footprint = pixel_footprint(p);
+  var lo = current;
+  var hi = current;
+  for (var i = 0; i < 9; i++) {
+    let q = clamp(px + vec2<i32>(i % 3 - 1, i / 3 - 1), vec2<i32>(0), size - 1);
+    let pq = textureLoad(gbuffer_position, q, 0);
+    let nq = normalize(textureLoad(gbuffer_normal, q, 0).xyz);
+    if (pq.w > 0.0 && dot(n, nq) > 0.9 && abs(dot(n, pq.xyz - p)) < 2.0 * footprint) {
+      let c = textureLoad(indirect_in, q, 0).rgb;
+      lo = min(lo, c);
+      hi = max(hi, c);
+    }
+  }
+  return clamp(history, lo, hi);
+}
+
 @compute @workgroup_size(8, 8)
 fn accumulate(@builtin(global_invocation_id) gid: vec3<u32>) {
   let size = textureDimensions(filtered_out);
@@ -142,10 +177,19 @@ fn accumulate(@builtin(global_invocation_id) gid: vec3<u32>) {
   let px = vec2<i32>(gid.xy);
   let current = textureLoad(indirect_in, px, 0).rgb;
   let p = textureLoad(gbuffer_position, px, 0);
-  let alpha = max(params.alpha, light_weight[0]);
+  // Following the camera, its motion shortens the average by the receiver's glossy share only:
+  // diffuse indirect light does not change with the view, so a diffuse pixel's average follows
+  // its surface by reprojection, clamped to this frame's range, and takes out the jumps of an
+  // estimate that the moving pixel grid makes (interleaved classes, rotated patterns).
+  let follow = params.follow_camera != 0u;
+  let view_share = select(1.0, 1.0 - textureLoad(gbuffer_normal, px, 0).w, follow);
+  let alpha = max(params.alpha * view_share, light_weight[0]);
   var history = vec4<f32>(0.0);
   if (p.w > 0.0 && alpha < 1.0) {
     history = reprojected(px, p.xyz);
+    if (follow && params.camera_still == 0u && history.w > 0.0) {
+      history = vec4<f32>(clamped(px, p.xyz, history.rgb, current), history.w);
+    }
   }
   // Nothing moved since the last frame: every method renders what it rendered then, so the
   // history, however short, is what N such frames would have averaged to (a light that stood

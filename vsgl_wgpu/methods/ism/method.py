@@ -42,6 +42,7 @@ def build_ism(g: FrameGraph, inp: FrameInputs, s: IsmSettings) -> Texture:
 
 
 METHOD = Method("ism", "imperfect shadow maps (Ritschel et al. 2008)", build_ism, IsmSettings,
+                pixel_grid=lambda s: s.interleave > 1,
                 sweep=({"rsm_size": _R},) + tuple({"rsm_size": _R, **kw} for kw in (
                     {"tile": 16}, {"tile": 32}, {"points": 16384}, {"points": 262144},
                     {"points_per_vpl": 512}, {"points_per_vpl": 2048}, {"points_per_vpl": 16384},

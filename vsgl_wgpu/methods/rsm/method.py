@@ -37,6 +37,7 @@ def build_rsm(g: FrameGraph, inp: FrameInputs, s: RsmSettings) -> Texture:
 
 
 METHOD = Method("rsm", "RSM gather (Dachsbacher & Stamminger 2005)", build_rsm, RsmSettings,
+                pixel_grid=lambda s: s.rotated or s.k > 1,
                 sweep=tuple(
                     [{"rsm_size": _R, "samples": n, "low_factor": k}
                      for n in (32, 64, 128, 256, 512) for k in (4, 2, 1)]

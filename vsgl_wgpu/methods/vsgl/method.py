@@ -72,6 +72,7 @@ def build_vsgl(g: FrameGraph, inp: FrameInputs, s: VsglSettings) -> Texture:
 
 
 METHOD = Method("vsgl", "virtual spherical Gaussian lights (Tokuyoshi 2015)", build_vsgl, VsglSettings,
+                pixel_grid=lambda s: s.visibility == "ism" and s.visibility_interleave > 1,
                 sweep=tuple(
                     [{"rsm_size": _R, "count": c} for c in (4, 16, 64, 256, 1024, 4096)]
                     + [{"rsm_size": _R, "count": 256, "lobes": "sg"},
