@@ -217,9 +217,9 @@ def test_a_panning_camera_keeps_the_average_of_a_pixel_grid_estimate(gpu, cornel
     diffuse pixels, its history clamped to each frame's neighbourhood, instead of restarting:
     per frame of a one-pixel pan (48², after a still start) it changes at most 0.5× as much as
     the single frames do, and its last frame is no farther from the reference (128 spp) than
-    the last single frame. Measured: flicker RSM 0.015 against 0.048, ISM 0.017 against 0.055
+    the last single frame. Measured: flicker RSM 0.017 against 0.048, ISM 0.020 against 0.055
     (0.034 and 0.038 when the camera's motion shortened every pixel's average); relMSE RSM
-    0.0303 against 0.0315, ISM 0.0091 against 0.0093."""
+    0.0297 against 0.0315, ISM 0.0089 against 0.0093."""
     avg = _renderer(gpu, cornell, method)
     raw = _renderer(gpu, cornell, method, temporal=OFF)
     for _ in range(4):

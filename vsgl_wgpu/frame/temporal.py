@@ -28,17 +28,20 @@ A method whose estimate depends on where the pixel grid lies (Method.pixel_grid:
 pattern and low-resolution pass, interleaved classes of ISM and of VSGL's visibility) changes
 under a moving camera by more than the view: its pattern slides over the surfaces. For it the
 camera's χ shortens the average by the receiver's glossy share only, diffuse light being the
-same from every view, and the reprojected history is clamped to the range of the frame's own
-estimate over the pixel's 3 × 3 neighbours on the same surface (temporal antialiasing's
-neighbourhood clamp), so that what reprojection brought from another surface or smeared cannot
-stay. Measured (Cornell box 96², 12 frames of a pan after a still start; change per frame
-against the previous frame shifted by the pan, relMSE of the last frame against a 128-spp
-reference at its view), before → after: at 1 px per frame RSM 0.0098 → 0.0060, ISM 0.0092 →
-0.0055, VSGL with visibility 0.0043 → 0.0016 (VSGL without it, not on the pixel grid, 0.0022,
-most of it the shift's own resampling); at 2.5 px per frame 0.043 → 0.021, 0.039 → 0.021,
-0.023 → 0.015; relMSE within −6 % … +5 % at 0.4 and 1 px per frame, VSGL with visibility +11 %
-at 2.5 (0.0059 → 0.0066); on scenes/glossy.json lower in both, ISM at 2.5 px 0.158 → 0.089 and
-relMSE 0.0192 → 0.0136 (tests/test_temporal.py).
+same from every view, and the reprojected history (Catmull-Rom where its taps lie on the
+pixel's plane) is clipped to the mean ± σ of the frame's own estimate over the pixel's 3 × 3
+neighbours on the same surface (temporal antialiasing's variance clipping), so that what
+reprojection brought from another surface or smeared cannot stay. Measured (Cornell box 96²,
+12 frames of a pan after a still start: the change per frame against the previous frame
+shifted by the pan; relMSE of the last frame against a 128-spp reference at its view), before
+→ after: at 1 px per frame RSM 0.0098 → 0.0079, ISM 0.0092 → 0.0067, VSGL with visibility
+0.0043 → 0.0023 (VSGL without it, not on the pixel grid, 0.0022: the shift's own resampling);
+at 2.5 px per frame 0.043 → 0.023, 0.039 → 0.021, 0.023 → 0.016; relMSE at 0.4-2.5 px per
+frame RSM and ISM 0.94-0.98× the single frame's, VSGL with visibility 1.00-1.01×. Through 16
+frames of an orbit (64², 0.5° and 2° per frame) RSM 0.94-0.95×, ISM 0.97-1.02×, VSGL with
+visibility 1.07-1.11× the single frame's relMSE, where before the average was the single frame
+(2°) or near it. scenes/glossy.json: lower flicker and error, ISM at 2.5 px 0.158 → 0.097 and
+relMSE 0.0192 → 0.0142 (tests/test_temporal.py).
 """
 
 from __future__ import annotations

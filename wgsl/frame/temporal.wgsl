@@ -112,10 +112,23 @@ fn history_at(t: vec2<i32>, p: vec3<f32>, footprint: f32) -> vec4<f32> {
   return textureLoad(history_in, t, 0);
 }
 
-// Last frame's average for the surface at p seen at pixel px: at px itself under a still camera
-// (no resampling, so a still view converges to exactly the current frame), else bilinear at p's
-// position in the previous frame over the taps that saw the same surface.
-fn reprojected(px: vec2<i32>, p: vec3<f32>) -> vec4<f32> {
+// Catmull-Rom weights of the four taps around a sample at fraction t past the second.
+fn catmull_rom(t: f32) -> vec4<f32> {
+  let t2 = t * t;
+  let t3 = t2 * t;
+  return 0.5 * vec4<f32>(-t3 + 2.0 * t2 - t, 3.0 * t3 - 5.0 * t2 + 2.0, -3.0 * t3 + 4.0 * t2 + t,
+                         t3 - t2);
+}
+
+// Last frame's average for the surface at p (normal n) seen at pixel px: at px itself under a
+// still camera (no resampling, so a still view converges to exactly the current frame), else
+// resampled at p's position in the previous frame. Catmull-Rom over the 4 × 4 taps around it
+// where all of them saw p's plane (within a footprint of it, 8 of p): bilinear resampling,
+// repeated every frame of a moving camera, blurs the average (measured, VSGL after 12 frames of
+// a pan by 0.4 px per frame, Cornell box 96²: relMSE 0.0220 with bilinear taps, 0.0207 with
+// these, 0.0205 its single frame). Elsewhere (edges, disocclusions) bilinear over the taps that
+// saw the same surface.
+fn reprojected(px: vec2<i32>, p: vec3<f32>, n: vec3<f32>) -> vec4<f32> {
   let footprint = pixel_footprint(p);
   if (params.camera_still != 0u) {
     return history_at(px, p, footprint);
@@ -126,14 +139,30 @@ fn reprojected(px: vec2<i32>, p: vec3<f32>) -> vec4<f32> {
   }
   let ndc = clip.xy / clip.w;
   let xy = vec2<f32>(0.5 * ndc.x + 0.5, 0.5 - 0.5 * ndc.y) * frame.screen.xy - 0.5;
-  let base = floor(xy);
-  let f = xy - base;
+  let base = vec2<i32>(floor(xy));
+  let f = xy - floor(xy);
+  let wx = catmull_rom(f.x);
+  let wy = catmull_rom(f.y);
+  let size = vec2<i32>(textureDimensions(history_in));
+  var cubic = vec4<f32>(0.0);
+  var on_plane = true;
+  for (var i = 0; i < 16; i++) {
+    let t = clamp(base + vec2<i32>(i % 4 - 1, i / 4 - 1), vec2<i32>(0), size - 1);
+    let q = textureLoad(history_position, t, 0);
+    let h = textureLoad(history_in, t, 0);
+    on_plane = on_plane && q.w > 0.0 && h.w > 0.0 && abs(dot(n, q.xyz - p)) < footprint
+               && distance(q.xyz, p) < 8.0 * footprint;
+    cubic += wx[i % 4] * wy[i / 4] * h;
+  }
+  if (on_plane) {
+    return vec4<f32>(max(cubic.rgb, vec3<f32>(0.0)), cubic.w);  // its lobes can undershoot
+  }
   var sum = vec4<f32>(0.0);
   var weight = 0.0;
   for (var i = 0; i < 4; i++) {
     let o = vec2<i32>(i & 1, i >> 1u);
     let w = select(1.0 - f.x, f.x, o.x == 1) * select(1.0 - f.y, f.y, o.y == 1);
-    let h = history_at(vec2<i32>(base) + o, p, footprint);
+    let h = history_at(base + o, p, footprint);
     if (h.w > 0.0) {
       sum += w * h;
       weight += w;
@@ -142,17 +171,24 @@ fn reprojected(px: vec2<i32>, p: vec3<f32>) -> vec4<f32> {
   return select(vec4<f32>(0.0), sum / weight, weight > 0.01);
 }
 
-// The range of this frame's estimate around px: the box of its 3 × 3 neighbours on the same
-// surface (normals within 25°, on the pixel's tangent plane within two pixel footprints: a
-// crease's or an edge's other side would let that surface's history in). A reprojected history
-// outside it is clamped into it (the neighbourhood clamp of temporal antialiasing, Karis 2014):
-// what the camera's motion resampled from another surface, or smeared over frames of
+// The range of this frame's estimate around px over its 3 × 3 neighbours on the same surface
+// (normals within 25°, on the pixel's tangent plane within two pixel footprints: a crease's or
+// an edge's other side would let that surface's history in): their mean ± one standard
+// deviation, within their extremes (variance clipping, Salvi 2016, after the neighbourhood
+// clamp of temporal antialiasing, Karis 2014). A reprojected history outside it is clamped into
+// it, so that what the camera's motion resampled from another surface, or smeared over frames of
 // reprojection, cannot stay, while the estimate's own spread between neighbours (interleaved
 // classes, rotated sampling patterns) is what the average keeps out of the moving image.
-fn clamped(px: vec2<i32>, p: vec3<f32>, history: vec3<f32>, current: vec3<f32>) -> vec3<f32> {
+// Measured (frame/temporal.py): the extremes alone let VSGL with visibility end 16 frames of a
+// 2°-per-frame orbit at 1.5× the single frame's relMSE, one σ at 1.35×, one σ with the
+// Catmull-Rom resampling at 1.1×.
+fn clamped(px: vec2<i32>, p: vec3<f32>, n: vec3<f32>, history: vec3<f32>,
+           current: vec3<f32>) -> vec3<f32> {
   let size = vec2<i32>(textureDimensions(indirect_in));
-  let n = normalize(textureLoad(gbuffer_normal, px, 0).xyz);
   let footprint = pixel_footprint(p);
+  var sum = vec3<f32>(0.0);
+  var squares = vec3<f32>(0.0);
+  var count = 0.0;
   var lo = current;
   var hi = current;
   for (var i = 0; i < 9; i++) {
@@ -161,11 +197,16 @@ fn clamped(px: vec2<i32>, p: vec3<f32>, history: vec3<f32>, current: vec3<f32>) 
     let nq = normalize(textureLoad(gbuffer_normal, q, 0).xyz);
     if (pq.w > 0.0 && dot(n, nq) > 0.9 && abs(dot(n, pq.xyz - p)) < 2.0 * footprint) {
       let c = textureLoad(indirect_in, q, 0).rgb;
+      sum += c;
+      squares += c * c;
+      count += 1.0;
       lo = min(lo, c);
       hi = max(hi, c);
     }
   }
-  return clamp(history, lo, hi);
+  let mean = sum / max(count, 1.0);
+  let sigma = sqrt(max(squares / max(count, 1.0) - mean * mean, vec3<f32>(0.0)));
+  return clamp(history, max(lo, mean - sigma), min(hi, mean + sigma));
 }
 
 @compute @workgroup_size(8, 8)
@@ -182,13 +223,14 @@ fn accumulate(@builtin(global_invocation_id) gid: vec3<u32>) {
   // its surface by reprojection, clamped to this frame's range, and takes out the jumps of an
   // estimate that the moving pixel grid makes (interleaved classes, rotated patterns).
   let follow = params.follow_camera != 0u;
-  let view_share = select(1.0, 1.0 - textureLoad(gbuffer_normal, px, 0).w, follow);
-  let alpha = max(params.alpha * view_share, light_weight[0]);
+  let normal = textureLoad(gbuffer_normal, px, 0);
+  let n = normalize(normal.xyz);
+  let alpha = max(params.alpha * select(1.0, 1.0 - normal.w, follow), light_weight[0]);
   var history = vec4<f32>(0.0);
   if (p.w > 0.0 && alpha < 1.0) {
-    history = reprojected(px, p.xyz);
+    history = reprojected(px, p.xyz, n);
     if (follow && params.camera_still == 0u && history.w > 0.0) {
-      history = vec4<f32>(clamped(px, p.xyz, history.rgb, current), history.w);
+      history = vec4<f32>(clamped(px, p.xyz, n, history.rgb, current), history.w);
     }
   }
   // Nothing moved since the last frame: every method renders what it rendered then, so the
