@@ -207,6 +207,26 @@ def test_methods_declare_whether_their_estimate_follows_the_pixel_grid():
     assert REGISTRY["vsgl"].pixel_grid(dataclasses.replace(s.vsgl, visibility="ism"))
     assert not REGISTRY["ism"].pixel_grid(dataclasses.replace(s.ism, interleave=1))
     assert not REGISTRY["rsm"].pixel_grid(dataclasses.replace(s.rsm, gather="full"))
+    assert TemporalSettings().follows(True) and not TemporalSettings().follows(False)
+    assert TemporalSettings(follow_camera="on").follows(False)
+    assert not TemporalSettings(follow_camera="off").follows(True)
+
+
+def test_camera_motion_tool_writes_its_table(gpu, tmp_path, monkeypatch):
+    """tools/camera_motion.py --quick at a tiny size: a row per motion and method, the flicker
+    of the pan and the relMSE of every mode, and the figure."""
+    import camera_motion
+
+    out = tmp_path / "camera_motion.md"
+    monkeypatch.setattr(sys, "argv", ["camera_motion.py", "--quick", "--size", "32", "--spp",
+                                      "16", "--methods", "rsm", "--out", str(out)])
+    camera_motion.main()
+    rows = [line for line in out.read_text().splitlines() if line.startswith("| pan")
+            or line.startswith("| orbit")]
+    assert len(rows) == 2
+    assert np.isfinite(float(rows[0].split("|")[3]))  # the pan's flicker, following
+    assert all(np.isfinite(float(row.split("|")[-2])) for row in rows)
+    assert out.with_suffix(".png").exists()
 
 
 @pytest.mark.parametrize("method", ["rsm", "ism"])

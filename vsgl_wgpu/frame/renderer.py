@@ -128,7 +128,8 @@ class Renderer:
                                          self._receivers)
         self.shadows, self.rsms, direct, indirect = [], [], None, None
         averaged = m.needs_rsm and s.temporal.frames > 1
-        self._follow_camera = m.pixel_grid(getattr(s, m.name) if m.settings else None)
+        self._follow_camera = s.temporal.follows(
+            m.pixel_grid(getattr(s, m.name) if m.settings else None))
         self._temporal_steady = False  # new buffers: written at the next frame
         if averaged:
             temporal = temporal_inputs(g, len(self.views))

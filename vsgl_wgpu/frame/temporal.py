@@ -31,17 +31,18 @@ camera's χ shortens the average by the receiver's glossy share only, diffuse li
 same from every view, and the reprojected history (Catmull-Rom where its taps lie on the
 pixel's plane) is clipped to the mean ± σ of the frame's own estimate over the pixel's 3 × 3
 neighbours on the same surface (temporal antialiasing's variance clipping), so that what
-reprojection brought from another surface or smeared cannot stay. Measured (Cornell box 96²,
-12 frames of a pan after a still start: the change per frame against the previous frame
-shifted by the pan; relMSE of the last frame against a 128-spp reference at its view), before
-→ after: at 1 px per frame RSM 0.0098 → 0.0079, ISM 0.0092 → 0.0067, VSGL with visibility
-0.0043 → 0.0023 (VSGL without it, not on the pixel grid, 0.0022: the shift's own resampling);
-at 2.5 px per frame 0.043 → 0.023, 0.039 → 0.021, 0.023 → 0.016; relMSE at 0.4-2.5 px per
-frame RSM and ISM 0.94-0.98× the single frame's, VSGL with visibility 1.00-1.01×. Through 16
-frames of an orbit (64², 0.5° and 2° per frame) RSM 0.94-0.95×, ISM 0.97-1.02×, VSGL with
-visibility 1.07-1.11× the single frame's relMSE, where before the average was the single frame
-(2°) or near it. scenes/glossy.json: lower flicker and error, ISM at 2.5 px 0.158 → 0.097 and
-relMSE 0.0192 → 0.0142 (tests/test_temporal.py).
+reprojection brought from another surface or smeared cannot stay. Measured by
+tools/camera_motion.py (docs/camera_motion.md: Cornell box 96², pans of 12 frames and orbits of
+16 after a still start; flicker, the change per frame against the previous frame shifted by the
+pan; relMSE of the last frame against the reference at its view), following against the
+camera's motion shortening the average: at 1 px per frame flicker RSM 0.0100 → 0.0081, ISM
+0.0093 → 0.0069, VSGL with visibility 0.0044 → 0.0023 (VSGL without it, off the pixel grid,
+0.0023: the metric's floor); at 2.5 px 0.043 → 0.023, 0.039 → 0.021, 0.023 → 0.016; at 0.4 px,
+where the shortened average still holds many frames, 0.0064 → 0.0086, 0.0059 → 0.0061, 0.0045
+→ 0.0052. relMSE 0.95-0.98× the single frame's for RSM and ISM, 1.00-1.01× for VSGL with
+visibility (1.05× through the 2°-per-frame orbit). Following VSGL itself lowers only the
+metric's floor (0.0023 → 0.0017 at 1 px) and costs 1.02-1.03× the relMSE, so `auto` does not. scenes/glossy.json, 2.5 px: ISM flicker
+0.158 → 0.097, relMSE 0.0192 → 0.0142.
 """
 
 from __future__ import annotations
@@ -72,6 +73,15 @@ class TemporalSettings:
     lag: float = setting(0.02, "temporal: the average may show a moving light (or camera) at "
                          "most this fraction of its distance to what it lights behind its place; "
                          "faster motion shortens the average", 0.0, 1.0)
+    follow_camera: str = setting("auto", "temporal: under a moving camera diffuse pixels keep "
+                                 "their reprojected average, clipped to the frame's range: "
+                                 "'auto' for methods whose estimate depends on the pixel grid "
+                                 "(rotated patterns, interleaving), 'on', or 'off' (the camera's "
+                                 "motion shortens every pixel's average)",
+                                 choices=("auto", "on", "off"))
+
+    def follows(self, pixel_grid: bool) -> bool:
+        return {"on": True, "off": False}.get(self.follow_camera, pixel_grid)
 
 
 VIEW_MOTION_STRIDE = 256  # one ViewMotion record per light view, at WebGPU's offset alignment
