@@ -53,9 +53,9 @@ SHADOW_TAP = Ops(rsqrt=3, alu=50, near_texels=4)
 COMPOSITE_PIXEL = Ops(exp=6, alu=20)
 ADD_PIXEL = Ops(alu=4)
 # frame/temporal.wgsl accumulate under a still camera (as benchmarks run): this frame's texel,
-# its position and diffuse weight, one history texel and its position, the footprint (two
-# lengths), the blend
-TEMPORAL_STILL = Ops(rsqrt=2, alu=40, near_texels=5)
+# its position, one history texel and its position, the footprint (two lengths), the blend (the
+# moving camera's branch, which lavapipe runs under a mask, not counted)
+TEMPORAL_STILL = Ops(rsqrt=2, alu=40, near_texels=4)
 KEEP_PIXEL = Ops(near_texels=2)  # temporal keep: two copies
 # temporal lit_motion: per RSM texel of its ≤ LIT_SUBSET² subset two loads, a distance, a division;
 # then a 256-lane tree reduction (8 barriers) in one workgroup

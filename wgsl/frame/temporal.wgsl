@@ -120,19 +120,15 @@ fn catmull_rom(t: f32) -> vec4<f32> {
                          t3 - t2);
 }
 
-// Last frame's average for the surface at p (normal n) seen at pixel px: at px itself under a
-// still camera (no resampling, so a still view converges to exactly the current frame), else
-// resampled at p's position in the previous frame. Catmull-Rom over the 4 × 4 taps around it
+// Last frame's average for the surface at p (normal n) under a moving camera, resampled at p's
+// position in the previous frame. Catmull-Rom over the 4 × 4 taps around it
 // where all of them saw p's plane (within a footprint of it, 8 of p): bilinear resampling,
 // repeated every frame of a moving camera, blurs the average (measured, VSGL after 12 frames of
 // a pan by 0.4 px per frame, Cornell box 96²: relMSE 0.0220 with bilinear taps, 0.0207 with
 // these, 0.0205 its single frame). Elsewhere (edges, disocclusions) bilinear over the taps that
 // saw the same surface.
-fn reprojected(px: vec2<i32>, p: vec3<f32>, n: vec3<f32>) -> vec4<f32> {
+fn reprojected(p: vec3<f32>, n: vec3<f32>) -> vec4<f32> {
   let footprint = pixel_footprint(p);
-  if (params.camera_still != 0u) {
-    return history_at(px, p, footprint);
-  }
   let clip = params.prev_view_proj * vec4<f32>(p, 1.0);
   if (clip.w <= 0.0) {
     return vec4<f32>(0.0);
@@ -222,15 +218,27 @@ fn accumulate(@builtin(global_invocation_id) gid: vec3<u32>) {
   // diffuse indirect light does not change with the view, so a diffuse pixel's average follows
   // its surface by reprojection, clamped to this frame's range, and takes out the jumps of an
   // estimate that the moving pixel grid makes (interleaved classes, rotated patterns).
-  let follow = params.follow_camera != 0u;
-  let normal = textureLoad(gbuffer_normal, px, 0);
-  let n = normalize(normal.xyz);
-  let alpha = max(params.alpha * select(1.0, 1.0 - normal.w, follow), light_weight[0]);
+  // A still camera reads the history at px itself (no resampling, so a still view converges to
+  // exactly the current frame). lavapipe runs the moving camera's code below under a mask even
+  // when no invocation takes it: the pass's time under a still camera (RSM, Cornell box)
+  // 2.1 / 10.5 ms at 256² / 512² without that code, 7.0 / 10.7 with the resampling only, 9-12 /
+  // 29-35 with the clamp too; a GPU skips the uniform branch.
+  var alpha = max(params.alpha, light_weight[0]);
   var history = vec4<f32>(0.0);
-  if (p.w > 0.0 && alpha < 1.0) {
-    history = reprojected(px, p.xyz, n);
-    if (follow && params.camera_still == 0u && history.w > 0.0) {
-      history = vec4<f32>(clamped(px, p.xyz, n, history.rgb, current), history.w);
+  if (params.camera_still != 0u) {
+    if (p.w > 0.0 && alpha < 1.0) {
+      history = history_at(px, p.xyz, pixel_footprint(p.xyz));
+    }
+  } else {
+    let follow = params.follow_camera != 0u;
+    let normal = textureLoad(gbuffer_normal, px, 0);
+    let n = normalize(normal.xyz);
+    alpha = max(params.alpha * select(1.0, 1.0 - normal.w, follow), light_weight[0]);
+    if (p.w > 0.0 && alpha < 1.0) {
+      history = reprojected(p.xyz, n);
+      if (follow && history.w > 0.0) {
+        history = vec4<f32>(clamped(px, p.xyz, n, history.rgb, current), history.w);
+      }
     }
   }
   // Nothing moved since the last frame: every method renders what it rendered then, so the
