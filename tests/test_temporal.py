@@ -20,6 +20,8 @@ from vsgl_wgpu.truth.reference import ReferenceRenderer, ReferenceSettings
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tools"))
 from bench_shadows import atrium  # noqa: E402
+from camera_motion import main as camera_main  # noqa: E402
+from camera_motion import panned, shifted_change  # noqa: E402
 from visibility import _moved  # noqa: E402
 
 OFF = TemporalSettings(frames=1)
@@ -183,22 +185,6 @@ def test_a_moving_camera_reprojects_the_history(gpu, cornell):
     assert err < 0.03 and err * 3 < naive
 
 
-def _panned(cam, pixels: float, height: int):
-    """`cam` turned about its eye to the right by `pixels` pixels at the image's centre."""
-    r, _, f = cam.basis()
-    a = pixels * np.arctan(2 * np.tan(np.radians(cam.fov_y_deg) / 2) / height)
-    d = np.linalg.norm(cam.target - cam.eye)
-    return dataclasses.replace(cam, target=cam.eye + d * (np.cos(a) * f + np.sin(a) * r))
-
-
-def _pan_flicker(images, mask):
-    """Mean change per frame of a pan by one pixel per frame: each frame against the one before
-    it shifted by a pixel, relative to the mean."""
-    both = mask[:, :-1] & mask[:, 1:]
-    return float(np.mean([np.abs(b[:, :-1] - a[:, 1:])[both].mean() / a[mask].mean()
-                          for a, b in zip(images, images[1:])]))
-
-
 def test_methods_declare_whether_their_estimate_follows_the_pixel_grid():
     from vsgl_wgpu.methods.registry import REGISTRY
     s = RenderSettings()
@@ -215,12 +201,10 @@ def test_methods_declare_whether_their_estimate_follows_the_pixel_grid():
 def test_camera_motion_tool_writes_its_table(gpu, tmp_path, monkeypatch):
     """tools/camera_motion.py --quick at a tiny size: a row per motion and method, the flicker
     of the pan and the relMSE of every mode, and the figure."""
-    import camera_motion
-
     out = tmp_path / "camera_motion.md"
     monkeypatch.setattr(sys, "argv", ["camera_motion.py", "--quick", "--size", "32", "--spp",
                                       "16", "--methods", "rsm", "--out", str(out)])
-    camera_motion.main()
+    camera_main()
     rows = [line for line in out.read_text().splitlines() if line.startswith("| pan")
             or line.startswith("| orbit")]
     assert len(rows) == 2
@@ -237,7 +221,7 @@ def test_a_panning_camera_keeps_the_average_of_a_pixel_grid_estimate(gpu, cornel
     diffuse pixels, its history clamped to each frame's neighbourhood, instead of restarting:
     per frame of a one-pixel pan (48², after a still start) it changes at most 0.5× as much as
     the single frames do, and its last frame is no farther from the reference (128 spp) than
-    the last single frame. Measured: flicker RSM 0.017 against 0.048, ISM 0.020 against 0.055
+    the last single frame. Measured: flicker RSM 0.016 against 0.049, ISM 0.020 against 0.056
     (0.034 and 0.038 when the camera's motion shortened every pixel's average); relMSE RSM
     0.0297 against 0.0315, ISM 0.0089 against 0.0093."""
     avg = _renderer(gpu, cornell, method)
@@ -246,12 +230,13 @@ def test_a_panning_camera_keeps_the_average_of_a_pixel_grid_estimate(gpu, cornel
         avg.frame()
     frames = {"avg": [], "raw": []}
     for k in range(8):
-        cam = _panned(cornell.camera, k, 48)
+        cam = panned(cornell.camera, k, 48)
         for name, r in (("avg", avg), ("raw", raw)):
             r.set_camera(cam)
             frames[name].append(_indirect(r))
     mask = mask_of(raw)
-    flicker = {name: _pan_flicker([f.sum(-1) for f in images[1:]], mask)
+    flicker = {name: float(np.mean([shifted_change(a.sum(-1), b.sum(-1), mask, 1)
+                                    for a, b in zip(images[1:], images[2:])]))
                for name, images in frames.items()}
     view = dataclasses.replace(cornell, camera=cam)
     ref = ReferenceRenderer(gpu, view, 48, 48, ReferenceSettings(spp=128, seed=2)).render()
