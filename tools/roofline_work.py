@@ -28,6 +28,7 @@ from vsgl_wgpu.methods.ism.settings import scene_area
 from vsgl_wgpu.methods.vsgl.rsm_mips import CLUSTER_BYTES
 from vsgl_wgpu.methods.vsgl.method import near_budget
 from vsgl_wgpu.methods.vsgl.vsgl_build import NEAR_SUBLIGHTS, VSGL, VSGL_BYTES
+from vsgl_wgpu.methods.vsgl.vsgl_shade import NEAR_LIST
 
 TEXEL_BYTES = {"rgba32float": 16, "rgba16float": 8, "rgba8unorm": 4, "r32float": 4,
                "r32uint": 4, "depth32float": 4}
@@ -232,18 +233,13 @@ def simd_lanes(mask: np.ndarray, simd: int) -> float:
     return float(groups.sum() * simd)
 
 
-def shader_const(shader: str, name: str) -> int:
-    m = re.search(rf"const {name}: [iu]32 = (\d+)u?;", load_shader(shader))
+def shader_const(shader: str, name: str, kind: type = int):
+    """A `const` of `shader`: an i32/u32 (kind int) or an f32 (kind float)."""
+    pattern = r"[iu]32 = (\d+)u?" if kind is int else r"f32 = ([0-9.eE+-]+)"
+    m = re.search(rf"const {name}: {pattern};", load_shader(shader))
     if not m:
         raise LookupError(f"{shader} no longer declares {name}")
-    return int(m.group(1))
-
-
-def shader_const_f(shader: str, name: str) -> float:
-    m = re.search(rf"const {name}: f32 = ([0-9.eE+-]+);", load_shader(shader))
-    if not m:
-        raise LookupError(f"{shader} no longer declares {name}")
-    return float(m.group(1))
+    return kind(m.group(1))
 
 
 # --- the models: pass name → (Ops, how they were counted) -------------------------------------
@@ -404,10 +400,9 @@ def near_lists(f: Frame, p: Pass, n: int) -> tuple[np.ndarray, np.ndarray]:
 
     mean, inv_var, plane = field("mean", 3), field("inv_variance", 1)[:, 0], field("plane", 3)
     refine = field("refine", 1, np.uint32)[:, 0].astype(np.int64)
-    full, start = (shader_const_f(VSGL_SHADE, k) for k in ("NEAR_FULL", "NEAR_START"))
-    plane_full, plane_start = (shader_const_f(VSGL_SHADE, k) for k in ("NEAR_PLANE_FULL",
-                                                                   "NEAR_PLANE_START"))
-    cap = shader_const(VSGL_SHADE, "NEAR_LIST")
+    full, start, plane_full, plane_start = (
+        shader_const(VSGL_SHADE, k, float)
+        for k in ("NEAR_FULL", "NEAR_START", "NEAR_PLANE_FULL", "NEAR_PLANE_START"))
     budget = near_budget(f.r.gpu.loop_cap, f.s.vsgl)
     bx, by = p.block
     # each invocation's pixels, clamped at the image's edge as read_row does
@@ -425,7 +420,7 @@ def near_lists(f: Frame, p: Pass, n: int) -> tuple[np.ndarray, np.ndarray]:
         height = np.abs(t @ plane[j]) * math.sqrt(max(inv_var[j], 0.0))
         w = np.clip(np.maximum((lam - full) / (start - full),
                                (height - plane_full) / (plane_start - plane_full)), 0.0, 1.0)
-        take = (active & (listed < cap) & (w.min(axis=1) < 1.0) & (refine[j] > 0)
+        take = (active & (listed < NEAR_LIST) & (w.min(axis=1) < 1.0) & (refine[j] > 0)
                 & (spent + refine[j] <= budget))
         listed += take
         spent += take * refine[j]

@@ -41,8 +41,8 @@ camera's motion shortening the average: at 1 px per frame flicker RSM 0.0100 →
 where the shortened average still holds many frames, 0.0064 → 0.0086, 0.0059 → 0.0061, 0.0045
 → 0.0052. relMSE 0.95-0.98× the single frame's for RSM and ISM, 1.00-1.01× for VSGL with
 visibility (1.05× through the 2°-per-frame orbit). Following VSGL itself lowers only the
-metric's floor (0.0023 → 0.0017 at 1 px) and costs 1.02-1.03× the relMSE, so `auto` does not. scenes/glossy.json, 2.5 px: ISM flicker
-0.158 → 0.097, relMSE 0.0192 → 0.0142.
+metric's floor (0.0023 → 0.0017 at 1 px) and costs 1.02-1.03× the relMSE, so `auto` does not.
+scenes/glossy.json, 2.5 px: ISM flicker 0.158 → 0.097, relMSE 0.0192 → 0.0142.
 """
 
 from __future__ import annotations

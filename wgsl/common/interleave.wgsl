@@ -7,7 +7,8 @@
 // vsgl_shade_visible 0.70× its time at 128², 0.84× at 256², 0.78× at 512²; ism_shade, whose
 // classes' VPLs lay in one array at stride I² already, 0.9× at 512², unchanged at 256².
 
-// The pixel of invocation gid (past the image where the padding lies: the caller returns).
+// The pixel of invocation gid (past the image where the padding lies: the caller returns). The
+// 8 is the callers' @workgroup_size(8, 8), core/passes.py WORKGROUP.
 fn class_pixel(gid: vec2<u32>, size: vec2<u32>, il: u32) -> vec2<u32> {
   let span = ((size + il - 1u) / il + 7u) / 8u * 8u;
   return (gid % span) * il + gid / span;

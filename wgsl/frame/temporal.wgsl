@@ -175,9 +175,9 @@ fn reprojected(p: vec3<f32>, n: vec3<f32>) -> vec4<f32> {
 // it, so that what the camera's motion resampled from another surface, or smeared over frames of
 // reprojection, cannot stay, while the estimate's own spread between neighbours (interleaved
 // classes, rotated sampling patterns) is what the average keeps out of the moving image.
-// Measured (frame/temporal.py): the extremes alone let VSGL with visibility end 16 frames of a
-// 2°-per-frame orbit at 1.5× the single frame's relMSE, one σ at 1.35×, one σ with the
-// Catmull-Rom resampling at 1.1×.
+// Measured while choosing (Cornell box 64², 16 frames of a 2°-per-frame orbit): the extremes
+// alone left VSGL with visibility at 1.5× the single frame's relMSE, one σ at 1.35×, one σ with
+// the Catmull-Rom resampling at 1.1× (tools/camera_motion.py at 96²: 1.05×).
 fn clamped(px: vec2<i32>, p: vec3<f32>, n: vec3<f32>, history: vec3<f32>,
            current: vec3<f32>) -> vec3<f32> {
   let size = vec2<i32>(textureDimensions(indirect_in));
