@@ -185,6 +185,28 @@ def test_a_moving_camera_reprojects_the_history(gpu, cornell):
     assert err < 0.03 and err * 3 < naive
 
 
+def test_each_frame_runs_the_accumulate_entry_of_its_camera(gpu, cornell):
+    """A still camera's frames dispatch accumulate_still over the image and accumulate_moving
+    with no workgroups, a moving camera's the other way round, and a camera that stops goes back
+    (lavapipe would run the moving camera's code under a mask in a shared entry: 5-8× the still
+    pass's time)."""
+    r = _renderer(gpu, cornell, "rsm", size=(40, 24))
+    covering, empty = [0, 5, 3, 1], [0, 0, 0, 0]
+
+    def dispatched():
+        r.frame()
+        return [r.graph.read_buffer(f"temporal.{k}_dispatch").view(np.uint32).tolist()
+                for k in ("still", "moving")]
+
+    assert dispatched() == [covering, empty]
+    cam = cornell.camera
+    moved = dataclasses.replace(cam, eye=cam.eye + 0.01 * (cam.target - cam.eye))
+    r.set_camera(moved)
+    assert dispatched() == [empty, covering]
+    r.set_camera(moved)  # the same view again: still
+    assert dispatched() == [covering, empty]
+
+
 def test_methods_declare_whether_their_estimate_follows_the_pixel_grid():
     from vsgl_wgpu.methods.registry import REGISTRY
     s = RenderSettings()

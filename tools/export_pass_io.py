@@ -704,8 +704,10 @@ def _pass_section(m: dict, p: dict, ext: dict, other_shape: bool = False) -> lis
         d = dd["args"]
         if dd["op"] == "dispatch_workgroups_indirect":
             b = d[0]["$ref"]
+            by = ("an earlier pass" if any(b in q["writes"] for q in m["passes"])
+                  else "the host")
             lines.append(f"- Indirect dispatch: the workgroup counts are read from {bname(b)} at byte "
-                         f"{d[1]} (written by an earlier pass); workgroup {wg[0]}×{wg[1]}×{wg[2]}.")
+                         f"{d[1]} (written by {by}); workgroup {wg[0]}×{wg[1]}×{wg[2]}.")
             continue
         d = (list(d) + [1, 1])[:3]
         blk = p.get("block", [1, 1])  # texels per invocation (ComputePass.block)

@@ -53,10 +53,13 @@ SHADOW_TAP = Ops(rsqrt=3, alu=50, near_texels=4)
 # composite: pow per channel (exp2 ∘ log2), exposure, clamp
 COMPOSITE_PIXEL = Ops(exp=6, alu=20)
 ADD_PIXEL = Ops(alu=4)
-# frame/temporal.wgsl accumulate under a still camera (as benchmarks run): this frame's texel,
-# its position, one history texel and its position, the footprint (two lengths), the blend (the
-# moving camera's branch, which lavapipe runs under a mask, not counted)
+# frame/temporal.wgsl accumulate_still (a still camera, as benchmarks run): this frame's texel,
+# its position, one history texel and its position, the footprint (two lengths), the blend
 TEMPORAL_STILL = Ops(rsqrt=2, alu=40, near_texels=4)
+# accumulate_moving, counted from the shader: this frame's three texels; 16 Catmull-Rom taps of
+# two texels, a distance and ~12 operations each; the clamp's 9 neighbours of three texels, a
+# normalisation and ~15 operations each; the projection and weights
+TEMPORAL_MOVING = Ops(rsqrt=28, alu=390, near_texels=62)
 KEEP_PIXEL = Ops(near_texels=2)  # temporal keep: two copies
 # temporal lit_motion: per RSM texel of its ≤ LIT_SUBSET² subset two loads, a distance, a division;
 # then a 256-lane tree reduction (8 barriers) in one workgroup
@@ -268,7 +271,15 @@ def _sum(f, p):
 
 
 def _temporal(f, p):
-    return f.pixels * TEMPORAL_STILL, "px × one history texel (a still camera, as timed)"
+    if f.word(p, "temporal.still_dispatch", 1) == 0:
+        return Ops(), "not dispatched (a moving camera)", {"": 0}
+    return f.pixels * TEMPORAL_STILL, "px × one history texel (a still camera)"
+
+
+def _temporal_moving(f, p):
+    if f.word(p, "temporal.moving_dispatch", 1) == 0:
+        return Ops(), "not dispatched (a still camera)", {"": 0}
+    return f.pixels * TEMPORAL_MOVING, "px × 16 resampled history taps + 9 clamp neighbours"
 
 
 def _temporal_lit_motion(f, p):
@@ -531,7 +542,7 @@ def _ism_near(f, p):
 MODELS = {
     "gbuffer": _raster, "shadow": _raster, "rsm": _raster, "direct": _direct,
     "direct_sum": _sum, "indirect_sum": _sum, "composite": _composite,
-    "temporal": _temporal, "temporal_keep": _temporal_keep,
+    "temporal": _temporal, "temporal_moving": _temporal_moving, "temporal_keep": _temporal_keep,
     "temporal_lit_motion": _temporal_lit_motion,
     "rsm_gather": _rsm_gather, "rsm_gather_full": _rsm_gather_full, "rsm_refine": _rsm_refine,
     "rsm_interpolate": _rsm_interpolate, "rsm_blur": _blur, "ism_blur": _blur,

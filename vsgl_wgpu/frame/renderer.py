@@ -28,6 +28,7 @@ from .temporal import (
     TemporalSettings,
     blend_weight,
     camera_motion,
+    dispatch_args,
     light_motion,
     lit_motion_pass,
     over_lag,
@@ -131,6 +132,7 @@ class Renderer:
         self._follow_camera = s.temporal.follows(
             m.pixel_grid(getattr(s, m.name) if m.settings else None))
         self._temporal_steady = False  # new buffers: written at the next frame
+        self._dispatched_still = None  # which accumulate entry the dispatch buffers run
         if averaged:
             temporal = temporal_inputs(g, len(self.views))
             self._motion_bytes = np.zeros(temporal.motion.size, np.uint8)
@@ -207,8 +209,14 @@ class Renderer:
             record[:2] = over_lag(s, delta), over_lag(s, theta)
         still = camera == 0
         pack_params(s, blend_weight(s, camera), self._view_proj if still else prev_view_proj,
-                    still, self._follow_camera, self._temporal_bytes)
+                    self._follow_camera, self._temporal_bytes)
         queue = self.gpu.device.queue
+        if still is not self._dispatched_still:
+            for buf, words in zip((self.temporal.inputs.still_dispatch,
+                                   self.temporal.inputs.moving_dispatch),
+                                  dispatch_args(self.temporal.filtered.size, still)):
+                queue.write_buffer(self.graph.gpu_buffer(buf), 0, words)
+            self._dispatched_still = still
         queue.write_buffer(self.temporal.inputs.params, 0, self._temporal_bytes)
         queue.write_buffer(self.graph.gpu_buffer(self.temporal.inputs.motion), 0,
                            self._motion_bytes)

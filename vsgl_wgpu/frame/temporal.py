@@ -54,7 +54,7 @@ import numpy as np
 import wgpu
 
 from ..core.graph import Buffer, FrameGraph, Texture
-from ..core.passes import BufferRange, add_compute
+from ..core.passes import WORKGROUP, BufferRange, add_compute
 from ..core.settings import setting
 from ..core.shaders import struct_layout
 from ..scene.loader import Camera, DirectionalLight, SpotLight
@@ -94,6 +94,10 @@ class TemporalInputs:
     params: wgpu.GPUBuffer  # TemporalParams (uniform), written by the host
     motion: Buffer  # ViewMotion per light view, VIEW_MOTION_STRIDE apart; host and lit_motion
     light_weight: Buffer  # the largest χ/lag of the frame's light views (lit_motion)
+    # the workgroup counts (at byte 4) of accumulate_still and accumulate_moving, written by the
+    # host (dispatch_args): one of the two gets zero workgroups each frame
+    still_dispatch: Buffer
+    moving_dispatch: Buffer
 
 
 @dataclass(frozen=True)
@@ -106,7 +110,9 @@ def temporal_inputs(g: FrameGraph, views: int) -> TemporalInputs:
     params = g.device.create_buffer(label="temporal.params", size=PARAMS_LAYOUT.size,
                                     usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST)
     return TemporalInputs(params, g.buffer("temporal.motion", VIEW_MOTION_STRIDE * views),
-                          g.buffer("temporal.light_weight", 4))
+                          g.buffer("temporal.light_weight", 4),
+                          g.buffer("temporal.still_dispatch", 16, indirect=True),
+                          g.buffer("temporal.moving_dispatch", 16, indirect=True))
 
 
 def lit_motion_pass(g: FrameGraph, frame, rsm: Rsm, t: TemporalInputs, view: int) -> None:
@@ -127,12 +133,17 @@ def temporal_pass(g: FrameGraph, frame, t: TemporalInputs, gbuffer: GBuffer,
     # written by `keep` at the end of the frame, read by `accumulate` in the next one
     history = g.texture("temporal.history", "rgba32float", size, history=True)
     history_position = g.texture("temporal.history_position", "rgba32float", size, history=True)
-    add_compute(g, "temporal", "frame/temporal.wgsl", {
+    bindings = {
         "frame": frame, "params": t.params, "light_weight": t.light_weight,
-        "indirect_in": indirect, "gbuffer_position": gbuffer.position,
-        "gbuffer_normal": gbuffer.normal, "history_in": history,
+        "indirect_in": indirect, "gbuffer_position": gbuffer.position, "history_in": history,
         "history_position": history_position, "filtered_out": filtered,
-    }, entry_point="accumulate", size=size)
+    }
+    # one of the two runs (dispatch_args): a still camera's pass without the moving one's code
+    add_compute(g, "temporal", "frame/temporal.wgsl", bindings, entry_point="accumulate_still",
+                indirect=t.still_dispatch)
+    add_compute(g, "temporal_moving", "frame/temporal.wgsl",
+                {**bindings, "gbuffer_normal": gbuffer.normal},
+                entry_point="accumulate_moving", indirect=t.moving_dispatch)
     add_compute(g, "temporal_keep", "frame/temporal.wgsl", {
         "filtered_in": filtered, "gbuffer_position": gbuffer.position, "history_out": history,
         "history_position_out": history_position,
@@ -191,8 +202,17 @@ def blend_weight(s: TemporalSettings, chi: float) -> float:
 
 
 def pack_params(s: TemporalSettings, alpha: float, prev_view_proj: np.ndarray,
-                camera_still: bool, follow_camera: bool, out: np.ndarray) -> np.ndarray:
+                follow_camera: bool, out: np.ndarray) -> np.ndarray:
     """`follow_camera`: the method's estimate depends on the pixel grid (Method.pixel_grid)."""
     return PARAMS_LAYOUT.pack({"prev_view_proj": prev_view_proj, "alpha": alpha,
-                               "max_frames": float(s.frames), "camera_still": int(camera_still),
+                               "max_frames": float(s.frames),
                                "follow_camera": int(follow_camera)}, out=out)
+
+
+def dispatch_args(size: tuple[int, int], camera_still: bool) -> tuple[np.ndarray, np.ndarray]:
+    """The indirect-dispatch words of accumulate_still and accumulate_moving (8 × 8 workgroups
+    over the image; the counts at byte 4): the one for the camera's state covers `size`, the
+    other is empty."""
+    covering = np.array([0, -(-size[0] // WORKGROUP), -(-size[1] // WORKGROUP), 1], np.uint32)
+    empty = np.zeros(4, np.uint32)
+    return (covering, empty) if camera_still else (empty, covering)

@@ -5,16 +5,16 @@
 // other clusters. The average spreads those jumps over frames, while the blend weight keeps what
 // the average lags behind a moving light below TemporalSettings.lag (vsgl_wgpu/frame/temporal.py).
 // `lit_motion` (once per light view, after its RSM) measures how far the view's light moved
-// against the distance at which its flux lands; `accumulate` reprojects last frame's average
-// through the camera's motion, keeps it only where the same surface was seen and blends;
-// `keep` stores the average and the G-buffer positions for the next frame.
+// against the distance at which its flux lands; `accumulate_still` (a still camera) or
+// `accumulate_moving` (which reprojects last frame's average through the camera's motion) keeps
+// the average only where the same surface was seen and blends; `keep` stores the average and
+// the G-buffer positions for the next frame.
 #include "common/frame.wgsl"
 
 struct TemporalParams {
   prev_view_proj: mat4x4<f32>,  // the camera of the previous frame
   alpha: f32,                   // the smallest blend weight from the camera: max(1/N, χ_cam/lag)
   max_frames: f32,              // N, the most frames the average holds
-  camera_still: u32,            // 1: the camera did not move, the history is at the same pixel
   follow_camera: u32,           // 1: the method's estimate depends on the pixel grid (Method.
                                 // pixel_grid): under camera motion only glossy light shortens
                                 // the average, the history clamped to this frame's range
@@ -205,8 +205,27 @@ fn clamped(px: vec2<i32>, p: vec3<f32>, n: vec3<f32>, history: vec3<f32>,
   return clamp(history, max(lo, mean - sigma), min(hi, mean + sigma));
 }
 
+// h + a (J − h) of this frame's estimate J into the history h (w: the frames it holds), with
+// a ≥ 1/frames; exactly h where nothing changed, exactly J at a = 1. `steady`: nothing moved
+// since the last frame, so every method renders what it rendered then and the history, however
+// short, is what N such frames would have averaged to (a light that stood still for one frame
+// starts to move with a full history, as one that stood for N).
+fn store_average(px: vec2<i32>, current: vec3<f32>, covered: bool, history: vec4<f32>,
+                 alpha: f32, steady: bool) {
+  let frames = select(min(history.w + 1.0, params.max_frames), params.max_frames, steady);
+  let a = max(alpha, 1.0 / frames);
+  let rgb = select(history.rgb + a * (current - history.rgb), current, a >= 1.0);
+  textureStore(filtered_out, px, vec4<f32>(rgb, select(0.0, frames, covered)));
+}
+
+// The host dispatches one of the two accumulate entries each frame (the other gets zero
+// workgroups, frame/temporal.py): lavapipe runs a branch's code under a mask even where no
+// invocation takes it, and with the moving camera's code in the same entry a still camera's pass
+// took 9-12 / 29-35 ms at 256² / 512² instead of 2.1 / 10.5 (RSM, Cornell box).
+// A still camera reads the history at px itself: no resampling, so a still view converges to
+// exactly the current frame.
 @compute @workgroup_size(8, 8)
-fn accumulate(@builtin(global_invocation_id) gid: vec3<u32>) {
+fn accumulate_still(@builtin(global_invocation_id) gid: vec3<u32>) {
   let size = textureDimensions(filtered_out);
   if (any(gid.xy >= size)) {
     return;
@@ -214,42 +233,40 @@ fn accumulate(@builtin(global_invocation_id) gid: vec3<u32>) {
   let px = vec2<i32>(gid.xy);
   let current = textureLoad(indirect_in, px, 0).rgb;
   let p = textureLoad(gbuffer_position, px, 0);
-  // Following the camera, its motion shortens the average by the receiver's glossy share only:
-  // diffuse indirect light does not change with the view, so a diffuse pixel's average follows
-  // its surface by reprojection, clamped to this frame's range, and takes out the jumps of an
-  // estimate that the moving pixel grid makes (interleaved classes, rotated patterns).
-  // A still camera reads the history at px itself (no resampling, so a still view converges to
-  // exactly the current frame). lavapipe runs the moving camera's code below under a mask even
-  // when no invocation takes it: the pass's time under a still camera (RSM, Cornell box)
-  // 2.1 / 10.5 ms at 256² / 512² without that code, 7.0 / 10.7 with the resampling only, 9-12 /
-  // 29-35 with the clamp too; a GPU skips the uniform branch.
-  var alpha = max(params.alpha, light_weight[0]);
+  let alpha = max(params.alpha, light_weight[0]);
   var history = vec4<f32>(0.0);
-  if (params.camera_still != 0u) {
-    if (p.w > 0.0 && alpha < 1.0) {
-      history = history_at(px, p.xyz, pixel_footprint(p.xyz));
-    }
-  } else {
-    let follow = params.follow_camera != 0u;
-    let normal = textureLoad(gbuffer_normal, px, 0);
-    let n = normalize(normal.xyz);
-    alpha = max(params.alpha * select(1.0, 1.0 - normal.w, follow), light_weight[0]);
-    if (p.w > 0.0 && alpha < 1.0) {
-      history = reprojected(p.xyz, n);
-      if (follow && history.w > 0.0) {
-        history = vec4<f32>(clamped(px, p.xyz, n, history.rgb, current), history.w);
-      }
+  if (p.w > 0.0 && alpha < 1.0) {
+    history = history_at(px, p.xyz, pixel_footprint(p.xyz));
+  }
+  store_average(px, current, p.w > 0.0, history, alpha,
+                light_weight[0] == 0.0 && history.w > 0.0);
+}
+
+// Following the camera, its motion shortens the average by the receiver's glossy share only:
+// diffuse indirect light does not change with the view, so a diffuse pixel's average follows
+// its surface by reprojection, clamped to this frame's range, and takes out the jumps of an
+// estimate that the moving pixel grid makes (interleaved classes, rotated patterns).
+@compute @workgroup_size(8, 8)
+fn accumulate_moving(@builtin(global_invocation_id) gid: vec3<u32>) {
+  let size = textureDimensions(filtered_out);
+  if (any(gid.xy >= size)) {
+    return;
+  }
+  let px = vec2<i32>(gid.xy);
+  let current = textureLoad(indirect_in, px, 0).rgb;
+  let p = textureLoad(gbuffer_position, px, 0);
+  let follow = params.follow_camera != 0u;
+  let normal = textureLoad(gbuffer_normal, px, 0);
+  let n = normalize(normal.xyz);
+  let alpha = max(params.alpha * select(1.0, 1.0 - normal.w, follow), light_weight[0]);
+  var history = vec4<f32>(0.0);
+  if (p.w > 0.0 && alpha < 1.0) {
+    history = reprojected(p.xyz, n);
+    if (follow && history.w > 0.0) {
+      history = vec4<f32>(clamped(px, p.xyz, n, history.rgb, current), history.w);
     }
   }
-  // Nothing moved since the last frame: every method renders what it rendered then, so the
-  // history, however short, is what N such frames would have averaged to (a light that stood
-  // still for one frame starts to move with a full history, as one that stood for N).
-  let still = params.camera_still != 0u && light_weight[0] == 0.0 && history.w > 0.0;
-  let frames = select(min(history.w + 1.0, params.max_frames), params.max_frames, still);
-  let a = max(alpha, 1.0 / frames);
-  // h + a (J − h): exactly h where nothing changed, exactly J at a = 1
-  let rgb = select(history.rgb + a * (current - history.rgb), current, a >= 1.0);
-  textureStore(filtered_out, px, vec4<f32>(rgb, select(0.0, frames, p.w > 0.0)));
+  store_average(px, current, p.w > 0.0, history, alpha, false);
 }
 
 @compute @workgroup_size(8, 8)
