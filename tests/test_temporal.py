@@ -21,7 +21,7 @@ from vsgl_wgpu.truth.reference import ReferenceRenderer, ReferenceSettings
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tools"))
 from bench_shadows import atrium  # noqa: E402
 from camera_motion import main as camera_main  # noqa: E402
-from camera_motion import panned, shifted_change  # noqa: E402
+from camera_motion import pan_flicker, panned, shifted_change, whole_pixel_frames  # noqa: E402
 from visibility import _moved  # noqa: E402
 
 OFF = TemporalSettings(frames=1)
@@ -218,6 +218,23 @@ def test_methods_declare_whether_their_estimate_follows_the_pixel_grid():
     assert TemporalSettings().follows(True) and not TemporalSettings().follows(False)
     assert TemporalSettings(follow_camera="on").follows(False)
     assert not TemporalSettings(follow_camera="off").follows(True)
+
+
+def test_pan_flicker_compares_frames_a_whole_number_of_pixels_apart():
+    """A sharp image panning by 0.4 px per frame with nothing else changing has no flicker: the
+    metric compares frames 5 apart (2 px), where the interpolated previous frame would count
+    its blur as change."""
+    x = np.arange(64) * 1.0
+
+    def frame(t):  # stripes, content moving left by 0.4 px per frame
+        stripes = (np.sin(0.9 * (x + 0.4 * t)) > 0).astype(np.float64)
+        return np.repeat(np.tile(stripes, (8, 1))[..., None], 3, -1)
+
+    images = [frame(t) for t in range(12)]
+    mask = np.ones((8, 64), bool)
+    assert [whole_pixel_frames(k) for k in (0.4, 1.0, 2.5)] == [5, 1, 2]
+    assert pan_flicker(images, mask, 0.4) < 1e-12
+    assert shifted_change(images[0].sum(-1), images[1].sum(-1), mask, 0.4) > 0.1
 
 
 def test_camera_motion_tool_writes_its_table(gpu, tmp_path, monkeypatch):

@@ -12,10 +12,13 @@ Motions, each from a still start (8 still frames fill the history): pans, the ca
 about its eye by 0.4, 1 and 2.5 pixels per frame at the image's centre, 12 frames; orbits, the
 eye circling the target about the up axis by 0.5° and 2° per frame, 16 frames.
 
-- flicker (pans): the mean over the last 8 frames of mean_px |I_t(x) − I_{t−1}(x + k)| / mean I,
-  I_{t−1} shifted by the pan's k pixels (linearly interpolated between whole pixels). A method
-  whose estimate at a surface point does not depend on the pixel grid (VSGL without visibility)
-  shows this metric's own floor: the pan's parallax and the interpolation.
+- flicker (pans): the mean over the last 8 frames of mean_px |I_t(x) − I_{t−m}(x + m k)| / mean I,
+  over the m frames in which the pan of k pixels per frame covers a whole number of pixels
+  (m = 5 at 0.4 px, 1 at 1 px, 2 at 2.5 px), so that no frame is resampled: a frame shifted by a
+  fraction of a pixel is interpolated, hence blurred, and the change against it rewards a blurred
+  image (measured before: VSGL at 0.4 px per frame 0.0055 one frame, 0.0036 with the camera's
+  motion shortening a bilinearly reprojected average). A method whose estimate at a surface point
+  does not depend on the pixel grid (VSGL without visibility) shows this metric's own floor.
 - relMSE: the last frame against a --spp reference at the last view (vsgl_wgpu.truth.metrics).
 
 Writes docs/camera_motion.md and docs/camera_motion.png (the last frame of the fastest pan:
@@ -80,6 +83,22 @@ def shifted_change(prev: np.ndarray, cur: np.ndarray, mask: np.ndarray, k: float
     return float(np.abs(cur[:, :n] - moved)[both].mean() / prev[mask].mean())
 
 
+def whole_pixel_frames(pixels_per_frame: float) -> int:
+    """The fewest frames m (≤ 10) in which a pan covers a whole number of pixels."""
+    return next((m for m in range(1, 11)
+                 if abs(m * pixels_per_frame - round(m * pixels_per_frame)) < 1e-6), 1)
+
+
+def pan_flicker(images: list[np.ndarray], mask: np.ndarray, pixels_per_frame: float) -> float:
+    """The docstring's flicker over the last FLICKER_FRAMES frames of a pan from a still start
+    (images[0]): pairs m frames apart, both moving."""
+    m = whole_pixel_frames(pixels_per_frame)
+    sums = [im.sum(-1) for im in images]
+    ends = range(max(m + 1, len(sums) - FLICKER_FRAMES), len(sums))
+    return float(np.mean([shifted_change(sums[t - m], sums[t], mask, round(m * pixels_per_frame))
+                          for t in ends]))
+
+
 def run(gpu, scene, size, method, settings, cameras, mode):
     """The indirect images (channels summed) of a walk through `cameras` and the last frame."""
     t = TemporalSettings(frames=1) if mode == "one frame" else TemporalSettings(follow_camera=mode)
@@ -128,9 +147,7 @@ def main() -> None:
                 images, mask = run(gpu, scene, size, method, settings, cameras, mode)
                 flicker = float("nan")
                 if kind == "pan":
-                    sums = [im.sum(-1) for im in images[-min(FLICKER_FRAMES, len(images) - 2) - 1:]]
-                    flicker = float(np.mean([shifted_change(a, b, mask, speed)
-                                             for a, b in zip(sums, sums[1:])]))
+                    flicker = pan_flicker(images, mask, speed)
                 got[mode] = (flicker, relmse(images[-1], ref.indirect, mask))
                 if kind == "pan" and speed == max(pans) and name == list(chosen)[-1]:
                     strip = strip or {}
@@ -146,8 +163,9 @@ def write(args, gpu, rows, strip, shown: str, pan: float) -> None:
     lines = ["# The temporal average under a moving camera", "",
              f"Written by `tools/camera_motion.py --scene {args.scene} --size {args.size} "
              f"--spp {args.spp}` ({machine_line(gpu)}). Definitions in the tool's "
-             "docstring: flicker is the change per frame of a pan against the previous frame "
-             "shifted by the pan; relMSE is the last frame's against the reference at its view. "
+             "docstring: flicker is the change of a pan's frame against the frame m earlier, "
+             "shifted by the whole pixels it panned since; relMSE is the last frame's against "
+             "the reference at its view. "
              "`on`: the average follows the camera (diffuse pixels keep their reprojected "
              "history, clipped to the frame's range); `off`: the camera's motion shortens every "
              "pixel's average; `one frame`: no average. `auto`, the default, is `on` for RSM, "

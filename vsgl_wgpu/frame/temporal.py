@@ -33,15 +33,17 @@ pixel's plane) is clipped to the mean ± σ of the frame's own estimate over the
 neighbours on the same surface (temporal antialiasing's variance clipping), so that what
 reprojection brought from another surface or smeared cannot stay. Measured by
 tools/camera_motion.py (docs/camera_motion.md: Cornell box 96², pans of 12 frames and orbits of
-16 after a still start; flicker, the change per frame against the previous frame shifted by the
-pan; relMSE of the last frame against the reference at its view), following against the
-camera's motion shortening the average: at 1 px per frame flicker RSM 0.0100 → 0.0081, ISM
-0.0093 → 0.0069, VSGL with visibility 0.0044 → 0.0023 (VSGL without it, off the pixel grid,
-0.0023: the metric's floor); at 2.5 px 0.043 → 0.023, 0.039 → 0.021, 0.023 → 0.016; at 0.4 px,
-where the shortened average still holds many frames, 0.0064 → 0.0086, 0.0059 → 0.0061, 0.0045
-→ 0.0052. relMSE 0.95-0.98× the single frame's for RSM and ISM, 1.00-1.01× for VSGL with
-visibility (1.05× through the 2°-per-frame orbit). Following VSGL itself lowers only the
-metric's floor (0.0023 → 0.0017 at 1 px) and costs 1.02-1.03× the relMSE, so `auto` does not.
+16 after a still start; flicker, the change against the frame that panned a whole number of
+pixels earlier, shifted by them; relMSE of the last frame against the reference at its view),
+following against the camera's motion shortening the average: at 1 px per frame flicker RSM
+0.0100 → 0.0081, ISM 0.0093 → 0.0069, VSGL with visibility 0.0044 → 0.0023 (VSGL without it,
+off the pixel grid, 0.0023: the metric's floor); at 2.5 px 0.050 → 0.029, 0.041 → 0.025, 0.026
+→ 0.020; at 0.4 px 0.0140 → 0.0144, 0.0130 → 0.0103, 0.0081 → 0.0053 (the floor 0.0038).
+relMSE 0.95-0.98× the single frame's for RSM and ISM, 1.00-1.01× for VSGL with visibility
+(1.05× through the 2°-per-frame orbit). Following VSGL itself lowers only the metric's floor
+(0.0023 → 0.0017 at 1 px) and costs 1.02-1.03× the relMSE, so `auto` does not. Clipping to a
+3 × 3 neighbourhood twice as wide (stride 2) took RSM's and ISM's flicker down by another 20-30 %
+and raised their relMSE by 2-4 % (RSM's orbit above its single frame's): not kept.
 scenes/glossy.json, 2.5 px: ISM flicker 0.158 → 0.097, relMSE 0.0192 → 0.0142.
 """
 
