@@ -197,10 +197,10 @@ def facing_pairs(r, count, seed=0, receivers=None):
 def test_visibility_agrees_with_exact_segments(gpu, cornell):
     """Every RSM texel a VPL (32²), T = 64, 8192 points per VPL: 12000 random (receiver pixel,
     VPL) pairs facing each other, ISM visibility (the shader's test, replayed in numpy on the
-    read-back maps) against exact segment tests. Measured: 73.9 % visible exactly, 70.7 % by the
-    ISM; wrongly occluded 3.6 % (mostly lookups beside the blocks' silhouettes, which splats
-    widen), wrongly lit 0.6 % (before holes on depth edges took the surface behind: 70.4 %, 3.8 %,
-    0.5 %; with uniform random points and a bound of a whole texel: 70.8 %,
+    read-back maps) against exact segment tests. Measured: 73.9 % visible exactly, 70.8 % by the
+    ISM; wrongly occluded 3.4 % (mostly lookups beside the blocks' silhouettes, which splats
+    widen), wrongly lit 0.5 % (with round splats: 70.7 %, 3.6 %, 0.6 %; before holes on depth
+    edges took the surface behind: 70.4 %, 3.8 %, 0.5 %; with uniform random points and a bound of a whole texel: 70.8 %,
     3.7 %, 0.9 %; before texels of the receiver's own plane were left out of the filter: 68.6 %,
     5.2 %, 0.9 %). (With the normal offset that the receiver-plane test replaced,
     6.7 % and 1.1 %; with the slope-scaled depth bias before it, 2.8 % and 1.0 %, but a
@@ -243,9 +243,10 @@ def test_visibility_at_the_foot_of_faces(gpu, cornell):
     """Receivers on the upright faces of the Cornell box (walls, blocks) within 1 cm of the
     floor, where ISM's light is 0.58× the reference's (docs/contacts.md): ISM visibility at the
     defaults (replayed on the read-back maps) against exact segments, weighted by the unshadowed
-    transfer cos·cos/d² (d² ≥ 1e-4). Measured (96×72, 7935 facing pairs): the maps darken 1.7 %
-    of the visible pairs' light and let 1.7 % of the blocked pairs' through (1.9 % and 1.5 % before
-    holes on depth edges took the surface behind), so the dark foot of
+    transfer cos·cos/d² (d² ≥ 1e-4). Measured (96×72, 7935 facing pairs): the maps darken 1.5 %
+    of the visible pairs' light and let 1.4 % of the blocked pairs' through (1.7 % and 1.7 % with
+    round splats, 1.9 % and 1.5 % before holes on depth edges took the surface behind), so the
+    dark foot of
     a face is the VPLs' near field (their count and the d² clamp), not the lookup; and the
     lookup's 2×2 filter reaching the floor past a crease receiver costs about half of that 1.9 %
     (taking each occluding texel's plane, from the ray-traced normal, along x's own direction:
@@ -264,7 +265,9 @@ def test_holes_on_depth_edges_take_the_surface_behind(gpu, cornell):
     against exact segments, weighted by the unshadowed transfer. A hole that pull-push filled
     with the front surface beside a silhouette widened it (ism_pull_push.wgsl): the visible
     pairs' light darkened 4.6 %, 3.1 % since such holes take the surface behind, while the
-    blocked pairs' let through stayed 1.5 %."""
+    blocked pairs' let through stayed 1.5 %. Round splats of the disc's area, √cos β of its
+    radius every way, also widened the blocks' silhouettes seen obliquely: 3.07 % → 2.26 % and
+    1.51 % → 1.34 % with splats that are the disc's ellipse (ism_splat.wgsl)."""
     top = cornell.bounds[1][1]
     pairs, blocked, dark, lit = transfer_errors(
         gpu, cornell, (64, 64), 60000,
@@ -272,7 +275,7 @@ def test_holes_on_depth_edges_take_the_surface_behind(gpu, cornell):
     print(f"{pairs} pairs low on the side walls: visible pairs' light darkened {dark:.4f}, "
           f"blocked pairs' let through {lit:.4f}")
     assert pairs > 20000 and blocked > 8000
-    assert dark < 0.038 and lit < 0.02, (dark, lit)
+    assert dark < 0.027 and lit < 0.02, (dark, lit)
 
 
 def blocked_light_let_through(gpu, tmp_path, seed):

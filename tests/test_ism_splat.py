@@ -59,9 +59,24 @@ def plane_depth(f, t, n, h, d, reach):
         return np.where(h * den > 0, np.clip(h / den, d - reach, d + reach), d + reach)
 
 
+def ellipse_distance(off, e, major, minor):
+    """Signed distance in texels (to first order) of offsets `off` from the boundary of the
+    ellipse with semi-axis `minor` along unit `e` and `major` across it; negative inside. An
+    ellipse of no width (a disc seen edge-on) holds nothing but its centre, which the caller
+    adds."""
+    along = np.sum(off * e, 1)
+    across2 = np.maximum(np.sum(off * off, 1) - along * along, 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        g = along * along / (minor * minor) + across2 / (major * major) - 1.0
+        slope = 2.0 * np.sqrt(along * along / minor ** 4 + across2 / major ** 4)
+        dist = np.where(slope > 0, g / slope, -np.inf)
+    return np.where(minor > 0, dist, np.inf)
+
+
 def splat_bounds(r):
     """Per level-0 texel of every tile, (N, T, T) float64: the front-most depth of the points
-    whose disc surely covers it (lo) and of those that may cover it within EPS (hi); inf: none."""
+    whose splat ellipse surely covers it (lo) and of those that may cover it within EPS (hi);
+    inf: none."""
     s = r.settings.ism
     n, t, m, p_count = s.vpl_count(r.settings.rsm_size), s.tile, s.points_per_vpl, s.points
     pr = np.float32(s.point_radius(scene_area(r.scene.triangles)))
@@ -83,23 +98,26 @@ def splat_bounds(r):
         nl = pts[j, 1] @ b.T
         cos_b = np.abs(np.sum(nl * v, 1))
         c = (v[:, :2] / (1 + v[:, 2:3]) * 0.5 + 0.5) * t
-        rad = np.minimum(s.splat_scale * t * pr * np.sqrt(cos_b) / (2 * d * (1 + v[:, 2])),
-                         s.splat_max)
+        # the disc's ellipse: `major` texels across, cos β × that along the depth gradient
+        major = np.minimum(s.splat_scale * t * pr / (2 * d * (1 + v[:, 2])), s.splat_max)
+        minor = major * cos_b
         h = np.sum(nl * local, 1)
-        reach = np.minimum(np.linalg.norm(depth_gradient(v, nl, d, t), axis=1)
-                           * np.maximum(rad, 0.7072) + s.splat_scale * pr, 0.5 * d)
+        grad = depth_gradient(v, nl, d, t)
+        slope = np.linalg.norm(grad, axis=1)
+        e = np.where(slope[:, None] > 0, grad / np.maximum(slope, 1e-300)[:, None], [1.0, 0.0])
+        reach = np.minimum(slope * np.maximum(minor, 0.7072) + s.splat_scale * pr, 0.5 * d)
         centre = np.floor(c)
         centre_sure = np.all(np.floor(c - EPS) == np.floor(c + EPS), 1)
         for dy in range(-int(s.splat_max) - 1, int(s.splat_max) + 2):
             for dx in range(-int(s.splat_max) - 1, int(s.splat_max) + 2):
                 q = centre + [dx, dy]
-                dist = np.linalg.norm(q + 0.5 - c, axis=1)
+                dist = ellipse_distance(q + 0.5 - c, e, major, minor)
                 inside = np.all((q >= 0) & (q < t), 1)
                 at_centre = (dx, dy) == (0, 0)
-                sure = inside & sure_kept & ((at_centre & centre_sure) | (dist < rad - EPS))
+                sure = inside & sure_kept & ((at_centre & centre_sure) | (dist < -EPS))
                 # where c lies within EPS of a texel edge the GPU's centre may be either texel
                 maybe_centre = np.all((q == np.floor(c - EPS)) | (q == np.floor(c + EPS)), 1)
-                maybe = inside & maybe_kept & (maybe_centre | (dist <= rad + EPS))
+                maybe = inside & maybe_kept & (maybe_centre | (dist <= EPS))
                 idx = (q[:, 1] * t + q[:, 0]).astype(np.int64)
                 dq = plane_depth(q + 0.5, t, nl, h, d, reach)
                 np.minimum.at(lo[i], idx[sure], dq[sure])

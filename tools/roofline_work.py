@@ -497,14 +497,18 @@ def _ism_vpls(f, p):
 
 def _ism_splat(f, p):
     s, n = f.ism(), f.ism_count()
-    # the mean splat radius (ism_splat.wgsl) at a typical point: half the scene's extent away,
-    # seen at 45° (cos_b = 0.7, v.z = 0.7); an estimate, the radius is not read back
+    # the mean splat ellipse (ism_splat.wgsl) at a typical point: half the scene's extent away,
+    # seen at 45° (cos_b = 0.7, v.z = 0.7), its axes diagonal to the texel grid; an estimate,
+    # the splats are not read back
     corners = f.triangles.reshape(-1, 3)
     d = 0.5 * float(np.linalg.norm(corners.max(0) - corners.min(0)))
-    radius = min(s.splat_scale * s.tile * s.point_radius(scene_area(f.triangles)) * math.sqrt(0.7)
-                 / (2 * d * 1.7), s.splat_max)
-    square = (2 * math.ceil(radius) + 1) ** 2
-    disc = max(math.pi * radius * radius, 1.0)
+    major = min(s.splat_scale * s.tile * s.point_radius(scene_area(f.triangles)) / (2 * d * 1.7),
+                s.splat_max)
+    minor = 0.7 * major
+    extent = math.sqrt((major * major + minor * minor) / 2)
+    square = (2 * math.ceil(extent) + 1) ** 2
+    disc = max(math.pi * major * minor, 1.0)
+    radius = math.sqrt(major * minor)
     # every band of a tile walks all of the VPL's points (clipped to its rows); each band's
     # words are cleared and stored once (workgroup memory, then the atlas)
     bands = max(1, s.tile * s.tile // ISM_SPLAT_BAND_WORDS)
@@ -512,7 +516,7 @@ def _ism_splat(f, p):
     per_tile = Ops(atomics=2 * s.tile * s.tile)
     return (n * (bands * s.points_per_vpl * per_point + per_tile),
             f"{n} VPLs × {bands} band(s) × {s.points_per_vpl} points × ~{disc:.1f} workgroup "
-            f"atomicMin (estimated radius {radius:.2f} texels)")
+            f"atomicMin (estimated mean radius {radius:.2f} texels)")
 
 
 def _ism_pull_push(f, p):

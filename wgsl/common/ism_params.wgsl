@@ -14,7 +14,7 @@ struct IsmParams {
   _pad0: u32,
   _pad1: u32,
   point_radius: f32,    // world radius of a point's disc: sqrt(scene area / (π M))
-  splat_scale: f32,     // splat radius = this × the disc's projected radius ...
+  splat_scale: f32,     // splat semi-axes = this × the disc's projected ones ...
   splat_max: f32,       // ... at most this many texels
   pull_threshold: f32,  // pull / push: a surface slope (ism_pull_push.wgsl: δ_l)
   bias: f32,            // visibility (ism_lookup.wgsl): depth tolerance × d

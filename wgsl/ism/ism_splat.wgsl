@@ -7,15 +7,20 @@
 // would otherwise put the VPL's own surface on the map's rim); paraboloid uv = v.xy / (1 + v.z)
 // into the VPL's T×T tile. Depth d (world units; positive f32 bits order like the values) by
 // atomicMin into the band, which the workgroup then stores whole as the tile's level 0 (so no
-// clear pass: every texel is written, EMPTY where nothing splatted). Splat radius from
-// distance: the point's disc (radius r, normal n_p) subtends
-// ω = π r² |cos β| / d² (β between n_p and the ray), and the paraboloid maps solid angle to uv
-// area at dω/duv = (1 + cos θ)², so a round splat of the same area has uv radius
-// r √|cos β| / (d (1 + v.z)), i.e. T r √|cos β| / (2 d (1 + v.z)) texels (× splat_scale, at
-// most splat_max). Equal-area splats cover a surface splat_scale² times on average at any angle
-// (holes: 9 % of it at 1.25 from the stratified cloud, e^(−splat_scale²) = 21 % from uniform
-// random points; pull-push fills those it can see), and do not dilate silhouettes seen edge-on
-// as full discs would (measured: false occlusion near walls next to VPLs).
+// clear pass: every texel is written, EMPTY where nothing splatted). The splat is the point's
+// disc (radius r, normal n_p) as the VPL sees it: an ellipse of semi-axes r / d across and
+// r |cos β| / d along the projected normal (β between n_p and the ray), which the paraboloid
+// map, a stereographic projection and so conformal, keeps an ellipse, scaled by 1 / (1 + v.z):
+// T r / (2 d (1 + v.z)) texels across (× splat_scale, at most splat_max) and cos β × that
+// along the plane's depth gradient in the tile (its depth changes fastest along the projected
+// normal). Splats of the disc's own solid angle cover a surface splat_scale² times on average
+// at any angle (holes: 9 % of it at 1.25 from the stratified cloud, e^(−splat_scale²) = 21 %
+// from uniform random points; pull-push fills those it can see), and a surface seen obliquely
+// is not widened across its silhouette: round splats of the same area, r √|cos β| wide every
+// way, dilated the blocks' silhouettes (replayed on the Cornell box's maps, tests/test_ism.py,
+// 64²: visible pairs low on the side walls darkened 3.07 % → 2.26 % with the ellipse, blocked
+// pairs let through 1.51 % → 1.34 %; full discs were worse still: false occlusion near walls
+// next to VPLs).
 // Each texel q of a splat gets the depth of the disc's plane (n_p·p = h) along q's own direction
 // w_q, h / (n_p·w_q), not the point's depth d: a surface is stored at its own depth in every
 // texel, so the lookup can tell a receiver's own plane from an occluder without lifting the
@@ -54,8 +59,16 @@ struct Band {
   rows: i32,
 }
 
-// Point j splatted into the band: the texels q of its disc, |q + 0.5 − c| ≤ r, and always its
-// centre.
+// One texel q of a splat: the depth of the disc's plane n·p = h along q's own direction,
+// within d ± reach.
+fn splat_texel(b: Band, n: vec3<f32>, h: f32, d: f32, reach: f32, q: vec2<i32>) {
+  let pd = ism_plane_depth(n, h, vec2<f32>(q) + 0.5, b.tile);
+  let depth_q = select(d + reach, clamp(pd.x / pd.y, d - reach, d + reach), pd.x * pd.y > 0.0);
+  atomicMin(&band[u32((q.y - b.y0) * b.t + q.x)], bitcast<u32>(depth_q));
+}
+
+// Point j splatted into the band: the texels q whose centres q + 0.5 lie in its ellipse around
+// c, and always its centre.
 fn splat_point(b: Band, j: u32) {
   let local = b.basis * (points[2u * j].xyz - b.origin);
   let d = length(local);
@@ -69,25 +82,47 @@ fn splat_point(b: Band, j: u32) {
   let n = b.basis * points[2u * j + 1u].xyz;
   let cos_b = abs(dot(n, v));
   let c = ism_tile_coords(v, b.tile);
-  let r = min(b.scale * sqrt(cos_b) / (2.0 * d * (1.0 + v.z)), b.max_radius);
+  // the disc's ellipse: `major` texels across, foreshortened by cos β along the plane's depth
+  // gradient e (the projected normal)
+  let major = min(b.scale / (2.0 * d * (1.0 + v.z)), b.max_radius);
+  let minor = major * cos_b;
   let h = dot(n, local);  // the disc's plane: n·p = h
+  let grad = ism_depth_gradient(v, n, d, b.tile);
+  let slope = length(grad);
+  let e = select(vec2<f32>(1.0, 0.0), grad / slope, slope > 0.0);
   // the centre texel is always written: its centre lies up to √½ texel from c
-  let slope = length(ism_depth_gradient(v, n, d, b.tile));
-  let reach = min(slope * max(r, 0.7072) + b.radius, 0.5 * d);
+  let reach = min(slope * max(minor, 0.7072) + b.radius, 0.5 * d);
   let centre = vec2<i32>(floor(c));
-  let texels = i32(ceil(r));
-  let lo = max(centre - texels, vec2<i32>(0, b.y0));
-  let hi = min(centre + texels, vec2<i32>(b.t - 1, b.y0 + b.rows - 1));
-  for (var y = lo.y; y <= hi.y; y++) {
-    for (var x = lo.x; x <= hi.x; x++) {
-      let q = vec2<i32>(x, y);
-      let off = vec2<f32>(q) + 0.5 - c;
-      if (any(q != centre) && dot(off, off) > r * r) {
-        continue;
-      }
-      let pd = ism_plane_depth(n, h, vec2<f32>(q) + 0.5, b.tile);
-      let depth_q = select(d + reach, clamp(pd.x / pd.y, d - reach, d + reach), pd.x * pd.y > 0.0);
-      atomicMin(&band[u32((y - b.y0) * b.t + x)], bitcast<u32>(depth_q));
+  if (centre.y >= b.y0 && centre.y < b.y0 + b.rows && all(centre >= vec2<i32>(0))
+      && centre.x < b.t) {
+    splat_texel(b, n, h, d, reach, centre);
+  }
+  // Row by row, the span of offsets o from c inside the ellipse: (o·e)² M² + |o − (o·e) e|² N²
+  // ≤ M² N² (M, N its semi-axes), i.e. a o.x² + 2 β o.x + γ ≤ 0 for the row's o.y, so no texel
+  // of the bounding box is tested one by one (a disc seen obliquely is long and thin).
+  let m2 = major * major;
+  let n2 = minor * minor;
+  let k = m2 - n2;
+  let a = e.x * e.x * k + n2;
+  if (a <= 0.0) {
+    return;  // seen edge-on: its centre alone
+  }
+  let half_height = sqrt(n2 * e.y * e.y + m2 * e.x * e.x);
+  let y_lo = max(i32(ceil(c.y - 0.5 - half_height)), b.y0);
+  let y_hi = min(i32(floor(c.y - 0.5 + half_height)), b.y0 + b.rows - 1);
+  for (var y = y_lo; y <= y_hi; y++) {
+    let oy = f32(y) + 0.5 - c.y;
+    let beta = oy * e.x * e.y * k;
+    let gamma = oy * oy * (e.y * e.y * k + n2) - m2 * n2;
+    let disc = beta * beta - a * gamma;
+    if (disc < 0.0) {
+      continue;
+    }
+    let root = sqrt(disc);
+    let x_lo = max(i32(ceil((-beta - root) / a + c.x - 0.5)), 0);
+    let x_hi = min(i32(floor((-beta + root) / a + c.x - 0.5)), b.t - 1);
+    for (var x = x_lo; x <= x_hi; x++) {
+      splat_texel(b, n, h, d, reach, vec2<i32>(x, y));
     }
   }
 }

@@ -39,7 +39,7 @@ class IsmSettings:
                                   "subset of --ism-points)", 64, 65536)
     splat_scale: float = setting(1.25, "ISM: splat radius as a multiple of a point's disc "
                                  "projected into the map", 0.1, 10)
-    splat_max: float = setting(8.0, "ISM: largest splat radius in texels (points near a VPL "
+    splat_max: float = setting(8.0, "ISM: largest splat semi-axis in texels (points near a VPL "
                                "need large splats to close its near field)", 0.5, 16)
     pull_levels: int = setting(2, "ISM: pull-push levels (0: raw splats; holes up to 2^levels "
                                "texels are filled)", 0, 7)
