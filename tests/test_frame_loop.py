@@ -3,21 +3,22 @@ passes' first `encode` (core/commands.py) instead of calling wgpu-py per command
 same image as the passes' own encoding, and calls no wgpu-py encoding method and keeps no
 allocation after its first frame.
 
-Time: issue #17's goal is 0.5 ms of Python per frame, measured by tools/bench.py (0.25-0.45 ms
-for direct, rsm and vsgl; ISM's 15 timestamped passes 0.42-0.52 ms: on the goal's edge). The
-time test here is a regression guard, not the benchmark: the fastest of 30 frames of VSGL and
-ISM at 64×48, wall clock and this thread's CPU time, ≤ 0.75 ms — encoding through wgpu-py again
-(0.85-1.1 ms measured, 2 processes per core) exceeds it. A fresh CI clone measured ISM at
-0.517 ms (load 0.8 per core), local runs 0.42-0.44: a 0.5 ms bound would fail by machine speed,
-not by a change. Above 2 runnable processes per core the bound is doubled (VSGL took 0.61 ms at
-a load of 8.8). The fastest frame, not the lower quartile: what a change adds, it adds to every
-frame, while lavapipe's own threads, which run the previous frame's work on the same two cores,
-slow some (a fresh CI clone's lower quartile was 0.753 ms for VSGL, local runs 0.63, their
-fastest 0.49 (ISM 0.53))."""
+Time: issue #17's goal is 0.5 ms of Python per frame, measured by tools/bench.py (0.23-0.70 ms
+for every method at 256² and 512² on 2026-12-25). The time test here is a regression guard, not
+the benchmark: the fastest of 30 frames of VSGL and ISM at 64×48, this thread's CPU time, against
+encoding the same passes through wgpu-py in the same process, interleaved frame by frame. An
+absolute bound failed by machine speed, not by a change: the same code's fastest frame took
+0.41-0.97 ms in processes started minutes apart on this VM (its bound was 0.75 ms; a fresh CI
+clone measured ISM at 0.773), while the ratio to wgpu-py's encoding stayed 0.55-0.68 (VSGL and
+ISM, replay with timestamps and the uniform upload, wgpu-py without timestamps): ≤ 0.8 holds,
+and encoding through wgpu-py again makes it ≥ 1. The fastest frame, not the lower quartile:
+what a change adds, it adds to every frame, while lavapipe's own threads, which run the previous
+frame's work on the same two cores, slow some."""
 
 from __future__ import annotations
 
 import os
+import time
 import tracemalloc
 
 import numpy as np
@@ -26,7 +27,8 @@ from conftest import SCENES
 from wgpu.backends.wgpu_native import _api as native
 
 W, H = 64, 48
-PYTHON_MS = 0.75  # a regression guard (module docstring); the 0.5 ms goal is tools/bench.py's
+REPLAY_SHARE = 0.8  # a regression guard (module docstring); the 0.5 ms goal is tools/bench.py's
+PYTHON_MS_MAX = 2.0
 FRAMES = 30
 
 
@@ -124,25 +126,32 @@ def test_a_frame_calls_no_wgpu_py_encoding_and_no_pass_encode(gpu, scene, monkey
 
 
 @pytest.mark.parametrize("method", ["vsgl", "ism"])
-def test_python_time_per_frame_is_at_most_half_a_millisecond(gpu, scene, method):
-    """Uniform upload and encoding (FrameTiming.encode_ms) with per-pass timestamps, as
-    tools/bench.py measures it, after the camera moved (so the uniforms are uploaded)."""
+def test_python_time_per_frame_is_well_below_encoding_through_wgpu_py(gpu, scene, method):
+    """Uniform upload and encoding (FrameTiming.encode_cpu_ms) with per-pass timestamps, as
+    tools/bench.py measures it, after the camera moved (so the uniforms are uploaded), against
+    encoding the same passes through wgpu-py (without timestamps) in the same process, frame by
+    frame: the fastest replayed frame at most REPLAY_SHARE of the fastest encoded one, and under
+    PYTHON_MS_MAX outright."""
     r = _renderer(gpu, scene, method, rsm_size=128)
     r.frame()
-    cpu_ms, wall_ms = [], []
+    g = r.graph
+    replayed, encoded = [], []
     for _ in range(FRAMES):
         r.set_camera(r.scene.camera)  # repacks the uniforms: frame() uploads them
-        timing = r.frame()
-        cpu_ms.append(timing.encode_cpu_ms)
-        wall_ms.append(timing.encode_ms)
+        replayed.append(r.frame().encode_cpu_ms)
+        c0 = time.thread_time()
+        enc = gpu.device.create_command_encoder()
+        for p in g.passes:
+            p.encode(enc, None)
+        cmd = enc.finish()
+        encoded.append((time.thread_time() - c0) * 1e3)
+        gpu.device.queue.submit([cmd])  # a finished buffer never submitted stays alive
     # the fastest frame: other threads only add time (CI shares its 2 cores with lavapipe's),
     # and the question is what the frame loop itself costs
-    cpu, wall = min(cpu_ms), min(wall_ms)
-    load = os.getloadavg()[0] / (os.cpu_count() or 1)
-    bound = PYTHON_MS * (2 if load > 2 else 1)  # overloaded: see the module docstring
-    what = (f"{method}: {wall:.3f} ms per frame, {cpu:.3f} ms CPU, the fastest of {FRAMES} "
-            f"(load {load:.1f} per core)")
-    assert wall <= bound and cpu <= bound, what
+    rep, wgpu_py = min(replayed), min(encoded)
+    print(f"{method}: {rep:.3f} ms CPU replayed, {wgpu_py:.3f} through wgpu-py "
+          f"({rep / wgpu_py:.2f}), the fastest of {FRAMES}")
+    assert rep <= REPLAY_SHARE * wgpu_py and rep <= PYTHON_MS_MAX, (rep, wgpu_py)
 
 
 def test_the_api_renderer_without_timing(gpu):
