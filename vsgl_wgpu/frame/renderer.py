@@ -211,7 +211,7 @@ class Renderer:
         pack_params(s, blend_weight(s, camera), self._view_proj if still else prev_view_proj,
                     self._follow_camera, self._temporal_bytes)
         queue = self.gpu.device.queue
-        if still is not self._dispatched_still:
+        if still != self._dispatched_still:
             for buf, words in zip((self.temporal.inputs.still_dispatch,
                                    self.temporal.inputs.moving_dispatch),
                                   dispatch_args(self.temporal.filtered.size, still)):

@@ -132,7 +132,7 @@ def temporal_pass(g: FrameGraph, frame, t: TemporalInputs, gbuffer: GBuffer,
                   indirect: Texture) -> Temporal:
     size = indirect.size
     filtered = g.texture("temporal.filtered", "rgba32float", size)
-    # written by `keep` at the end of the frame, read by `accumulate` in the next one
+    # written by `keep` at the end of the frame, read by the accumulate entries in the next one
     history = g.texture("temporal.history", "rgba32float", size, history=True)
     history_position = g.texture("temporal.history_position", "rgba32float", size, history=True)
     bindings = {

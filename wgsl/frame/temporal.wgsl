@@ -48,7 +48,7 @@ struct ViewMotion {
 @group(0) @binding(13) var<storage, read_write> view_motion: ViewMotion;
 // zeroed before the first view's dispatch; each view's raises it to its χ
 @group(0) @binding(14) var<storage, read_write> light_weight_out: array<f32>;
-// accumulate only: the receivers' diffuse weight (w), 1 − it their glossy share
+// accumulate_moving only: the receivers' diffuse weight (w), 1 − it their glossy share
 @group(0) @binding(15) var gbuffer_normal: texture_2d<f32>;
 
 const LIT_LANES: u32 = 256u;
