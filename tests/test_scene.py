@@ -108,6 +108,24 @@ def test_degenerate_triangles_dropped_with_warning(write_scene, tmp_path):
     assert (s.material_ids == 1).sum() == 1
 
 
+@pytest.mark.parametrize("height,warned", [(0.5488, True), (0.5488 - 1e-3, False),
+                                            (0.5488 + 1e-3, False)])
+def test_light_on_a_surface_warned(write_scene, height, warned):
+    # a point light in the Cornell box's ceiling plane: which side it lights is rounding's
+    # choice (RSM, VSGL and ISM gave 1.95-1.98x the reference's indirect light there); 1 mm
+    # below or above it is a well-posed scene
+    doc = json.loads((SCENES / "cornell_box.json").read_text())
+    doc["meshes"] = [m for m in doc["meshes"] if "quad" in m]
+    doc["light"] = {"type": "point", "position": [0.278, height, 0.28], "intensity": [1, 1, 1]}
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        load_scene(write_scene(doc))
+    on = [str(w.message) for w in caught if "lies on" in str(w.message)]
+    assert bool(on) == warned, on
+    if warned:
+        assert "light 0" in on[0] and "meshes[1]" in on[0] and "move it off" in on[0]
+
+
 @pytest.mark.parametrize("albedo", [[1.2, 0.5, 0.5], [0.5, -0.1, 0.5]])
 def test_albedo_outside_unit_interval(write_scene, albedo):
     msg = _error(write_scene, plane_scene(albedo=albedo))

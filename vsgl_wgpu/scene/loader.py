@@ -1,7 +1,7 @@
 """Scene files (CONVENTIONS.md schema) into validated triangles, materials, camera and lights.
 
 Every error names the file, the JSON key and what is wrong; degenerate triangles are dropped
-with a warning rather than failing the load.
+with a warning rather than failing the load, and a light that lies on a surface is warned of.
 """
 
 from __future__ import annotations
@@ -456,6 +456,11 @@ def assemble(ctx: _Ctx, camera: Camera, lights: list[Light], parts: list[MeshPar
     if len(triangles) == 0:
         raise ctx.fail("meshes", "empty scene: no triangle with a non-zero area")
     validate.geometry_offset(triangles, material_ids, ctx.fail)
+    for k, tri, d in validate.lights_on_surfaces(lights, triangles):
+        warnings.warn(f"{ctx.path}: light {k} at {np.round(lights[k].position, 6).tolist()} lies "
+                      f"on {parts[int(material_ids[tri])].key} ({d:.2g} from it): which side it "
+                      "lights is decided by rounding, and the methods and the reference decide it "
+                      "apart; move it off the surface")
     return Scene(
         path=ctx.path,
         camera=camera,

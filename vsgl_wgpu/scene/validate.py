@@ -8,7 +8,9 @@ limit; the limits are what the renderer's float32 arithmetic leaves room for:
   moments multiply flux by squared positions);
 - the geometry at most `OFFSET_LIMIT` × its own size from the origin: float32 has 24 bits, so a
   unit box at 1e8 has no two distinct vertices (it rendered black, silently);
-- a light's intensity (W/sr) or irradiance (W/m²) either 0 or within `RADIOMETRIC_RANGE`.
+- a light's intensity (W/sr) or irradiance (W/m²) either 0 or within `RADIOMETRIC_RANGE`;
+- a point or spot light off every surface by more than `ON_SURFACE_REL` × its coordinates
+  (a warning, not an error: `lights_on_surfaces`).
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ COORD_LIMIT = 1e7
 OFFSET_LIMIT = 1e3
 RADIOMETRIC_RANGE = (1e-12, 1e12)
 DEGENERATE_AREA_REL = 1e-12  # a triangle of area below this × (its longest edge)² is degenerate
+ON_SURFACE_REL = 1e-7  # a light this × its coordinates from a surface lies on it (~1 ulp)
 
 Fail = Callable[[str, str], SceneError]
 
@@ -157,6 +160,36 @@ def degenerate(triangles: np.ndarray) -> np.ndarray:
     edges = np.stack([t[:, 1] - t[:, 0], t[:, 2] - t[:, 1], t[:, 0] - t[:, 2]], 1)
     longest = np.max(np.sum(edges * edges, axis=2), axis=1)
     return area <= DEGENERATE_AREA_REL * longest
+
+
+def lights_on_surfaces(lights, triangles: np.ndarray) -> list[tuple[int, int, float]]:
+    """(light index, triangle index, distance) for each point or spot light that lies on a
+    triangle, within float32's resolution of their coordinates (`ON_SURFACE_REL` × the larger
+    magnitude): which side of the surface such a light lights is decided by rounding, and each
+    method and the reference decide it apart (a point light in the Cornell box's ceiling plane:
+    RSM, VSGL and ISM 1.95-1.98× the reference's indirect light; 1 mm below it RSM and VSGL are
+    within 3 % of the reference without visibility). Directional lights lie on nothing."""
+    t = triangles.astype(np.float64)
+    reach = np.abs(t).max(axis=(1, 2))
+    found = []
+    for k, lt in enumerate(lights):
+        p = getattr(lt, "position", None)
+        if p is None:
+            continue
+        p = np.asarray(p, np.float64)
+        tol = ON_SURFACE_REL * np.maximum(reach, np.abs(p).max())
+        # the closest points of the triangles whose boxes come within their tolerance
+        near = np.all((t.min(1) - tol[:, None] <= p) & (p <= t.max(1) + tol[:, None]), axis=1)
+        if not near.any():
+            continue
+        from trimesh.triangles import closest_point
+
+        idx = np.flatnonzero(near)
+        d = np.linalg.norm(closest_point(t[idx], np.repeat(p[None], len(idx), 0)) - p, axis=1)
+        i = int(np.argmin(d / tol[idx]))
+        if d[i] <= tol[idx[i]]:
+            found.append((k, int(idx[i]), float(d[i])))
+    return found
 
 
 def mesh_path(scene_path: Path, rel, key: str, fail: Fail, allow_external: bool) -> Path:
