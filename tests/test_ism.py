@@ -422,3 +422,22 @@ def test_cli_flags_exist():
     args = p.parse_args(["--ism-vpls", "128", "--ism-tile", "16", "--ism-interleave", "1"])
     s = settings_mod.from_arguments(args, RenderSettings).ism
     assert (s.vpls, s.tile, s.interleave) == (128, 16, 1)
+
+
+def test_interleave_leaves_no_lattice_on_flat_faces(gpu, cornell):
+    """The 4×4 interleave's blur reconstructs each class's sub-image bilinearly (rsm_blur.wgsl
+    `tent`): taking each at its nearest cell (`box`) left a visible lattice on every face, each
+    class holding 16 of the 256 VPLs. On the Cornell box's flat faces at 128² the light's RMS
+    over its 9×9 mean (metrics.ripple) was 1.86× VSGL's (0.0575 against 0.0309; VSGL has no
+    interleave and no VPLs), with the tent 1.39× (0.0431). ISM without the interleave: 0.0533,
+    its single VPLs' flames, which the blur takes out too."""
+    from vsgl_wgpu.truth.metrics import ripple
+
+    def measured(method):
+        r, img = render_method(gpu, cornell, method, (128, 128), 256)
+        normal = r.graph.read_texture(r.gbuffer.normal)
+        covered = r.graph.read_texture(r.gbuffer.position)[..., 3] > 0
+        return ripple(img.indirect, normal, covered)
+
+    floor, ism = measured("vsgl"), measured("ism")
+    assert ism < 1.6 * floor, (ism, floor)

@@ -75,8 +75,8 @@ VERTEX = Ops(alu=40)  # a 4×4 transform, the shading attributes
 RSM_SAMPLE = Ops(sin_cos=2, rsqrt=8, alu=110, texel_loads=3, iterations=1, bound_loads=1)
 # gather_full: every lane walks the same texels in order, 4 per iteration
 RSM_TEXEL = Ops(rsqrt=6, alu=100, near_texels=3, iterations=0.25)
-# rsm_blur.wgsl: 6×6 neighbours (the outer ones fill classes a crease cuts off), 3
-# textureLoads and two dots each, then 16 classes summed
+# rsm_blur.wgsl: 6×6 neighbours (box: the outer ones fill classes a crease cuts off) or 7×7
+# (tent), 3 textureLoads and two dots each, then 16 classes summed
 BLUR_TAP = Ops(alu=20, near_texels=3, iterations=1)
 # rsm_interpolate.wgsl: 4 low-resolution neighbours (position, normal, radiance each)
 INTERPOLATE_TAP = Ops(rsqrt=1, alu=25, near_texels=3, iterations=1)
@@ -331,8 +331,12 @@ def _shadow_ratio(f, p):
     return f.pixels * SHADOW_RATIO_PIXEL, "px × 3 divisions"
 
 
-def _blur(f, p):
+def _blur(f, p):  # rsm_blur.wgsl box: the 6×6 window
     return f.pixels * (36 * BLUR_TAP + Ops(alu=4 * 16)), "px × 36 taps"
+
+
+def _tent_blur(f, p):  # rsm_blur.wgsl tent: the 7×7 window, a weight per tap
+    return f.pixels * (49 * (BLUR_TAP + Ops(alu=4)) + Ops(alu=4 * 16)), "px × 49 taps"
 
 
 def _rsm_mips(f, p):
@@ -549,8 +553,8 @@ MODELS = {
     "temporal": _temporal, "temporal_moving": _temporal_moving, "temporal_keep": _temporal_keep,
     "temporal_lit_motion": _temporal_lit_motion,
     "rsm_gather": _rsm_gather, "rsm_gather_full": _rsm_gather_full, "rsm_refine": _rsm_refine,
-    "rsm_interpolate": _rsm_interpolate, "rsm_blur": _blur, "ism_blur": _blur,
-    "vsgl_blur": _blur, "vsgl_blur_unshadowed": _blur, "vsgl_shadow_ratio": _shadow_ratio,
+    "rsm_interpolate": _rsm_interpolate, "rsm_blur": _blur, "ism_blur": _tent_blur,
+    "vsgl_blur": _tent_blur, "vsgl_blur_unshadowed": _tent_blur, "vsgl_shadow_ratio": _shadow_ratio,
     "rsm_mips": _rsm_mips, "vsgl_cut_mark": _cut_mark,
     "vsgl_cut_scan": _cut_scan, "vsgl_build": _vsgl_build, "vsgl_fis": _vsgl_fis,
     "vsgl_shade": _vsgl_shade, "vsgl_near": _vsgl_near, "vsgl_shade_visible": _vsgl_shade_visible,

@@ -159,3 +159,27 @@ def light_by_height(test: np.ndarray, ref: np.ndarray, position: np.ndarray, nor
         band = upright & (h >= lo) & (h < hi)
         out.append(float(test[band].mean() / ref[band].mean()) if band.any() else float("nan"))
     return np.asarray(out)
+
+
+def ripple(test: np.ndarray, normal: np.ndarray, covered: np.ndarray, half: int = 4) -> float:
+    """RMS of the image's luminance over its mean in the (2·half + 1)² window around each pixel,
+    on the pixels whose whole window shows one plane's normal (flat faces away from creases and
+    silhouettes): the lattice, blotches and streaks a viewer sees on a surface that should be
+    smooth. The light's own curvature over the window adds to it (VSGL without an interleave is
+    the floor to compare with). normal: (H, W, ≥3) G-buffer normals; covered: (H, W) bool."""
+    lum = np.asarray(test, np.float64).mean(-1)
+    n = np.asarray(normal, np.float64)[..., :3]
+    h, w = lum.shape
+    k = 2 * half + 1
+    flat = covered.copy()
+    flat[:half] = flat[h - half:] = False
+    flat[:, :half] = flat[:, w - half:] = False
+    pn, pc, pl = np.pad(n, ((half, half), (half, half), (0, 0))), np.pad(covered, half), np.pad(lum, half)
+    total = np.zeros_like(lum)
+    for dy in range(k):
+        for dx in range(k):
+            flat &= pc[dy:dy + h, dx:dx + w] & (np.sum(pn[dy:dy + h, dx:dx + w] * n, -1) > 0.999)
+            total += pl[dy:dy + h, dx:dx + w]
+    mean = total / (k * k)
+    r = lum[flat] / np.maximum(mean[flat], 1e-30) - 1.0
+    return float(np.sqrt(np.mean(r * r))) if r.size else float("nan")

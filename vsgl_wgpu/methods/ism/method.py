@@ -35,7 +35,8 @@ def build_ism(g: FrameGraph, inp: FrameInputs, s: IsmSettings) -> Texture:
     out = ism_shade_pass(g, inp.frame, params, inp.gbuffer, vpls, depth, s.interleave)
     if s.interleave > 1:
         gather = storage(inp.device, "ism.blur_params", blur_params(s.normal_cos, s.distance_rel))
-        out = rsm_blur_pass(g, inp.frame, gather, inp.gbuffer, out, name="ism_blur")
+        out = rsm_blur_pass(g, inp.frame, gather, inp.gbuffer, out, name="ism_blur",
+                            reconstruction="tent")
     if s.gathers_near():
         out = ism_near_pass(g, inp.frame, params, inp.gbuffer, inp.rsm, selected.cdf, out)
     return out

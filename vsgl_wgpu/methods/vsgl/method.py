@@ -65,7 +65,8 @@ def build_vsgl(g: FrameGraph, inp: FrameInputs, s: VsglSettings) -> Texture:
     # interleaved: every VSGL's exact unshadowed light times its class's blurred visibility
     unshadowed = shade()
     blur = storage(inp.device, "vsgl.blur_params", blur_params(ism.normal_cos, ism.distance_rel))
-    blurred = ClassLight(*(rsm_blur_pass(g, inp.frame, blur, inp.gbuffer, t, name=name)
+    blurred = ClassLight(*(rsm_blur_pass(g, inp.frame, blur, inp.gbuffer, t, name=name,
+                                         reconstruction="tent")
                            for t, name in ((light.shadowed, "vsgl_blur"),
                                            (light.unshadowed, "vsgl_blur_unshadowed"))))
     return vsgl_shadow_ratio_pass(g, unshadowed, blurred)
