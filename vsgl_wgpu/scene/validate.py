@@ -169,8 +169,10 @@ def lights_on_surfaces(lights, triangles: np.ndarray) -> list[tuple[int, int, fl
     method and the reference decide it apart (a point light in the Cornell box's ceiling plane:
     RSM, VSGL and ISM 1.95-1.98× the reference's indirect light; 1 mm below it RSM and VSGL are
     within 3 % of the reference without visibility). Directional lights lie on nothing."""
+    from trimesh.triangles import closest_point
+
     t = triangles.astype(np.float64)
-    reach = np.abs(t).max(axis=(1, 2))
+    lo, hi, reach = t.min(1), t.max(1), np.abs(t).max(axis=(1, 2))
     found = []
     for k, lt in enumerate(lights):
         p = getattr(lt, "position", None)
@@ -179,11 +181,9 @@ def lights_on_surfaces(lights, triangles: np.ndarray) -> list[tuple[int, int, fl
         p = np.asarray(p, np.float64)
         tol = ON_SURFACE_REL * np.maximum(reach, np.abs(p).max())
         # the closest points of the triangles whose boxes come within their tolerance
-        near = np.all((t.min(1) - tol[:, None] <= p) & (p <= t.max(1) + tol[:, None]), axis=1)
+        near = np.all((lo - tol[:, None] <= p) & (p <= hi + tol[:, None]), axis=1)
         if not near.any():
             continue
-        from trimesh.triangles import closest_point
-
         idx = np.flatnonzero(near)
         d = np.linalg.norm(closest_point(t[idx], np.repeat(p[None], len(idx), 0)) - p, axis=1)
         i = int(np.argmin(d / tol[idx]))
