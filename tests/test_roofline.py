@@ -92,13 +92,14 @@ def test_table_has_every_pass_of_every_method(gpu, scene, rates):
 def test_near_field_model_lists_what_the_shader_refines(gpu, scene, shape):
     """vsgl_near's work model counts the sub-lights from a CPU replica of the shader's listing:
     on the Cornell box at 64², an invocation (a 4×8 block, or a pixel) changes the light loops'
-    image exactly where the replica lists a VSGL for it, in both kernel shapes."""
+    image exactly where the replica lists a VSGL for it, in both kernel shapes; some of them
+    shade sub-lights as patches (cells)."""
     s = dataclasses.replace(RenderSettings(), kernel_shape=shape)
     r = Renderer(gpu, scene, 64, 64, "vsgl", s)
     r.frame()
     f = Frame(r)
     p = next(p for p in r.graph.passes if base_name(p.name) == "vsgl_near")
-    listed, subs = near_lists(f, p, f.word(p, "vsgl.cut"))
+    listed, subs, cells = near_lists(f, p, f.word(p, "vsgl.cut"))
     changed = np.any(r.graph.read_texture("vsgl_near.out")[..., :3]
                      != r.graph.read_texture("vsgl_shade.out")[..., :3], axis=-1)
     bx, by = p.block
@@ -109,3 +110,4 @@ def test_near_field_model_lists_what_the_shader_refines(gpu, scene, shape):
     assert (listed > 0).any()
     np.testing.assert_array_equal(per_invocation, listed > 0)
     assert (subs >= listed).all() and subs.sum() > 4 * listed.sum()
+    assert 0 < cells.sum() < subs.sum(), (cells.sum(), subs.sum())

@@ -8,6 +8,12 @@ crops of the problem area next to the reference's.
     .venv/bin/python tools/contacts.py --size 96 --spp 256
     .venv/bin/python tools/contacts.py --size 256 --spp 64 --png docs/contacts/after.png
     .venv/bin/python tools/contacts.py --size 256 --spp 64 --ism-near none --vsgl-near none
+
+`--foot` measures instead the light along the foot of the short block's front face, row by row,
+in a close-up (FOOT_CAMERA, ~0.45 mm a pixel at 192 × 128; truth/metrics.py foot_profile): its
+mean over the reference's and its ripple along the base, the dots a viewer sees there.
+
+    .venv/bin/python tools/contacts.py --foot --spp 64 --png docs/contacts/foot.png
 """
 
 from __future__ import annotations
@@ -28,7 +34,8 @@ from vsgl_wgpu.methods.ism.settings import IsmSettings  # noqa: E402
 from vsgl_wgpu.methods.vsgl.settings import VsglSettings  # noqa: E402
 from vsgl_wgpu.scene.loader import load_scene  # noqa: E402
 from vsgl_wgpu.truth.metrics import (  # noqa: E402
-    CONTACT_HEIGHTS, contact_band, light_by_height, noise_relmse, relmse, silhouette_mask)
+    CONTACT_HEIGHTS, contact_band, foot_profile, light_by_height, noise_relmse, relmse,
+    silhouette_mask)
 from vsgl_wgpu.truth.reference import ReferenceRenderer, ReferenceSettings  # noqa: E402
 
 # label, method, settings, which reference image it is measured against
@@ -65,6 +72,32 @@ def measure(gpu, scene, size: int, spp: int, k: int, rsm_size: int = 256, near: 
     return out, band, images, heights
 
 
+# 15 cm from the Cornell short block's front face, looking down at its base from 3.5 cm up
+FOOT_CAMERA = {"eye": (0.20, 0.035, -0.06), "target": (0.21, 0.012, 0.09), "fov_y_deg": 22.0}
+FOOT_ROWS = (1, 2, 3, 4, 5)
+
+
+def measure_foot(gpu, scene, width: int = 192, height: int = 128, spp: int = 64,
+                 cases=CASES, rsm_size: int = 512):
+    """{label: (means, ripples)} of metrics.foot_profile at rows FOOT_ROWS in the FOOT_CAMERA
+    close-up (each method against the reference its CASES entry names), and the images; the
+    RSM at the renderer's default size."""
+    cam = dataclasses.replace(scene.camera, eye=np.array(FOOT_CAMERA["eye"]),
+                              target=np.array(FOOT_CAMERA["target"]),
+                              fov_y_deg=FOOT_CAMERA["fov_y_deg"])
+    scene = dataclasses.replace(scene, camera=cam)
+    ref = ReferenceRenderer(gpu, scene, width, height, ReferenceSettings(spp=spp, seed=5)).render()
+    out, images = {}, {"reference": ref.indirect, "reference_novis": ref.indirect_novis}
+    for label, method, extra, against in cases:
+        r = Renderer(gpu, scene, width, height, method, RenderSettings(rsm_size=rsm_size, **extra))
+        r.frame()
+        img = r.images().indirect
+        pos, nrm = r.graph.read_texture("gbuffer.position"), r.graph.read_texture("gbuffer.normal")
+        out[label] = foot_profile(img, getattr(ref, against), pos, nrm, FOOT_ROWS)
+        images[label] = img
+    return out, images
+
+
 def _tone(img: np.ndarray, scale: float) -> np.ndarray:
     return (np.clip(img[..., :3] / scale, 0, 1) ** (1 / 2.2) * 255).astype(np.uint8)
 
@@ -80,8 +113,13 @@ def main() -> None:
                     help="the VSGL near field (VsglSettings.near)")
     ap.add_argument("--ism-near", choices=("gather", "none"), default="gather",
                     help="the ISM near field (IsmSettings.near)")
+    ap.add_argument("--foot", action="store_true",
+                    help="the foot of the short block's face in a close-up instead (192 × 128)")
     args = ap.parse_args()
     scene = load_scene(Path(args.scene))
+    if args.foot:
+        foot(scene, args)
+        return
     out, band, images, heights = measure(get_gpu(), scene, args.size, args.spp, args.k,
                                         near=args.vsgl_near, ism_near=args.ism_near)
     print(f"band: {band.mean():.1%} of the pixels (k = {args.k})")
@@ -101,6 +139,23 @@ def main() -> None:
                               for n in ("reference", "ism", "vsgl+ism", "vsgl")], 1)
         Path(args.png).parent.mkdir(parents=True, exist_ok=True)
         Image.fromarray(row).save(args.png)
+
+
+def foot(scene, args) -> None:
+    out, images = measure_foot(get_gpu(), scene, spp=args.spp)
+    print("the foot of the short block's front face, rows up from the floor (~0.45 mm each):",
+          " | ".join(str(k) for k in FOOT_ROWS))
+    for label, (means, ripples) in out.items():
+        print(f"{label:9s} mean " + " | ".join(f"{v:.3f}" for v in means)
+              + "   ripple " + " | ".join(f"{v:.3f}" for v in ripples))
+    if args.png:
+        from PIL import Image
+
+        scale = np.percentile(images["reference_novis"], 99) * 1.2
+        rows = [np.repeat(np.repeat(_tone(images[n][64:], scale), 2, 0), 2, 1)
+                for n in ("reference", "ism", "vsgl+ism", "vsgl")]
+        Path(args.png).parent.mkdir(parents=True, exist_ok=True)
+        Image.fromarray(np.concatenate(rows, 0)).save(args.png)
 
 
 if __name__ == "__main__":

@@ -112,6 +112,14 @@ VSGL_LIGHT_LOAD = Ops(storage_loads=15, iterations=1)  # per invocation (a 4×8 
 VSGL_SHADE = "vsgl/vsgl_shade.wgsl"
 NEAR_PIXEL_TEST = Ops(rsqrt=1, alu=13)
 NEAR_LIGHT_LOAD = Ops(storage_loads=9, iterations=1)
+# per pixel and sub-light of a listed VSGL: gaussian_weight4 (near_weight4, the irradiance
+# bound: a square root, a division) and its weight taken again where it has cells
+SUB_LIGHT_TEST = Ops(rsqrt=3, alu=40)
+# common/patch.wgsl patch_cosine per pixel and cell: four edges clipped to the receiver's
+# hemisphere, ≤ 5 of Lambert's edge terms (a cross product, its length, an acos counted as an
+# exp, two lengths, a division each); per cell its texel read (read_vpl) and footprint
+PATCH = Ops(exp=5, rsqrt=15, alu=160)
+CELL_LOAD = Ops(rsqrt=4, alu=60, near_texels=3, iterations=1)
 # vsgl_visibility_classes.wgsl: per class, every VSGL's id hashed, twice (count, place)
 CLASS_VISIT = Ops(alu=12, storage_loads=1, iterations=1)
 # vsgl_shade_visible.wgsl: the pixel's class's slots, each VSGL's fields and its tile's origin
@@ -402,59 +410,125 @@ def _vsgl_shade(f, p):
             f"px × {n} VSGLs; one VSGL load per {bx}×{by} block", _vsgl_touched(n))
 
 
-def near_lists(f: Frame, p: Pass, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """(VSGLs listed, sub-lights shaded) per invocation of the vsgl_near pass `p` (rows ×
-    columns of its blocks, or of pixels): a CPU replica of vsgl_shade.wgsl's near_blocks /
-    near_pixels listing (near_weight4, `refines` with its NEAR_LIST and loop budget) on the
-    frame's read-back G-buffer and VSGLs."""
+def _fields(raw: np.ndarray, name: str, width: int, dtype=np.float32) -> np.ndarray:
+    off = VSGL.offset(name)
+    return raw[:, off: off + 4 * width].copy().view(dtype).astype(np.float64)
+
+
+def _blend(q: np.ndarray, mean, inv_var, plane, reach) -> np.ndarray:
+    """vsgl_shade.wgsl near_weight4 at receivers q (..., 3) of one light."""
+    full, start, plane_full, plane_start = reach
+    t = q - mean
+    lam = np.einsum("...c,...c->...", t, t) * inv_var
+    height = np.abs(t @ plane) * math.sqrt(max(inv_var, 0.0))
+    return np.clip(np.maximum((lam - full) / (start - full),
+                              (height - plane_full) / (plane_start - plane_full)), 0.0, 1.0)
+
+
+def _cell_sides(sub: np.ndarray, rsm: int) -> np.ndarray:
+    """vsgl_shade.wgsl sub_light_cells' count a side: 1 where the sub-light faces one way, else
+    its texels up to CELLS_SIDE (its level from its cluster index)."""
+    ids = _fields(sub, "id", 1, np.uint32)[:, 0].astype(np.int64)
+    x = 4 * rsm * rsm - 3 * ids
+    level = (2 * int(math.log2(rsm)) + 2 - np.ceil(np.log2(x)).astype(np.int64)) // 2
+    one_way = ((_fields(sub, "face_spread", 1)[:, 0] > 0)
+               & (np.linalg.norm(_fields(sub, "normal", 3), axis=1)
+                  >= shader_const("common/vsgl.wgsl", "COHERENT", float)))
+    return np.where(one_way, 1, np.minimum(2 ** level, shader_const(VSGL_SHADE, "CELLS_SIDE")))
+
+
+def near_lists(f: Frame, p: Pass, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(VSGLs listed, sub-lights shaded, cells shaded) per invocation of the vsgl_near pass `p`
+    (rows × columns of its blocks, or of pixels): a CPU replica of vsgl_shade.wgsl's
+    near_blocks / near_pixels listing (near_weight4, `refines` with its NEAR_LIST and loop
+    budget, then each listed VSGL's sub-lights by gaussian_weight4 and `refines_cells`) on the
+    frame's read-back G-buffer, light loops' image and VSGLs."""
     raw = f.r.graph.read_buffer(f.buffer(p, "vsgl.lights"))[:n * VSGL_BYTES].reshape(n, -1)
-
-    def field(name, width, dtype=np.float32):
-        off = VSGL.offset(name)
-        return raw[:, off: off + 4 * width].copy().view(dtype).astype(np.float64)
-
-    mean, inv_var, plane = field("mean", 3), field("inv_variance", 1)[:, 0], field("plane", 3)
-    refine = field("refine", 1, np.uint32)[:, 0].astype(np.int64)
-    full, start, plane_full, plane_start = (
-        shader_const(VSGL_SHADE, k, float)
-        for k in ("NEAR_FULL", "NEAR_START", "NEAR_PLANE_FULL", "NEAR_PLANE_START"))
+    mean, inv_var, plane = _fields(raw, "mean", 3), _fields(raw, "inv_variance", 1)[:, 0], \
+        _fields(raw, "plane", 3)
+    refine = _fields(raw, "refine", 1, np.uint32)[:, 0].astype(np.int64)
+    reach = tuple(shader_const(VSGL_SHADE, k, float)
+                  for k in ("NEAR_FULL", "NEAR_START", "NEAR_PLANE_FULL", "NEAR_PLANE_START"))
     budget = near_budget(f.r.gpu.loop_cap, f.s.vsgl)
     bx, by = p.block
     # each invocation's pixels, clamped at the image's edge as read_row does
     ys = np.minimum(np.arange(-(-f.h // by) * by), f.h - 1)
     xs = np.minimum(np.arange(-(-f.w // bx) * bx), f.w - 1)
     rows, cols = len(ys) // by, len(xs) // bx
-    q = f.position[ys][:, xs].reshape(rows, by, cols, bx, 3).transpose(0, 2, 1, 3, 4)
-    q = q.reshape(rows * cols, bx * by, 3)
-    active = f.mask[ys][:, xs].reshape(rows, by, cols, bx).any(axis=(1, 3)).ravel()
+
+    def blocks(a):
+        a = a[ys][:, xs].reshape(rows, by, cols, bx, *a.shape[2:]).swapaxes(1, 2)
+        return a.reshape(rows * cols, bx * by, *a.shape[4:])
+
+    q, nrm = blocks(f.position), blocks(f.normal)
+    active = blocks(f.mask).any(axis=1)
     listed = np.zeros(len(q), np.int64)
     spent = np.zeros(len(q), np.int64)
+    takes = []
     for j in range(n):
-        t = q - mean[j]
-        lam = np.einsum("bkc,bkc->bk", t, t) * inv_var[j]
-        height = np.abs(t @ plane[j]) * math.sqrt(max(inv_var[j], 0.0))
-        w = np.clip(np.maximum((lam - full) / (start - full),
-                               (height - plane_full) / (plane_start - plane_full)), 0.0, 1.0)
+        w = _blend(q, mean[j], inv_var[j], plane[j], reach)
         take = (active & (listed < NEAR_LIST) & (w.min(axis=1) < 1.0) & (refine[j] > 0)
                 & (spent + refine[j] <= budget))
         listed += take
         spent += take * refine[j]
-    return listed.reshape(rows, cols), spent.reshape(rows, cols)
+        takes.append(take)
+    subs = spent.copy()
+    cells = np.zeros(len(q), np.int64)
+    if f.s.vsgl.lobes == "sg":  # no diffuse light to refine: no cells
+        return listed.reshape(rows, cols), subs.reshape(rows, cols), cells.reshape(rows, cols)
+    # the receivers' thresholds: ε × their irradiance in the light loops' image
+    material = f.r.graph.read_texture(f.r.gbuffer.material)[..., :3].astype(np.float64)
+    weight = f.r.graph.read_texture(f.r.gbuffer.normal)[..., 3:].astype(np.float64)
+    shaded = next(h for h in p.reads if isinstance(h, Texture) and h.name.startswith("vsgl_shade"))
+    k = material * weight / math.pi
+    e = f.r.graph.read_texture(shaded)[..., :3].astype(np.float64) / np.maximum(k, 1e-30)
+    least = blocks(shader_const(VSGL_SHADE, "REFINE_SHARE", float)
+                   * np.where(k > 1e-6, e, 0.0).sum(-1))
+    near = f.r.graph.read_buffer(f.buffer(p, "vsgl.near")).reshape(-1, VSGL_BYTES)
+    sides = _cell_sides(near, f.s.rsm_size)
+    s_mean, s_inv, s_plane = _fields(near, "mean", 3), _fields(near, "inv_variance", 1)[:, 0], \
+        _fields(near, "plane", 3)
+    s_flux = _fields(near, "diffuse", 3).sum(1)
+    cell_list = shader_const(VSGL_SHADE, "CELL_LIST")
+    block_rows = shader_const(VSGL_SHADE, "BLOCK_Y")
+    counted = np.zeros(len(q), np.int64)
+    for j in range(n):
+        at = np.nonzero(takes[j])[0]
+        for i in range(j * NEAR_SUBLIGHTS, j * NEAR_SUBLIGHTS + refine[j]):
+            if not at.size:
+                break
+            qa = q[at]
+            g = _blend(qa, s_mean[i], s_inv[i], s_plane[i], reach)
+            sigma = 1.0 / math.sqrt(s_inv[i])
+            d_min = np.maximum(np.linalg.norm(qa - s_mean[i], axis=-1) - 2 * sigma, sigma)
+            bound = s_flux[i] * 2 * math.pi * sigma * sigma / (d_min * d_min)
+            share = np.clip(bound / np.maximum(least[at], 1e-30) - 1.0, 0.0, 1.0)
+            g = np.where(np.abs(nrm[at] @ s_plane[i]) > 0.999, 1.0, 1.0 - (1.0 - g) * share)
+            cost = int(sides[i]) ** 2 * (block_rows + 1) + 1
+            take = ((g.min(axis=1) < 1.0) & (counted[at] < cell_list)
+                    & (spent[at] + cost <= budget))
+            counted[at] += take
+            spent[at] += take * cost
+            cells[at] += take * int(sides[i]) ** 2
+    return listed.reshape(rows, cols), subs.reshape(rows, cols), cells.reshape(rows, cols)
 
 
 def _vsgl_near(f, p):
     n = f.word(p, "vsgl.cut")
-    listed, subs = near_lists(f, p, n)
-    invocations, listed, subs = listed.size, int(listed.sum()), int(subs.sum())
+    listed, subs, cells = near_lists(f, p, n)
+    invocations, listed, subs, cells = listed.size, int(listed.sum()), int(subs.sum()), \
+        int(cells.sum())
     bx, by = p.block
     k = bx * by
     test = k * NEAR_PIXEL_TEST + NEAR_LIGHT_LOAD
     # the block shape lists first and then, per listed VSGL, takes its weights again
     again = test if k > 1 else Ops()
     pair = k * VSGL_PAIR + VSGL_LIGHT_LOAD
-    return (invocations * n * test + listed * (again + pair) + subs * pair,
+    # per sub-light its weights (near_weight4, the bound) and, per cell, a patch at every pixel
+    return (invocations * n * test + listed * (again + pair) + subs * (pair + k * SUB_LIGHT_TEST)
+            + cells * (k * PATCH + CELL_LOAD),
             f"{invocations} invocations ({bx}×{by} px) × {n} VSGLs tested, {listed} listed "
-            f"with {subs} sub-lights (a CPU replica of the listing)",
+            f"with {subs} sub-lights, {cells} cells (a CPU replica of the listing)",
             {**_vsgl_touched(n), "vsgl.near": VSGL_BYTES * NEAR_SUBLIGHTS * n})
 
 

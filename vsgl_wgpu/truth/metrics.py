@@ -183,3 +183,48 @@ def ripple(test: np.ndarray, normal: np.ndarray, covered: np.ndarray, half: int 
     mean = total / (k * k)
     r = lum[flat] / np.maximum(mean[flat], 1e-30) - 1.0
     return float(np.sqrt(np.mean(r * r))) if r.size else float("nan")
+
+
+def foot_profile(test: np.ndarray, ref: np.ndarray, position: np.ndarray, normal: np.ndarray,
+                 rows=(1, 2, 3), smooth: int = 15) -> tuple[np.ndarray, np.ndarray]:
+    """The light along the foot of upright faces, row by row up from a floor crease: in every
+    column whose lowest upright-face pixel (|n_y| < 0.1) stands on a floor pixel (n_y > 0.9),
+    the pixel k rows up, for k in `rows` (k = 0 mixes both surfaces in the reference's
+    pixel-area average). Per k: the mean of test over the reference smoothed along the crease
+    (a box of `smooth` columns, which averages the reference's noise away), and the RMS of test
+    over its own smoothed profile less 1: the dots and dashes a viewer sees along a base, which
+    the reference, smooth there, does not have. Runs of adjacent columns shorter than `smooth`
+    and each run's ends are left out. A close-up (a few pixels per millimetre) resolves them."""
+    t = np.asarray(test, np.float64).mean(-1)
+    r = np.asarray(ref, np.float64).mean(-1)
+    covered = position[..., 3] > 0
+    face = covered & (np.abs(normal[..., 1]) < 0.1)
+    floor = covered & (normal[..., 1] > 0.9)
+    h, w = t.shape
+    base = np.full(w, -1)
+    for x in range(w):
+        ys = np.nonzero(face[:, x])[0]
+        if ys.size and ys[-1] + 1 < h and floor[ys[-1] + 1, x] and ys[-1] >= max(rows):
+            base[x] = ys[-1]
+    box = np.ones(smooth) / smooth
+    means, ripples = [], []
+    for k in rows:
+        ratio, wiggle = [], []
+        cols = np.nonzero(base >= 0)[0]
+        for run in np.split(cols, np.nonzero(np.diff(cols) > 1)[0] + 1):
+            if run.size < 2 * smooth:
+                continue
+            ys = base[run] - k
+            pt, pr = t[ys, run], r[ys, run]
+            keep = slice(smooth // 2, -(smooth // 2))
+            st = np.convolve(pt, box, mode="same")[keep]
+            sr = np.convolve(pr, box, mode="same")[keep]
+            ratio.append(pt[keep] / np.maximum(sr, 1e-30))
+            wiggle.append(pt[keep] / np.maximum(st, 1e-30) - 1.0)
+        if not ratio:
+            means.append(np.nan)
+            ripples.append(np.nan)
+            continue
+        means.append(float(np.concatenate(ratio).mean()))
+        ripples.append(float(np.sqrt(np.mean(np.concatenate(wiggle) ** 2))))
+    return np.asarray(means), np.asarray(ripples)

@@ -68,6 +68,10 @@ fn vsgl_delta_scale4(lambda: vec4<f32>) -> vec4<f32> {
   return select(vec4<f32>(1.0), SG_MAX_SHARPNESS / lambda, lambda > vec4<f32>(SG_MAX_SHARPNESS));
 }
 
+// |Σ w n| / Σ w at which a cluster's VPLs face one way: normals within ~18° of their mean
+// (vsgl_build.wgsl aligned; vsgl_shade.wgsl, a sub-light's own patch)
+const COHERENT: f32 = 0.95;
+
 // The near list holds NEAR_SUBLIGHTS slots per VSGL: its sub-lights (Vsgl.refine of them).
 const NEAR_SUBLIGHTS: u32 = 16u;
 

@@ -17,6 +17,7 @@
 #include "common/vpl.wgsl"
 #include "common/ism_params.wgsl"
 #include "common/ism_near.wgsl"
+#include "common/patch.wgsl"
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<storage, read> ism: IsmParams;
@@ -30,49 +31,9 @@
 @group(0) @binding(9) var far: texture_2d<f32>;  // the VPLs' share
 @group(0) @binding(10) var indirect_out: texture_storage_2d<rgba32float, write>;
 
-// A side of the light view's texel at y, in the light's image plane, as a world vector: the
-// view's right (row 0 of light_view_proj) or up (row 1) axis × the texel's size there.
-fn texel_edge(row: vec3<f32>, y: vec3<f32>) -> vec3<f32> {
-  var side = 2.0 * frame.light_cone.z * frame.rsm.y;  // orthographic: 2 · half side / R
-  if (!view_is_ortho(frame)) {
-    side *= dot(y - frame.light_pos.xyz, frame.light_axis.xyz);  // 2 · tan(half fov) · depth / R
-  }
-  return normalize(row) * side;
-}
-
-// Lambert's formula (Baum et al. 1989), an edge's term: the angle it subtends from the receiver
-// times its plane's normal · n_x (a, b relative to the receiver).
-fn edge_term(a: vec3<f32>, b: vec3<f32>, n: vec3<f32>) -> f32 {
-  let c = cross(a, b);
-  let len = length(c);
-  if (len <= 0.0) {
-    return 0.0;
-  }
-  let theta = acos(clamp(dot(a, b) / (length(a) * length(b)), -1.0, 1.0));
-  return theta * dot(c, n) / len;
-}
-
-// The clipped polygon's corners as they come, and Lambert's sum over the edges between them.
-struct Outline {
-  first: vec3<f32>,
-  last: vec3<f32>,
-  started: bool,
-  omega: f32,
-}
-
-fn outline_add(o: Outline, q: vec3<f32>, n: vec3<f32>) -> Outline {
-  if (!o.started) {
-    return Outline(q, q, true, 0.0);
-  }
-  return Outline(o.first, q, true, o.omega + edge_term(o.last, q, n));
-}
-
 // The light that the cell of `cells` texels around texel vpl sends to s: the texel's footprint
-// on its surface (its image-plane square carried along the light's rays, × √cells a side) as a
-// parallelogram of constant radiance Φ·f_p / A, its projected solid angle at s by Lambert's
-// formula after clipping it to s's hemisphere (Sutherland–Hodgman, ≤ 5 corners). Far away this
-// is the point's Φ·f_p·cos_p·cos_x / d² (vpl_radiance), and it stays finite at d → 0 without a
-// clamp: next to a wall's foot a cell subtends up to half the hemisphere.
+// on its surface × √cells a side as a patch of constant radiance Φ·f_p / A (common/patch.wgsl).
+// Next to a wall's foot a cell subtends up to half the hemisphere.
 fn cell_radiance(vpl: Vpl, cells: f32, s: Surface, v: vec3<f32>) -> vec3<f32> {
   let to_cell = vpl.position - s.position;
   let l_p = light_dir_at(frame, vpl.position);
@@ -84,39 +45,10 @@ fn cell_radiance(vpl: Vpl, cells: f32, s: Surface, v: vec3<f32>) -> vec3<f32> {
   if (-dot(vpl.normal, to_cell) <= 0.01 * sqrt(vpl.area * cells)) {
     return vec3<f32>(0.0);
   }
-  // the image plane's square carried along the light's ray through y onto y's plane
-  let m = frame.light_view_proj;
-  let ray = -l_p;
-  let k = sqrt(cells) * 0.5;
-  let a = texel_edge(vec3<f32>(m[0][0], m[1][0], m[2][0]), vpl.position) * k;
-  let b = texel_edge(vec3<f32>(m[0][1], m[1][1], m[2][1]), vpl.position) * k;
-  let down = min(dot(vpl.normal, ray), -1e-3);  // the VPL faces the light (read_vpl's bound)
-  let eu = a - ray * (dot(vpl.normal, a) / down);
-  let ev = b - ray * (dot(vpl.normal, b) / down);
-  var corner = array<vec3<f32>, 4>(to_cell - eu - ev, to_cell + eu - ev, to_cell + eu + ev,
-                                   to_cell - eu + ev);
-  // clipped to n_x · q ≥ 0, summed edge by edge
-  let n = s.normal;
-  var o = Outline(vec3<f32>(0.0), vec3<f32>(0.0), false, 0.0);
-  for (var i = 0u; i < 4u; i++) {
-    let p = corner[i];
-    let q = corner[(i + 1u) % 4u];
-    let hp = dot(n, p);
-    let hq = dot(n, q);
-    // the part of edge p → q above the plane: its ends, in order
-    if (hp >= 0.0) {
-      o = outline_add(o, p, n);
-    }
-    if ((hp >= 0.0) != (hq >= 0.0)) {
-      o = outline_add(o, p + (q - p) * (hp / (hp - hq)), n);
-    }
-  }
-  if (!o.started) {
-    return vec3<f32>(0.0);
-  }
-  let omega = o.omega + edge_term(o.last, o.first, n);
+  // the image plane's square carried along the light's rays onto y's plane
+  let p = texel_footprint(frame, vpl.position, vpl.normal, 0.5 * sqrt(cells));
   let radiance = vpl.flux * brdf_eval(vpl.shape, vpl.normal, l_p, -w) / vpl.area;
-  return brdf_eval(s.material, s.normal, w, v) * radiance * (0.5 * abs(omega));
+  return brdf_eval(s.material, s.normal, w, v) * radiance * patch_cosine(to_cell, p, s.normal);
 }
 
 // Whether the cell around `texel` (its centre's VPL `vpl`) lies on one surface: its two

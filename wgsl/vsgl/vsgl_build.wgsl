@@ -95,7 +95,6 @@ fn build(slot: u32, index: u32, mip: u32) -> Vsgl {
 // the air between them and lights whatever is near there as if every VPL were (a 4 × 2 m room's
 // spot 17 cm from a wall: 3.7× the reference's indirect light, tests/test_properties.py). A leaf
 // (level 0) always may.
-const COHERENT: f32 = 0.95;  // |Σ w n| / Σ w: normals within ~18° of their mean
 // (thickness along the mean normal / σ)², σ² = tr C / 2: tan² 18°, the coherence test's angle
 // (a spherical cap whose normals pass that test has about α²/12 < 0.02)
 const FLAT: f32 = 0.1;

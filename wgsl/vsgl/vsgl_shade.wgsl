@@ -20,6 +20,8 @@
 #include "common/sg.wgsl"
 #include "common/vsgl.wgsl"
 #include "common/vsgl_receive.wgsl"
+#include "common/vpl.wgsl"
+#include "common/patch.wgsl"
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<storage, read> params: VsglParams;
@@ -33,6 +35,10 @@
 // image they correct
 @group(0) @binding(8) var<storage, read> near: array<Vsgl>;  // NEAR_SUBLIGHTS per VSGL
 @group(0) @binding(9) var shaded: texture_2d<f32>;
+// and the RSM, whose texels the sub-lights' own near fields read
+@group(0) @binding(10) var rsm_position: texture_2d<f32>;
+@group(0) @binding(11) var rsm_normal: texture_2d<f32>;
+@group(0) @binding(12) var rsm_flux: texture_2d<f32>;
 
 // Each invocation shades a block of BLOCK_X × BLOCK_Y pixels, so that one load of a VSGL serves
 // BLOCK pairs: Mesa 22.3's llvmpipe loads a storage buffer lane by lane and float by float even
@@ -337,8 +343,9 @@ fn shade_pixels(@builtin(global_invocation_id) gid: vec3<u32>,
 // pass's time on lavapipe): relMSE in the contact band 0.0023 → 0.0006, over the image
 // 0.00059 → 0.00027, the lowest 5 mm 0.84× → 0.95×, at 1.7-2× the time; the reach 2-4σ
 // without the normals' test: 0.0011, 0.00036, 0.91× at 1.1×; every pair refined: 0.0006,
-// 0.00027, 0.97×. Each sub-light shaded as the patch of surface it is (as ism_near.wgsl shades
-// its cells) instead of a Gaussian: no gain, at 4.6×.
+// 0.00027, 0.97×. Every sub-light shaded as the patch of surface it is instead of a Gaussian:
+// no gain in those figures, at 4.6×; within the sub-lights' own near field only (below), the
+// dots along the bases go.
 const NEAR_FULL: f32 = 9.0;
 const NEAR_START: f32 = 36.0;
 const NEAR_PLANE_FULL: f32 = 2.0;   // the height over the VSGL's plane in σ, refined whole
@@ -361,6 +368,200 @@ fn near_weights(l: Vsgl, q: Rows) -> Weights {
   return Weights(near_weight4(l, q.q0), near_weight4(l, q.q1), near_weight4(l, q.q2),
                  near_weight4(l, q.q3), near_weight4(l, q.q4), near_weight4(l, q.q5),
                  near_weight4(l, q.q6), near_weight4(l, q.q7));
+}
+
+fn least(w: Weights) -> f32 {
+  let m = min(min(min(w.w0, w.w1), min(w.w2, w.w3)), min(min(w.w4, w.w5), min(w.w6, w.w7)));
+  return min(min(m.x, m.y), min(m.z, m.w));
+}
+
+fn complement(w: Weights) -> Weights {
+  return Weights(1.0 - w.w0, 1.0 - w.w1, 1.0 - w.w2, 1.0 - w.w3, 1.0 - w.w4, 1.0 - w.w5,
+                 1.0 - w.w6, 1.0 - w.w7);
+}
+
+fn product(a: Weights, b: Weights) -> Weights {
+  return Weights(a.w0 * b.w0, a.w1 * b.w1, a.w2 * b.w2, a.w3 * b.w3, a.w4 * b.w4, a.w5 * b.w5,
+                 a.w6 * b.w6, a.w7 * b.w7);
+}
+
+// The sub-lights' own near field: patches. A sub-light is a Gaussian as wide as its VPLs'
+// spread, and Gaussians side by side that wide still peak at their means: seen from h ≪ σ up a
+// face, the emitter's cosine at the mean, h/d, is large only where a mean lies by chance within
+// about h of the face, so the blocks' bases carried a row of bright dots at the sub-lights'
+// spacing (as the RSM's every-texel gather does at its texels': points are that limit; the
+// reference is smooth). Within its own near field (near_weight4 of the sub-light) a sub-light
+// therefore shades as the patch of surface it is, of constant radiance (common/patch.wgsl, as
+// ism_near.wgsl shades its cells): its light-view footprint on its plane, scaled to its VPLs'
+// spread, so that patches side by side sum to the surface they tile. A sub-light whose VPLs
+// face several ways (a floor's texels and those of a lit face beside it, its mean in the air
+// between them: at RSM 512² the row along every block's base) has no one plane to lay a patch
+// on: it shades as its texels instead, each its own patch, up to 4 × 4 cells (above level 2,
+// each cell its centre texel's patch widened to the cell). Not for receivers parallel to its
+// plane (both give those nothing: in_front, the patches edge-on), with diffuse VPLs as SG lobes
+// (`lobes`: no diffuse light to refine), or past the invocation's loop budget. Measured
+// (tools/contacts.py --foot, a close-up of a Cornell block's base at ~0.45 mm a pixel, RSM 512²,
+// 64 spp): the ripple along the base 0.9 and 1.4 mm up 0.240 and 0.165 → 0.044 and 0.020,
+// the light there over the reference's 0.673 and 0.775 → 0.926 and 0.921; this pass 1.8-1.9×
+// its time at the Cornell box's 256² on lavapipe, the frame 1.4-1.5× (interleaved runs).
+const CELLS_SIDE: u32 = 4u;
+
+// Sub-light s's cells: the first texel, their side in texels and their count a side (1: the
+// sub-light's own patch). s.id is its cluster's index in the pyramid (vsgl_build.wgsl build),
+// whose level m follows from level_offset(R, m) = (4R² − 4R²/4^m) / 3: X = 4R² − 3·id lies in
+// (4R²/4^(m+1), 4R²/4^m].
+struct Cells {
+  first: vec2<i32>,
+  stride: i32,
+  side: u32,
+}
+
+fn faces_one_way(s: Vsgl) -> bool {
+  return s.face_spread > 0.0 && length(s.normal) >= COHERENT;
+}
+
+fn sub_light_cells(s: Vsgl) -> Cells {
+  let r = u32(frame.rsm.x);
+  let total = 4u * r * r;
+  let x = total - 3u * s.id;
+  let m = (2u * firstLeadingBit(r) + 2u - (firstLeadingBit(x - 1u) + 1u)) / 2u;  // ⌈log₂ X⌉
+  let n = r >> m;
+  let j = s.id - (total - (total >> (2u * m))) / 3u;
+  let side = select(min(1u << m, CELLS_SIDE), 1u, faces_one_way(s));
+  return Cells(vec2<i32>(i32((j % n) << m), i32((j / n) << m)), i32((1u << m) / side), side);
+}
+
+// A patch of constant radiance (over the receiver's ∫cos, common/patch.wgsl).
+struct Cell {
+  centre: vec3<f32>,
+  radiance: vec3<f32>,
+  edges: Footprint,
+  normal: vec3<f32>,  // the side it emits to
+  least: f32,         // the height over it below which a receiver counts as on it: 1 % of a side
+}
+
+// Cell t of sub-light s: its own patch, or the patch of the cell's centre texel's VPL widened to
+// `stride` texels a side, of the VPL's diffuse radiance Φ_d / (π A).
+fn cell(s: Vsgl, c: Cells, t: u32) -> Cell {
+  if (faces_one_way(s)) {
+    let variance = 1.0 / s.inv_variance;
+    let f = texel_footprint(frame, s.mean, s.plane, 1.0);
+    // uniform over μ ± eu ± ev: σ² = tr C / 2 = (|eu|² + |ev|²) / 6
+    let k = sqrt(6.0 * variance / max(dot(f.eu, f.eu) + dot(f.ev, f.ev), 1e-30));
+    let e = Footprint(f.eu * k, f.ev * k);
+    let area = max(4.0 * length(cross(e.eu, e.ev)), 1e-30);
+    // S_Φd = diffuse · 2π²σ² (vsgl_from_cluster.wgsl), emitted as radiance S_Φd |n̄| / (π A)
+    return Cell(s.mean, s.diffuse * (2.0 * PI * variance * length(s.normal) / area), e, s.plane,
+                0.01 * sqrt(area));
+  }
+  let texel = c.first + vec2<i32>(i32(t % c.side), i32(t / c.side)) * c.stride + c.stride / 2;
+  let vpl = read_vpl(rsm_position, rsm_normal, rsm_flux, texel, frame);
+  let side = f32(c.stride);
+  let radiance = vpl.flux * (vpl.shape.diffuse_weight / (PI * vpl.area));
+  return Cell(vpl.position, select(vec3<f32>(0.0), radiance, vpl.covered),
+              texel_footprint(frame, vpl.position, vpl.normal, 0.5 * side), vpl.normal,
+              0.01 * side * sqrt(vpl.area));
+}
+
+// The irradiance at x (normal n) from cell c over its radiance, times w.
+fn cell_light(c: Cell, x: vec3<f32>, n: vec3<f32>, w: f32) -> f32 {
+  let d = c.centre - x;
+  if (w <= 0.0 || -dot(c.normal, d) <= c.least) {
+    return 0.0;
+  }
+  return w * patch_cosine(d, c.edges, n);
+}
+
+fn sum(a: Rgb4, b: Rgb4) -> Rgb4 {
+  return Rgb4(a.r + b.r, a.g + b.g, a.b + b.b);
+}
+
+fn add_cell_light(acc: Rgb4, c: Cell, f: vec4<f32>) -> Rgb4 {
+  return Rgb4(acc.r + c.radiance.r * f, acc.g + c.radiance.g * f, acc.b + c.radiance.b * f);
+}
+
+// A row's four receivers lit by cell c, at weights w.
+fn add_cell(acc: Rgb4, c: Cell, q: Row, w: vec4<f32>) -> Rgb4 {
+  return add_cell_light(acc, c, vec4<f32>(
+      cell_light(c, vec3<f32>(q.px.x, q.py.x, q.pz.x), vec3<f32>(q.nx.x, q.ny.x, q.nz.x), w.x),
+      cell_light(c, vec3<f32>(q.px.y, q.py.y, q.pz.y), vec3<f32>(q.nx.y, q.ny.y, q.nz.y), w.y),
+      cell_light(c, vec3<f32>(q.px.z, q.py.z, q.pz.z), vec3<f32>(q.nx.z, q.ny.z, q.nz.z), w.z),
+      cell_light(c, vec3<f32>(q.px.w, q.py.w, q.pz.w), vec3<f32>(q.nx.w, q.ny.w, q.nz.w), w.w)));
+}
+
+// Sub-light s's weight as a Gaussian at a row's receivers, its cells' the rest, where its light
+// could matter: its irradiance bound Φ_d / (π d_min²), d_min = max(d − 2σ, σ), against `least`
+// (ε times each receiver's light, refine_thresholds), Lightcuts' criterion (Walter et al. 2005:
+// an error below ~2 % of a pixel's light is not seen), blended over the bound's first doubling
+// so that the image stays continuous. Without it a block listed 62 sub-lights on average at the
+// Cornell box's 256² (lavapipe: the pass 3.5× its time), mostly wide ones of dim regions
+// whose near fields reach tens of centimetres.
+fn gaussian_weight4(s: Vsgl, q: Row, least: vec4<f32>) -> vec4<f32> {
+  if (params.lobes != 0u) {
+    return vec4<f32>(1.0);
+  }
+  let tx = q.px - s.mean.x;
+  let ty = q.py - s.mean.y;
+  let tz = q.pz - s.mean.z;
+  let sigma = inverseSqrt(s.inv_variance);
+  let d_min = max(sqrt(tx * tx + ty * ty + tz * tz) - 2.0 * sigma, vec4<f32>(sigma));
+  // Φ_d = Σ diffuse · 2π²σ² (vsgl_from_cluster.wgsl), over π
+  let bound = (s.diffuse.r + s.diffuse.g + s.diffuse.b) * 2.0 * PI * sigma * sigma
+            / (d_min * d_min);
+  let share = clamp(bound / max(least, vec4<f32>(1e-30)) - 1.0, vec4<f32>(0.0), vec4<f32>(1.0));
+  let parallel = abs(q.nx * s.plane.x + q.ny * s.plane.y + q.nz * s.plane.z) > vec4<f32>(0.999);
+  return select(1.0 - (1.0 - near_weight4(s, q)) * share, vec4<f32>(1.0), parallel);
+}
+
+fn gaussian_weights(s: Vsgl, q: Rows, t: Weights) -> Weights {
+  return Weights(gaussian_weight4(s, q.q0, t.w0), gaussian_weight4(s, q.q1, t.w1),
+                 gaussian_weight4(s, q.q2, t.w2), gaussian_weight4(s, q.q3, t.w3),
+                 gaussian_weight4(s, q.q4, t.w4), gaussian_weight4(s, q.q5, t.w5),
+                 gaussian_weight4(s, q.q6, t.w6), gaussian_weight4(s, q.q7, t.w7));
+}
+
+const REFINE_SHARE: f32 = 0.02;  // ε
+
+// ε × the receiver's irradiance as the light loops found it (Σ over RGB; shaded = E·w/π·albedo),
+// 0 where it has none.
+fn refine_threshold(r: Receiver, px: vec2<u32>, size: vec2<u32>) -> f32 {
+  let k = r.s.material.albedo * (r.s.material.diffuse_weight / PI);
+  let e = textureLoad(shaded, vec2<i32>(min(px, size - 1u)), 0).rgb
+          / max(k, vec3<f32>(1e-30));
+  return REFINE_SHARE * dot(select(vec3<f32>(0.0), e, k > vec3<f32>(1e-6)), vec3<f32>(1.0));
+}
+
+fn refine_threshold_row(r: ptr<function, array<Receiver, BLOCK>>, origin: vec2<u32>,
+                        size: vec2<u32>, y: u32) -> vec4<f32> {
+  let k = y * BLOCK_X;
+  let p = origin + vec2<u32>(0u, y);
+  return vec4<f32>(refine_threshold((*r)[k], p, size),
+                   refine_threshold((*r)[k + 1u], p + vec2<u32>(1u, 0u), size),
+                   refine_threshold((*r)[k + 2u], p + vec2<u32>(2u, 0u), size),
+                   refine_threshold((*r)[k + 3u], p + vec2<u32>(3u, 0u), size));
+}
+
+fn refine_thresholds(r: ptr<function, array<Receiver, BLOCK>>, origin: vec2<u32>,
+                     size: vec2<u32>) -> Weights {
+  return Weights(refine_threshold_row(r, origin, size, 0u), refine_threshold_row(r, origin, size, 1u),
+                 refine_threshold_row(r, origin, size, 2u), refine_threshold_row(r, origin, size, 3u),
+                 refine_threshold_row(r, origin, size, 4u), refine_threshold_row(r, origin, size, 5u),
+                 refine_threshold_row(r, origin, size, 6u), refine_threshold_row(r, origin, size, 7u));
+}
+
+const CELL_LIST: u32 = 256u;  // sub-lights a block refines into cells at most (a pixel: as it goes)
+
+// Whether sub-light s's cells take part where its smallest Gaussian weight is `nearest` < 1,
+// the `listed`-th in the list, within the invocation's budget of loop iterations, which it
+// then charges (the cell loop's and the list's).
+fn refines_cells(s: Vsgl, nearest: f32, listed: u32, spent: ptr<function, u32>) -> bool {
+  let side = sub_light_cells(s).side;
+  let cost = side * side * (BLOCK_Y + 1u) + 1u;  // near_blocks: the cells, each row, the list
+  let yes = nearest < 1.0 && listed < CELL_LIST && *spent + cost <= params.near_budget;
+  if (yes) {
+    *spent += cost;
+  }
+  return yes;
 }
 
 // Whether VSGL l's sub-lights take part where its smallest weight is `nearest` < 1, within the
@@ -415,25 +616,55 @@ fn near_blocks(@builtin(global_invocation_id) gid: vec3<u32>) {
   let count = select(0u, cut[0], flags.x);
   for (var j = 0u; j < count; j++) {
     let l = vsgls[j];
-    let w = near_weights(l, q);
-    let least = min(min(min(w.w0, w.w1), min(w.w2, w.w3)), min(min(w.w4, w.w5), min(w.w6, w.w7)));
-    if (n < NEAR_LIST && refines(l, min(min(least.x, least.y), min(least.z, least.w)), &spent)) {
+    if (n < NEAR_LIST && refines(l, least(near_weights(l, q)), &spent)) {
       listed[n] = j;
       n++;
     }
   }
+  // then the sub-lights that some pixel sees near, listed in turn and refined by a third loop
+  // (their cells inside this one, never run, took lavapipe 5.8× the pass's time)
+  var fine: array<vec2<u32>, CELL_LIST>;  // (VSGL slot, sub-light)
+  let t = refine_thresholds(&r, origin, size);
+  var m = 0u;
   for (var i = 0u; i < n; i++) {
     let j = listed[i];
     let l = vsgls[j];
-    let w = near_weights(l, q);
     // the sub-lights at the share 1 − w, the VSGL itself at −(1 − w)
-    let share = Weights(1.0 - w.w0, 1.0 - w.w1, 1.0 - w.w2, 1.0 - w.w3, 1.0 - w.w4, 1.0 - w.w5,
-                        1.0 - w.w6, 1.0 - w.w7);
+    let share = complement(near_weights(l, q));
     a = add_diffuse_rows(a, l, q, share, -1.0);
     for (var k = 0u; k < l.refine; k++) {
-      a = add_diffuse_rows(a, near[j * NEAR_SUBLIGHTS + k], q, share, 1.0);
+      let s = near[j * NEAR_SUBLIGHTS + k];
+      var g = gaussian_weights(s, q, t);
+      if (refines_cells(s, least(g), m, &spent)) {
+        fine[m] = vec2<u32>(j, k);
+        m++;
+      } else {
+        g = uniform_weights(1.0);
+      }
+      a = add_diffuse_rows(a, s, q, product(share, g), 1.0);
     }
   }
+  // the listed sub-lights' cells, row by row: a cell's 32 patches written out made the shader
+  // too large for Chromium's WebGPU (the device was lost), so here the rows are a loop (its
+  // iterations are in refines_cells' charge) over arrays, which stay in scratch memory
+  let zero = Rgb4(vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0));
+  var lit = array<Rgb4, BLOCK_Y>(zero, zero, zero, zero, zero, zero, zero, zero);
+  var row_of = array<Row, BLOCK_Y>(q.q0, q.q1, q.q2, q.q3, q.q4, q.q5, q.q6, q.q7);
+  for (var i = 0u; i < m; i++) {
+    let j = fine[i].x;
+    let s = near[j * NEAR_SUBLIGHTS + fine[i].y];
+    let w = product(complement(near_weights(vsgls[j], q)), complement(gaussian_weights(s, q, t)));
+    var weight_of = array<vec4<f32>, BLOCK_Y>(w.w0, w.w1, w.w2, w.w3, w.w4, w.w5, w.w6, w.w7);
+    let c = sub_light_cells(s);
+    for (var k = 0u; k < c.side * c.side; k++) {
+      let e = cell(s, c, k);
+      for (var y = 0u; y < BLOCK_Y; y++) {
+        lit[y] = add_cell(lit[y], e, row_of[y], weight_of[y]);
+      }
+    }
+  }
+  a = Sums(sum(a.a0, lit[0]), sum(a.a1, lit[1]), sum(a.a2, lit[2]), sum(a.a3, lit[3]),
+           sum(a.a4, lit[4]), sum(a.a5, lit[5]), sum(a.a6, lit[6]), sum(a.a7, lit[7]));
   store_near_row(&r, a.a0, origin, size, 0u);
   store_near_row(&r, a.a1, origin, size, 1u);
   store_near_row(&r, a.a2, origin, size, 2u);
@@ -464,6 +695,7 @@ fn near_pixels(@builtin(global_invocation_id) gid: vec3<u32>) {
   }
   let r = receiver(gid.xy);
   let q = pixel_row(r.s);
+  let t = refine_threshold(r, gid.xy, size);
   let zero = vec4<f32>(0.0);
   var a = Rgb4(zero, zero, zero);
   let count = select(0u, cut[0], r.s.covered);
@@ -476,7 +708,21 @@ fn near_pixels(@builtin(global_invocation_id) gid: vec3<u32>) {
       n++;
       a = add_diffuse(a, l, q, -w);
       for (var k = 0u; k < l.refine; k++) {
-        a = add_diffuse(a, near[j * NEAR_SUBLIGHTS + k], q, w);
+        let s = near[j * NEAR_SUBLIGHTS + k];
+        var g = gaussian_weight4(s, q, vec4<f32>(t)).x;
+        let fine = refines_cells(s, g, 0u, &spent);
+        if (!fine) {
+          g = 1.0;
+        }
+        a = add_diffuse(a, s, q, w * g);
+        if (fine) {
+          let c = sub_light_cells(s);
+          for (var t = 0u; t < c.side * c.side; t++) {
+            let e = cell(s, c, t);
+            a = add_cell_light(a, e, vec4<f32>(cell_light(e, r.s.position, r.s.normal,
+                                                          w.x * (1.0 - g))));
+          }
+        }
       }
     }
   }

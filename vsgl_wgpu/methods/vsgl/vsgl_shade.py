@@ -12,6 +12,7 @@ from ...core.graph import FrameGraph, Texture
 from ...core.passes import add_compute
 from ...core.shaders import load_shader
 from ...frame.gbuffer import GBuffer
+from ...frame.rsm import Rsm
 from .vsgl_build import Vsgls
 
 SHADER = "vsgl/vsgl_shade.wgsl"
@@ -59,7 +60,9 @@ def vsgl_shade_pass(g: FrameGraph, frame, params, gbuffer: GBuffer, vsgls: Vsgls
 
 
 def vsgl_near_pass(g: FrameGraph, frame, params, gbuffer: GBuffer, vsgls: Vsgls, shaded: Texture,
-                   shape: str) -> Texture:
-    """`shaded` (vsgl_shade_pass) with the VSGLs' near fields refined by their sub-lights."""
+                   rsm: Rsm, shape: str) -> Texture:
+    """`shaded` (vsgl_shade_pass) with the VSGLs' near fields refined by their sub-lights, and
+    the sub-lights' by their RSM texels."""
     return _add_shading(g, "vsgl_near", ("near_blocks", "near_pixels"), frame, params, gbuffer,
-                        vsgls, shape, near=vsgls.near, shaded=shaded)
+                        vsgls, shape, near=vsgls.near, shaded=shaded, rsm_position=rsm.position,
+                        rsm_normal=rsm.normal, rsm_flux=rsm.flux)
