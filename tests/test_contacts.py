@@ -40,10 +40,11 @@ def measured_ism_256(gpu):
 @pytest.fixture(scope="module")
 def foot(gpu):
     """The foot of the short block's front face in contacts.FOOT_CAMERA's close-up (192 × 128,
-    ~0.45 mm a pixel, RSM 512²), VSGL without and with visibility."""
+    ~0.45 mm a pixel, RSM 512²), VSGL without and with visibility, their near field
+    refined by the sub-lights' patches (VsglSettings.near = "patches")."""
     scene = load_scene(Path(__file__).resolve().parent.parent / "scenes" / "cornell_box.json")
     cases = [c for c in contacts.CASES if c[0] in ("vsgl", "vsgl+ism")]
-    out, _ = contacts.measure_foot(gpu, scene, spp=64, cases=cases)
+    out, _ = contacts.measure_foot(gpu, scene, spp=64, cases=cases, near="patches")
     print("foot (means, ripples):", {k: (np.round(m, 3).tolist(), np.round(r, 3).tolist())
                                       for k, (m, r) in out.items()})
     return out
@@ -129,15 +130,16 @@ def test_vsgl_lights_the_foot_of_a_face(measured):
         assert foot >= 0.93 and above >= 0.945, (label, foot, above)
 
 
-def test_vsgl_base_has_no_dots(foot):
-    """A close-up of a block's base (metrics.foot_profile, rows 2 and 3 up, 0.9 and 1.4 mm): the
+def test_vsgl_patches_leave_no_dots_on_a_base(foot):
+    """`--vsgl-near patches`, a close-up of a block's base (metrics.foot_profile, rows 2 and 3 up, 0.9 and 1.4 mm): the
     sub-lights, Gaussians as wide as their VPLs' spread, put a row of bright dots along it where
     a mean lay by chance within a pixel of the face, and the sub-lights straddling the crease
     (the floor's texels and the lit face's, the mean in the air) left it dark. Measured: VSGL
     ripple along the base 0.240 and 0.165, light over the reference's 0.673 and 0.775 (VSGL +
     ISM 0.241, 0.165; 0.659, 0.762); with the sub-lights' own near field (patches, the straddling
     ones' texels: vsgl_shade.wgsl cell) 0.044 and 0.020, 0.926 and 0.921 (0.044, 0.020; 0.907,
-    0.907). Bounds: ripple ≤ 0.08 and ≤ 0.05, light ≥ 0.85."""
+    0.907); `refine` (the default) is the former. Bounds: ripple ≤ 0.08 and ≤ 0.05, light
+    ≥ 0.85."""
     for label in ("vsgl", "vsgl+ism"):
         means, ripples = foot[label]
         assert ripples[1] <= 0.08 and ripples[2] <= 0.05, (label, ripples)

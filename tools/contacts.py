@@ -13,7 +13,7 @@ crops of the problem area next to the reference's.
 in a close-up (FOOT_CAMERA, ~0.45 mm a pixel at 192 × 128; truth/metrics.py foot_profile): its
 mean over the reference's and its ripple along the base, the dots a viewer sees there.
 
-    .venv/bin/python tools/contacts.py --foot --spp 64 --png docs/contacts/foot.png
+    .venv/bin/python tools/contacts.py --foot --spp 64 --vsgl-near patches --png docs/contacts/foot.png
 """
 
 from __future__ import annotations
@@ -78,10 +78,10 @@ FOOT_ROWS = (1, 2, 3, 4, 5)
 
 
 def measure_foot(gpu, scene, width: int = 192, height: int = 128, spp: int = 64,
-                 cases=CASES, rsm_size: int = 512):
+                 cases=CASES, rsm_size: int = 512, near: str = "refine"):
     """{label: (means, ripples)} of metrics.foot_profile at rows FOOT_ROWS in the FOOT_CAMERA
     close-up (each method against the reference its CASES entry names), and the images; the
-    RSM at the renderer's default size."""
+    RSM at the renderer's default size, VSGL's near field `near`."""
     cam = dataclasses.replace(scene.camera, eye=np.array(FOOT_CAMERA["eye"]),
                               target=np.array(FOOT_CAMERA["target"]),
                               fov_y_deg=FOOT_CAMERA["fov_y_deg"])
@@ -89,6 +89,8 @@ def measure_foot(gpu, scene, width: int = 192, height: int = 128, spp: int = 64,
     ref = ReferenceRenderer(gpu, scene, width, height, ReferenceSettings(spp=spp, seed=5)).render()
     out, images = {}, {"reference": ref.indirect, "reference_novis": ref.indirect_novis}
     for label, method, extra, against in cases:
+        if "vsgl" in extra:
+            extra = {"vsgl": dataclasses.replace(extra["vsgl"], near=near)}
         r = Renderer(gpu, scene, width, height, method, RenderSettings(rsm_size=rsm_size, **extra))
         r.frame()
         img = r.images().indirect
@@ -109,7 +111,7 @@ def main() -> None:
     ap.add_argument("--spp", type=int, default=256)
     ap.add_argument("--k", type=int, default=4, help="band half-width in pixels")
     ap.add_argument("--png", help="write reference | ism | vsgl+ism | vsgl, lower half, here")
-    ap.add_argument("--vsgl-near", choices=("refine", "none"), default="refine",
+    ap.add_argument("--vsgl-near", choices=("refine", "patches", "none"), default="refine",
                     help="the VSGL near field (VsglSettings.near)")
     ap.add_argument("--ism-near", choices=("gather", "none"), default="gather",
                     help="the ISM near field (IsmSettings.near)")
@@ -142,7 +144,7 @@ def main() -> None:
 
 
 def foot(scene, args) -> None:
-    out, images = measure_foot(get_gpu(), scene, spp=args.spp)
+    out, images = measure_foot(get_gpu(), scene, spp=args.spp, near=args.vsgl_near)
     print("the foot of the short block's front face, rows up from the floor (~0.45 mm each):",
           " | ".join(str(k) for k in FOOT_ROWS))
     for label, (means, ripples) in out.items():

@@ -441,7 +441,8 @@ def near_lists(f: Frame, p: Pass, n: int) -> tuple[np.ndarray, np.ndarray, np.nd
     """(VSGLs listed, sub-lights shaded, cells shaded) per invocation of the vsgl_near pass `p`
     (rows × columns of its blocks, or of pixels): a CPU replica of vsgl_shade.wgsl's
     near_blocks / near_pixels listing (near_weight4, `refines` with its NEAR_LIST and loop
-    budget, then each listed VSGL's sub-lights by gaussian_weight4 and `refines_cells`) on the
+    budget, then with `--vsgl-near patches` each listed VSGL's sub-lights by gaussian_weight4
+    and `refines_cells`) on the
     frame's read-back G-buffer, light loops' image and VSGLs."""
     raw = f.r.graph.read_buffer(f.buffer(p, "vsgl.lights"))[:n * VSGL_BYTES].reshape(n, -1)
     mean, inv_var, plane = _fields(raw, "mean", 3), _fields(raw, "inv_variance", 1)[:, 0], \
@@ -474,7 +475,7 @@ def near_lists(f: Frame, p: Pass, n: int) -> tuple[np.ndarray, np.ndarray, np.nd
         takes.append(take)
     subs = spent.copy()
     cells = np.zeros(len(q), np.int64)
-    if f.s.vsgl.lobes == "sg":  # no diffuse light to refine: no cells
+    if f.s.vsgl.near != "patches" or f.s.vsgl.lobes == "sg":  # no cells (sg: no diffuse light)
         return listed.reshape(rows, cols), subs.reshape(rows, cols), cells.reshape(rows, cols)
     # the receivers' thresholds: ε × their irradiance in the light loops' image
     material = f.r.graph.read_texture(f.r.gbuffer.material)[..., :3].astype(np.float64)
@@ -524,8 +525,10 @@ def _vsgl_near(f, p):
     # the block shape lists first and then, per listed VSGL, takes its weights again
     again = test if k > 1 else Ops()
     pair = k * VSGL_PAIR + VSGL_LIGHT_LOAD
-    # per sub-light its weights (near_weight4, the bound) and, per cell, a patch at every pixel
-    return (invocations * n * test + listed * (again + pair) + subs * (pair + k * SUB_LIGHT_TEST)
+    # with patches, per sub-light its weights (near_weight4, the bound) and, per cell, a patch
+    # at every pixel
+    sub_test = k * SUB_LIGHT_TEST if f.s.vsgl.near == "patches" else Ops()
+    return (invocations * n * test + listed * (again + pair) + subs * (pair + sub_test)
             + cells * (k * PATCH + CELL_LOAD),
             f"{invocations} invocations ({bx}×{by} px) × {n} VSGLs tested, {listed} listed "
             f"with {subs} sub-lights, {cells} cells (a CPU replica of the listing)",

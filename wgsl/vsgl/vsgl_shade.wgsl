@@ -403,7 +403,10 @@ fn product(a: Weights, b: Weights) -> Weights {
 // (tools/contacts.py --foot, a close-up of a Cornell block's base at ~0.45 mm a pixel, RSM 512²,
 // 64 spp): the ripple along the base 0.9 and 1.4 mm up 0.240 and 0.165 → 0.044 and 0.020,
 // the light there over the reference's 0.673 and 0.775 → 0.926 and 0.921; this pass 1.8-1.9×
-// its time at the Cornell box's 256² on lavapipe, the frame 1.4-1.5× (interleaved runs).
+// its time at the Cornell box's 256² on lavapipe, the frame 1.4-1.5× (interleaved runs), and
+// at 128² the frame 1.4× at 256 VSGLs but 2-4× at 4-64, whose wide sub-lights reach most
+// pixels: hence an option (`--vsgl-near patches`, the entry points near_*_patches), not the
+// default.
 const CELLS_SIDE: u32 = 4u;
 
 // Sub-light s's cells: the first texel, their side in texels and their count a side (1: the
@@ -591,10 +594,21 @@ fn store_near(r: Receiver, c: vec3<f32>, px: vec2<u32>, size: vec2<u32>) {
 }
 
 // The near field in the block shape: the light loops' image plus the corrections of the VSGLs
-// that some pixel of the block sees near. A pass of its own, not a loop in shade_blocks: there
-// its code alone, never run, doubled the light loops' time on lavapipe (register pressure).
+// that some pixel of the block sees near, and with `patches` of the sub-lights that some pixel
+// sees near (a constant at each entry point, so that near_blocks keeps none of their code). A
+// pass of its own, not a loop in shade_blocks: there its code alone, never run, doubled the
+// light loops' time on lavapipe (register pressure).
 @compute @workgroup_size(8, 8)
 fn near_blocks(@builtin(global_invocation_id) gid: vec3<u32>) {
+  near_block(gid, false);
+}
+
+@compute @workgroup_size(8, 8)
+fn near_blocks_patches(@builtin(global_invocation_id) gid: vec3<u32>) {
+  near_block(gid, true);
+}
+
+fn near_block(gid: vec3<u32>, patches: bool) {
   let size = textureDimensions(indirect_out);
   let origin = gid.xy * vec2<u32>(BLOCK_X, BLOCK_Y);
   if (any(origin >= size)) {
@@ -624,7 +638,10 @@ fn near_blocks(@builtin(global_invocation_id) gid: vec3<u32>) {
   // then the sub-lights that some pixel sees near, listed in turn and refined by a third loop
   // (their cells inside this one, never run, took lavapipe 5.8× the pass's time)
   var fine: array<vec2<u32>, CELL_LIST>;  // (VSGL slot, sub-light)
-  let t = refine_thresholds(&r, origin, size);
+  var t = uniform_weights(0.0);
+  if (patches) {
+    t = refine_thresholds(&r, origin, size);
+  }
   var m = 0u;
   for (var i = 0u; i < n; i++) {
     let j = listed[i];
@@ -634,12 +651,15 @@ fn near_blocks(@builtin(global_invocation_id) gid: vec3<u32>) {
     a = add_diffuse_rows(a, l, q, share, -1.0);
     for (var k = 0u; k < l.refine; k++) {
       let s = near[j * NEAR_SUBLIGHTS + k];
-      var g = gaussian_weights(s, q, t);
-      if (refines_cells(s, least(g), m, &spent)) {
-        fine[m] = vec2<u32>(j, k);
-        m++;
-      } else {
-        g = uniform_weights(1.0);
+      var g = uniform_weights(1.0);
+      if (patches) {
+        g = gaussian_weights(s, q, t);
+        if (refines_cells(s, least(g), m, &spent)) {
+          fine[m] = vec2<u32>(j, k);
+          m++;
+        } else {
+          g = uniform_weights(1.0);
+        }
       }
       a = add_diffuse_rows(a, s, q, product(share, g), 1.0);
     }
@@ -689,6 +709,15 @@ fn store_near_row(r: ptr<function, array<Receiver, BLOCK>>, a: Rgb4, origin: vec
 // lists more than NEAR_LIST VSGLs).
 @compute @workgroup_size(8, 8)
 fn near_pixels(@builtin(global_invocation_id) gid: vec3<u32>) {
+  near_pixel(gid, false);
+}
+
+@compute @workgroup_size(8, 8)
+fn near_pixels_patches(@builtin(global_invocation_id) gid: vec3<u32>) {
+  near_pixel(gid, true);
+}
+
+fn near_pixel(gid: vec3<u32>, patches: bool) {
   let size = textureDimensions(indirect_out);
   if (any(gid.xy >= size)) {
     return;
@@ -709,16 +738,19 @@ fn near_pixels(@builtin(global_invocation_id) gid: vec3<u32>) {
       a = add_diffuse(a, l, q, -w);
       for (var k = 0u; k < l.refine; k++) {
         let s = near[j * NEAR_SUBLIGHTS + k];
-        var g = gaussian_weight4(s, q, vec4<f32>(t)).x;
-        let fine = refines_cells(s, g, 0u, &spent);
+        var g = 1.0;
+        if (patches) {
+          g = gaussian_weight4(s, q, vec4<f32>(t)).x;
+        }
+        let fine = patches && refines_cells(s, g, 0u, &spent);
         if (!fine) {
           g = 1.0;
         }
         a = add_diffuse(a, s, q, w * g);
         if (fine) {
           let c = sub_light_cells(s);
-          for (var t = 0u; t < c.side * c.side; t++) {
-            let e = cell(s, c, t);
+          for (var i = 0u; i < c.side * c.side; i++) {
+            let e = cell(s, c, i);
             a = add_cell_light(a, e, vec4<f32>(cell_light(e, r.s.position, r.s.normal,
                                                           w.x * (1.0 - g))));
           }

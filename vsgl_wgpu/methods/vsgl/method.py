@@ -51,7 +51,8 @@ def build_vsgl(g: FrameGraph, inp: FrameInputs, s: VsglSettings) -> Texture:
         light = vsgl_shade_pass(g, inp.frame, params, inp.gbuffer, vsgls, shape)
         if not s.refines_near():
             return light
-        return vsgl_near_pass(g, inp.frame, params, inp.gbuffer, vsgls, light, inp.rsm, shape)
+        return vsgl_near_pass(g, inp.frame, params, inp.gbuffer, vsgls, light, inp.rsm, shape,
+                              s.near == "patches")
 
     if s.visibility == "none":
         return shade()

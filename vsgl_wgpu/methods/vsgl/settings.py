@@ -42,8 +42,12 @@ class VsglSettings:
     near: str = setting(
         "refine", "VSGL: 'refine': where a pixel lies within 6σ of a VSGL and 4σ of its plane, "
         "its sub-lights (the clusters two levels down) shade in its stead, as a light cut is "
-        "refined per receiver (contacts: a block's base); 'none' shades every VSGL as one "
-        "light (the paper)", choices=("refine", "none"))
+        "refined per receiver (contacts: a block's base); 'patches': besides, within a "
+        "sub-light's own near field, wherever its light may pass a fiftieth of the pixel's, the "
+        "sub-light shades as the patch of surface it is (its texels where its VPLs face "
+        "several ways): no bright dots along the bases at high resolution, at 1.8-4x the near "
+        "pass's time on lavapipe; 'none' shades every VSGL as one light (the paper)",
+        choices=("refine", "patches", "none"))
     visibility: str = setting(
         "none", "VSGL: y→x visibility; 'none' as the paper (light passes through walls), 'ism' "
         "an imperfect shadow map per VSGL at its mean from the shared point cloud",
@@ -70,7 +74,7 @@ class VsglSettings:
     def refines_near(self) -> bool:
         """Whether the near-field pass runs (vsgl_shade.wgsl near_blocks): asked for, VSGLs of
         the pyramid (fis kernels have no sub-lights), face-on."""
-        return (self.near == "refine" and not self.placement.startswith("fis")
+        return (self.near in ("refine", "patches") and not self.placement.startswith("fis")
                 and self.foreshortening == "none")
 
     def near_lights(self, rsm_size: int) -> int:

@@ -60,9 +60,10 @@ def vsgl_shade_pass(g: FrameGraph, frame, params, gbuffer: GBuffer, vsgls: Vsgls
 
 
 def vsgl_near_pass(g: FrameGraph, frame, params, gbuffer: GBuffer, vsgls: Vsgls, shaded: Texture,
-                   rsm: Rsm, shape: str) -> Texture:
-    """`shaded` (vsgl_shade_pass) with the VSGLs' near fields refined by their sub-lights, and
-    the sub-lights' by their RSM texels."""
-    return _add_shading(g, "vsgl_near", ("near_blocks", "near_pixels"), frame, params, gbuffer,
-                        vsgls, shape, near=vsgls.near, shaded=shaded, rsm_position=rsm.position,
+                   rsm: Rsm, shape: str, patches: bool) -> Texture:
+    """`shaded` (vsgl_shade_pass) with the VSGLs' near fields refined by their sub-lights and,
+    with `patches`, the sub-lights' by their patches (VsglSettings.near)."""
+    entries = ("near_blocks_patches", "near_pixels_patches") if patches else ("near_blocks",
+                                                                             "near_pixels")
+    return _add_shading(g, "vsgl_near", entries, frame, params, gbuffer, vsgls, shape, near=vsgls.near, shaded=shaded, rsm_position=rsm.position,
                         rsm_normal=rsm.normal, rsm_flux=rsm.flux)
