@@ -81,6 +81,8 @@ METHOD = Method("vsgl", "virtual spherical Gaussian lights (Tokuyoshi 2015)", bu
                        {"rsm_size": 128, "count": 1024}]
                     # without the near field: what it buys against more lights
                     + [{"rsm_size": _R, "count": c, "near": "none"} for c in (256, 512)]
+                    # the sub-lights' own near field too
+                    + [{"rsm_size": _R, "count": 256, "near": "patches"}]
                     + [{"rsm_size": _R, "count": c, "placement": "fis"} for c in (64, 256, 1024)]
                     + [{"rsm_size": _R, "count": c, "visibility": "ism"} for c in (64, 256)]),
                 sweep_quick=tuple({"rsm_size": _R, "count": c} for c in (16, 64, 256, 1024)),
