@@ -546,10 +546,14 @@ fn refine_threshold_row(r: ptr<function, array<Receiver, BLOCK>>, origin: vec2<u
 
 fn refine_thresholds(r: ptr<function, array<Receiver, BLOCK>>, origin: vec2<u32>,
                      size: vec2<u32>) -> Weights {
-  return Weights(refine_threshold_row(r, origin, size, 0u), refine_threshold_row(r, origin, size, 1u),
-                 refine_threshold_row(r, origin, size, 2u), refine_threshold_row(r, origin, size, 3u),
-                 refine_threshold_row(r, origin, size, 4u), refine_threshold_row(r, origin, size, 5u),
-                 refine_threshold_row(r, origin, size, 6u), refine_threshold_row(r, origin, size, 7u));
+  return Weights(refine_threshold_row(r, origin, size, 0u),
+                 refine_threshold_row(r, origin, size, 1u),
+                 refine_threshold_row(r, origin, size, 2u),
+                 refine_threshold_row(r, origin, size, 3u),
+                 refine_threshold_row(r, origin, size, 4u),
+                 refine_threshold_row(r, origin, size, 5u),
+                 refine_threshold_row(r, origin, size, 6u),
+                 refine_threshold_row(r, origin, size, 7u));
 }
 
 const CELL_LIST: u32 = 256u;  // sub-lights a block refines into cells at most (a pixel: as it goes)
