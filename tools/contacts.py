@@ -44,6 +44,20 @@ CASES = (("ism", "ism", {"ism": IsmSettings()}, "indirect"),
          ("vsgl", "vsgl", {"vsgl": VsglSettings()}, "indirect_novis"))
 
 
+def _rendered(gpu, scene, width: int, height: int, method: str, extra: dict, rsm_size: int,
+              near: str, ism_near: str | None = None):
+    """One frame of a CASES entry's method and settings, VSGL's near field `near` (and ISM's
+    `ism_near` if given): its indirect image and G-buffer positions and normals."""
+    if "vsgl" in extra:
+        extra = {"vsgl": dataclasses.replace(extra["vsgl"], near=near)}
+    if "ism" in extra and ism_near is not None:
+        extra = {"ism": dataclasses.replace(extra["ism"], near=ism_near)}
+    r = Renderer(gpu, scene, width, height, method, RenderSettings(rsm_size=rsm_size, **extra))
+    r.frame()
+    return (r.images().indirect, r.graph.read_texture("gbuffer.position"),
+            r.graph.read_texture("gbuffer.normal"))
+
+
 def measure(gpu, scene, size: int, spp: int, k: int, rsm_size: int = 256, near: str = "refine",
             ism_near: str = "gather", cases=CASES):
     """{label: (band excess relMSE, outside excess relMSE)}, the band, the images, and
@@ -54,14 +68,7 @@ def measure(gpu, scene, size: int, spp: int, k: int, rsm_size: int = 256, near: 
     out, images, heights = {}, {"reference": ref.indirect}, {}
     band = None
     for label, method, extra, against in cases:
-        if "vsgl" in extra:
-            extra = {"vsgl": dataclasses.replace(extra["vsgl"], near=near)}
-        if "ism" in extra:
-            extra = {"ism": dataclasses.replace(extra["ism"], near=ism_near)}
-        r = Renderer(gpu, scene, size, size, method, RenderSettings(rsm_size=rsm_size, **extra))
-        r.frame()
-        img = r.images().indirect
-        pos, nrm = r.graph.read_texture("gbuffer.position"), r.graph.read_texture("gbuffer.normal")
+        img, pos, nrm = _rendered(gpu, scene, size, size, method, extra, rsm_size, near, ism_near)
         band = contact_band(pos, nrm, scene.camera.eye, scene.camera.fov_y_deg, k)
         rest = silhouette_mask(pos, nrm) & ~band
         target, var = getattr(ref, against), ref.variance[against]
@@ -89,12 +96,7 @@ def measure_foot(gpu, scene, width: int = 192, height: int = 128, spp: int = 64,
     ref = ReferenceRenderer(gpu, scene, width, height, ReferenceSettings(spp=spp, seed=5)).render()
     out, images = {}, {"reference": ref.indirect, "reference_novis": ref.indirect_novis}
     for label, method, extra, against in cases:
-        if "vsgl" in extra:
-            extra = {"vsgl": dataclasses.replace(extra["vsgl"], near=near)}
-        r = Renderer(gpu, scene, width, height, method, RenderSettings(rsm_size=rsm_size, **extra))
-        r.frame()
-        img = r.images().indirect
-        pos, nrm = r.graph.read_texture("gbuffer.position"), r.graph.read_texture("gbuffer.normal")
+        img, pos, nrm = _rendered(gpu, scene, width, height, method, extra, rsm_size, near)
         out[label] = foot_profile(img, getattr(ref, against), pos, nrm, FOOT_ROWS)
         images[label] = img
     return out, images
