@@ -123,6 +123,10 @@ def test_cut_partitions_the_vpls_and_beats_one_level(gpu, cornell, cornell_ref):
     lit = clusters[: RSM * RSM, flux:flux + 3].sum(1).reshape(RSM, RSM) > 0
     assert np.all(cover[lit] == 1) and np.all(cover[~lit] <= 1)
     assert sorted(slots[slots < ABOVE_CUT].tolist()) == list(range(n_lights))
+    # coarsest first (vsgl_build.wgsl cut_build): where the cut outgrows the near list and the
+    # visibility maps, the finest clusters are the ones left out
+    members = np.nonzero(slots < ABOVE_CUT)[0]
+    assert np.all(np.diff(slots[members].astype(np.int64)) < 0)
     m = mask_of(r)
     ref = cornell_ref.indirect_novis
     assert n_lights < 256
@@ -335,13 +339,16 @@ def test_a_convex_edge_does_not_light_its_own_faces(gpu, write_scene, light_pos)
     assert ours[edge].max() < 1.15 * truth[edge].mean()
 
 
-@pytest.mark.parametrize("placement,count", [("cut", 256), ("level", 64), ("level", 1024)])
+@pytest.mark.parametrize("placement,count", [("cut", 256), ("cut", 16), ("level", 64),
+                                             ("level", 1024)])
 def test_sub_lights_partition_their_vsgl(gpu, cornell, placement, count):
     """The near field's sub-lights (vsgl_build.wgsl build): each VSGL's are the non-empty
     clusters two levels below it (one at level 1, none at the leaves), so their diffuse flux
     sums to its own, their flux-weighted mean is its mean, and no two VSGLs share a sub-light
     (a wrong index into the pyramid would give another cluster's flux or one cluster twice).
-    The near list holds the first R²/16 VSGLs' (here 256)."""
+    The near list holds the first R²/16 VSGLs' (here 256), whatever the cut's size: at 16 lights
+    it holds several times 16 (its normals' test), and when the list had room for 3 × 16 the
+    rest, the floor's beside the blocks among them, had none."""
     from vsgl_wgpu.methods.vsgl.vsgl_build import NEAR_SUBLIGHTS
 
     r, _ = render(gpu, cornell, "vsgl", (16, 16), count=count, placement=placement)
@@ -375,3 +382,5 @@ def test_sub_lights_partition_their_vsgl(gpu, cornell, placement, count):
     head = slice(0, RSM * RSM // 16)
     above = (flux[head].sum(1) > 0) & (lights[head, ids].view(np.uint32) >= RSM * RSM)
     assert above.any() and np.all(refine[head][above] >= 1)
+    if placement == "cut" and count == 16:
+        assert n > 3 * count

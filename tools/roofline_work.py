@@ -450,7 +450,7 @@ def near_lists(f: Frame, p: Pass, n: int) -> tuple[np.ndarray, np.ndarray, np.nd
     refine = _fields(raw, "refine", 1, np.uint32)[:, 0].astype(np.int64)
     reach = tuple(shader_const(VSGL_SHADE, k, float)
                   for k in ("NEAR_FULL", "NEAR_START", "NEAR_PLANE_FULL", "NEAR_PLANE_START"))
-    budget = near_budget(f.r.gpu.loop_cap, f.s.vsgl)
+    budget = near_budget(f.r.gpu.loop_cap)
     bx, by = p.block
     # each invocation's pixels, clamped at the image's edge as read_row does
     ys = np.minimum(np.arange(-(-f.h // by) * by), f.h - 1)
@@ -464,7 +464,7 @@ def near_lists(f: Frame, p: Pass, n: int) -> tuple[np.ndarray, np.ndarray, np.nd
     q, nrm = blocks(f.position), blocks(f.normal)
     active = blocks(f.mask).any(axis=1)
     listed = np.zeros(len(q), np.int64)
-    spent = np.zeros(len(q), np.int64)
+    spent = np.where(active, n, 0).astype(np.int64)  # the loop over the VSGLs, charged first
     takes = []
     for j in range(n):
         w = _blend(q, mean[j], inv_var[j], plane[j], reach)
@@ -473,7 +473,7 @@ def near_lists(f: Frame, p: Pass, n: int) -> tuple[np.ndarray, np.ndarray, np.nd
         listed += take
         spent += take * refine[j]
         takes.append(take)
-    subs = spent.copy()
+    subs = spent - np.where(active, n, 0)
     cells = np.zeros(len(q), np.int64)
     if f.s.vsgl.near != "patches" or f.s.vsgl.lobes == "sg":  # no cells (sg: no diffuse light)
         return listed.reshape(rows, cols), subs.reshape(rows, cols), cells.reshape(rows, cols)

@@ -50,8 +50,8 @@ struct VsglParams {
                         // 1 by the PDF at their centre (filtered importance sampling)
   fis_box: u32,         // fis placement: 1 the kernel is the cluster holding its centre, 0 a
                         // bilinear tent over four (as texture filtering gives)
-  near_budget: u32,     // sub-light loop iterations a near-field invocation may spend
-                        // (lavapipe's loop cap less its own two loops'; 2³²−1 elsewhere)
+  near_budget: u32,     // loop iterations a near-field invocation may spend on its VSGLs and
+                        // their sub-lights (lavapipe's loop cap less its list's; 2³²−1 elsewhere)
   _pad1: u32,
   _pad2: u32,
 }

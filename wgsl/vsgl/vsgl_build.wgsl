@@ -5,7 +5,7 @@
 // most 2/N of the total flux (T = 2 S_w(root)/N: splitting a parent gives ~2 children above
 // T/2 on average, so the cut holds ≈ N lights) and whose normals agree, so bright regions get
 // small clusters and dim ones large; the cut partitions the VPLs, so no flux is lost or counted
-// twice. It is compacted in cluster-index order: `cut_mark` marks the clusters
+// twice. It is compacted, coarsest cluster first: `cut_mark` marks the clusters
 // top-down and counts each block of BLOCK clusters' members, `cut_scan` sums the counts (one
 // workgroup), `cut_build` gives every member its slot and builds its VSGL.
 #include "common/frame.wgsl"
@@ -236,26 +236,33 @@ fn cut_scan(@builtin(local_invocation_index) lid: u32) {
   }
 }
 
-// The cut's clusters of one block: their slots (the members of the blocks before and of this one
-// before them) and VSGLs; blocks without members (most) do nothing.
+// The cut's clusters of one block: their slots and VSGLs; blocks without members (most) do
+// nothing. Coarsest first: a member's slot counts the members after it in cluster-index order
+// (the pyramid's levels run from the leaves up), so that where a cut outgrows what follows it
+// (the near list's and the visibility maps' room) the finest clusters are the ones left out:
+// crease fragments of little flux, and leaves, which have no sub-lights. In index order the cut's
+// coarse clusters came last: at --vsgl-count 16 the Cornell box's cut holds 89 VSGLs (5.6×), and
+// the 41 past the 48 that had sub-lights included the floor's beside the blocks, whose faces
+// went black toward the floor (tools/contacts.py --foot: 0.01-0.06 of the reference's light).
 @compute @workgroup_size(64)
 fn cut_build(@builtin(global_invocation_id) gid: vec3<u32>) {
   let b = gid.x;
   if (b >= arrayLength(&blocks)) {
     return;
   }
-  var slot = 0u;
+  var before = 0u;  // the members of the blocks before this one
   if (b > 0u) {
-    slot = blocks[b - 1u];
+    before = blocks[b - 1u];
   }
-  if (blocks[b] == slot) {
+  if (blocks[b] == before) {
     return;
   }
+  var slot = cut[0] - 1u - before;
   for (var i = b * BLOCK; i < min(b * BLOCK + BLOCK, params.clusters); i++) {
     if (cut[VSGL_CUT_HEADER + i] == IN_CUT) {
       cut[VSGL_CUT_HEADER + i] = slot;
       vsgls[slot] = build(slot, i, mip_of(i));
-      slot++;
+      slot--;
     }
   }
 }

@@ -572,8 +572,8 @@ fn refines_cells(s: Vsgl, nearest: f32, listed: u32, spent: ptr<function, u32>) 
 }
 
 // Whether VSGL l's sub-lights take part where its smallest weight is `nearest` < 1, within the
-// invocation's budget of sub-light loop iterations (lavapipe's loop cap, Gpu.loop_cap; *spent
-// so far), which it then charges.
+// invocation's budget of loop iterations (lavapipe's loop cap, Gpu.loop_cap; *spent so far, from
+// the loop over the VSGLs on), which it then charges.
 fn refines(l: Vsgl, nearest: f32, spent: ptr<function, u32>) -> bool {
   let yes = nearest < 1.0 && l.refine > 0u && *spent + l.refine <= params.near_budget;
   if (yes) {
@@ -629,9 +629,9 @@ fn near_block(gid: vec3<u32>, patches: bool) {
   // one that only refines (the refinement inside the first, never run, took 2.5× the light
   // loops' time on lavapipe, which runs an untaken branch's code under a mask)
   var listed: array<u32, NEAR_LIST>;
-  var n = 0u;
-  var spent = 0u;
   let count = select(0u, cut[0], flags.x);
+  var n = 0u;
+  var spent = count;  // this loop's iterations
   for (var j = 0u; j < count; j++) {
     let l = vsgls[j];
     if (n < NEAR_LIST && refines(l, least(near_weights(l, q)), &spent)) {
@@ -733,7 +733,7 @@ fn near_pixel(gid: vec3<u32>, patches: bool) {
   var a = Rgb4(zero, zero, zero);
   let count = select(0u, cut[0], r.s.covered);
   var n = 0u;
-  var spent = 0u;
+  var spent = count;  // the VSGL loop's iterations
   for (var j = 0u; j < count; j++) {
     let l = vsgls[j];
     let w = vec4<f32>(1.0) - near_weight4(l, q);

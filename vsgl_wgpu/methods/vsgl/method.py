@@ -20,13 +20,14 @@ from .vsgl_visibility_classes import vsgl_visibility_classes_pass
 _R = 256  # the sweep's RSM size
 
 
-def near_budget(loop_cap: int | None, s: VsglSettings) -> int:
-    """The sub-light loop iterations a near-field invocation may spend: its sub-light loops
-    share lavapipe's loop cap with its own two loops, one over the VSGLs and one over those it
+def near_budget(loop_cap: int | None) -> int:
+    """The loop iterations a near-field invocation may spend on its loop over the VSGLs (the
+    cut's size, which the shader charges first: a cut outgrows any multiple of --vsgl-count at
+    low counts) and its sub-lights' loops: lavapipe's loop cap less the loop over the VSGLs it
     lists (vsgl_shade.wgsl near_blocks, NEAR_LIST); unbounded without a cap."""
     if loop_cap is None:
         return 0xFFFFFFFF
-    return max(loop_cap - s.lights_per_count() * s.count - NEAR_LIST, 0)
+    return max(loop_cap - NEAR_LIST, 0)
 
 
 def build_vsgl(g: FrameGraph, inp: FrameInputs, s: VsglSettings) -> Texture:
@@ -42,7 +43,7 @@ def build_vsgl(g: FrameGraph, inp: FrameInputs, s: VsglSettings) -> Texture:
                           f"use --vsgl-count {(inp.loop_cap or 0) // (loops * per_count)} or less")
     r = inp.rsm.size
     params = storage(inp.device, "vsgl.params",
-                     s.params_bytes(r, glossy, near_budget(inp.loop_cap, s)))
+                     s.params_bytes(r, glossy, near_budget(inp.loop_cap)))
     clusters = rsm_mips_pass(g, inp.frame, inp.rsm, sg_diffuse=s.lobes == "sg")
     vsgls = vsgl_build_passes(g, inp.frame, params, clusters, r, s.placement, s.count,
                               s.near_lights(r))

@@ -68,7 +68,11 @@ class VsglSettings:
                                          "blur (1: off)", choices=(1, 2, 4))
 
     def lights_per_count(self) -> int:
-        """The most VSGLs per --vsgl-count the build emits: a cut holds about 1-3×."""
+        """The VSGLs per --vsgl-count that the visibility maps and the loop-cap check plan for:
+        a cut holds 1.3-3× at 256 lights and up, but up to 9× at 4 (its normals' test splits
+        every crease whatever the count: the Cornell box's cut holds 28, 89, 243 and 681 VSGLs
+        at 4, 16, 64 and 256). Those past the maps, the finest (vsgl_build.wgsl cut_build), are
+        shaded without visibility."""
         return 3 if self.placement == "cut" else 1
 
     def refines_near(self) -> bool:
@@ -78,12 +82,14 @@ class VsglSettings:
                 and self.foreshortening == "none")
 
     def near_lights(self, rsm_size: int) -> int:
-        """The VSGLs that get sub-lights (the first ones built): none without the near pass,
-        else every one the placement builds, up to one per 16 texels, so that the near list
-        never outgrows the VSGL list itself (R² lights)."""
+        """The VSGLs that get sub-lights (the first ones built, a cut's coarsest): none without
+        the near pass; `level`'s every one; a cut's up to one per 16 texels, whatever its size
+        (it outgrows lights_per_count at low counts), so that the near list never outgrows the
+        VSGL list itself (R² lights, 29 MB at R = 512)."""
         if not self.refines_near():
             return 0
-        return min(self.capacity(rsm_size), rsm_size * rsm_size // 16)
+        limit = rsm_size * rsm_size // 16
+        return min(self.count, limit) if self.placement == "level" else limit
 
     def capacity(self, rsm_size: int) -> int:
         """VSGLs the visibility maps are made for (a cut beyond it: the rest are shaded
@@ -116,8 +122,8 @@ class VsglSettings:
 
     def params_bytes(self, rsm_size: int, glossy_reflectors: bool,
                      near_budget: int = 0xFFFFFFFF) -> np.ndarray:
-        """`near_budget`: the sub-light loop iterations a near-field invocation may spend (what
-        lavapipe's loop cap leaves, Gpu.loop_cap; unbounded elsewhere)."""
+        """`near_budget`: the loop iterations a near-field invocation may spend (method.py
+        near_budget: what lavapipe's loop cap leaves, Gpu.loop_cap; unbounded elsewhere)."""
         levels = int(rsm_size).bit_length()
         return PARAMS_LAYOUT.pack({
             "count": self.count, "level": self.level(rsm_size),
