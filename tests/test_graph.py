@@ -100,6 +100,19 @@ def test_a_constant_buffer_cannot_be_bound_where_the_shader_writes(gpu):
                     entry_point="pull_push", workgroups=(1, 1, 1))
 
 
+def test_a_buffer_past_the_binding_limit_fails_naming_it_and_the_fix(gpu):
+    """`--vsgl-placement level --rsm-size 2048` sized its cluster pyramid at 512 MiB and failed
+    in wgpu's buffer creation, naming no flag."""
+    from vsgl_wgpu.core.errors import UserError
+    from vsgl_wgpu.core.graph import FrameGraph
+
+    g = FrameGraph(gpu)
+    limit = gpu.device.limits["max-storage-buffer-binding-size"]
+    g.buffer("fits", limit)
+    with pytest.raises(UserError, match=r"buffer too_big: .* MiB.*--rsm-size"):
+        g.buffer("too_big", limit + 4)
+
+
 def test_a_pass_cannot_read_what_only_a_later_pass_writes(gpu, frame):
     from vsgl_wgpu.core.graph import FrameGraph
     from vsgl_wgpu.core.passes import add_compute

@@ -69,6 +69,19 @@ def test_spot_on_a_walls_plane_gives_finite_images(gpu, method, kw):
     assert img.indirect.mean() > 0
 
 
+def test_an_rsm_too_large_for_the_device_is_refused_with_the_fix(gpu):
+    """RSM 2048² with `level` placement needs a 512 MiB cluster pyramid: past WebGPU's default
+    128 MiB storage binding, it failed inside wgpu naming no flag (core/graph.py buffer)."""
+    from vsgl_wgpu.core.errors import UserError
+    from vsgl_wgpu.frame.renderer import Renderer, RenderSettings
+    from vsgl_wgpu.methods.vsgl.settings import VsglSettings
+
+    scene = load_scene(SCENES / "cornell_box.json")
+    settings = RenderSettings(rsm_size=2048, vsgl=VsglSettings(placement="level"))
+    with pytest.raises(UserError, match=r"buffer rsm\.clusters: 512 MiB.*--rsm-size"):
+        Renderer(gpu, scene, 8, 8, "vsgl", settings)
+
+
 def test_renderer_api_validates_lights_and_camera(gpu):
     """`set_light(s)` and `set_camera` took anything: a NaN intensity, a spot aimed at itself,
     a camera of 0° all rendered (NaN or black) without a word."""

@@ -27,6 +27,7 @@ import wgpu
 
 from .commands import Commands, Recorder
 from .device import Gpu
+from .errors import UserError
 
 
 @dataclass(eq=False)
@@ -149,7 +150,18 @@ class FrameGraph:
         return t
 
     def buffer(self, name: str, size: int, indirect: bool = False) -> Buffer:
-        b = Buffer(self._unique(name, self.handles), max(int(size), 4), indirect)
+        """Every graph buffer is bound whole as storage, so it must fit the device's binding
+        limit (WebGPU's default 128 MiB): wgpu only says so when the graph compiles, naming
+        neither the flag that sized the buffer nor the way out."""
+        size = max(int(size), 4)
+        limits = self.device.limits
+        limit = min(limits["max-buffer-size"], limits["max-storage-buffer-binding-size"])
+        if size > limit:
+            raise UserError(f"buffer {name}: {size / 2**20:.0f} MiB, past this device's "
+                            f"{limit / 2**20:.0f} MiB for a storage buffer; use a smaller "
+                            "--rsm-size (or image, or light count), or --adapter-limits where "
+                            "the adapter allows more")
+        b = Buffer(self._unique(name, self.handles), size, indirect)
         self.handles[b.name] = b
         return b
 
