@@ -346,8 +346,8 @@ def test_sub_lights_partition_their_vsgl(gpu, cornell, placement, count):
     clusters two levels below it (one at level 1, none at the leaves), so their diffuse flux
     sums to its own, their flux-weighted mean is its mean, and no two VSGLs share a sub-light
     (a wrong index into the pyramid would give another cluster's flux or one cluster twice).
-    The near list holds the first R²/16 VSGLs' (here 256), whatever the cut's size: at 16 lights
-    it holds several times 16 (its normals' test), and when the list had room for 3 × 16 the
+    The near list holds the first 16 × count VSGLs', at most R²/16 (here 256): at 16 lights the
+    cut holds several times 16 (its normals' test), and when the list had room for 3 × 16 the
     rest, the floor's beside the blocks among them, had none."""
     from vsgl_wgpu.methods.vsgl.vsgl_build import NEAR_SUBLIGHTS
 

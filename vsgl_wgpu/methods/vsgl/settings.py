@@ -83,13 +83,14 @@ class VsglSettings:
 
     def near_lights(self, rsm_size: int) -> int:
         """The VSGLs that get sub-lights (the first ones built, a cut's coarsest): none without
-        the near pass; `level`'s every one; a cut's up to one per 16 texels, whatever its size
-        (it outgrows lights_per_count at low counts), so that the near list never outgrows the
-        VSGL list itself (R² lights, 29 MB at R = 512)."""
+        the near pass; `level`'s every one; a cut's up to 16 × --vsgl-count, past the most it
+        was measured to hold (9×, at 4 lights: lights_per_count), and at most one per 16 texels,
+        so that the near list never outgrows the VSGL list itself (R² lights). 7 MB at the
+        defaults (256 lights, RSM 512²) where R²/16 alone took 29 MB and 117 MB at 1024²."""
         if not self.refines_near():
             return 0
-        limit = rsm_size * rsm_size // 16
-        return min(self.count, limit) if self.placement == "level" else limit
+        per_count = 1 if self.placement == "level" else 16
+        return min(per_count * self.count, rsm_size * rsm_size // 16)
 
     def capacity(self, rsm_size: int) -> int:
         """VSGLs the visibility maps are made for (a cut beyond it: the rest are shaded
