@@ -14,6 +14,7 @@ in a close-up (FOOT_CAMERA, ~0.45 mm a pixel at 192 × 128; truth/metrics.py foo
 mean over the reference's and its ripple along the base, the dots a viewer sees there.
 
     .venv/bin/python tools/contacts.py --foot --spp 64 --vsgl-near patches --png docs/contacts/foot.png
+    .venv/bin/python tools/contacts.py --foot --spp 64 --vsgl-count 16
 """
 
 from __future__ import annotations
@@ -119,13 +120,16 @@ def main() -> None:
                     help="the ISM near field (IsmSettings.near)")
     ap.add_argument("--foot", action="store_true",
                     help="the foot of the short block's face in a close-up instead (192 × 128)")
+    ap.add_argument("--vsgl-count", type=int, help="VSGL's --vsgl-count (default: its default)")
+    ap.add_argument("--rsm-size", type=int, help="RSM size (default: 256; --foot: 512)")
     args = ap.parse_args()
     scene = load_scene(Path(args.scene))
     if args.foot:
         foot(scene, args)
         return
     out, band, images, heights = measure(get_gpu(), scene, args.size, args.spp, args.k,
-                                        near=args.vsgl_near, ism_near=args.ism_near)
+                                        args.rsm_size or 256, near=args.vsgl_near,
+                                        ism_near=args.ism_near, cases=_cases(args))
     print(f"band: {band.mean():.1%} of the pixels (k = {args.k})")
     for label, (b, o) in out.items():
         print(f"{label:9s} relMSE − noise: band {b:.4f}  outside {o:.4f}")
@@ -145,8 +149,18 @@ def main() -> None:
         Image.fromarray(row).save(args.png)
 
 
+def _cases(args):
+    """CASES with the VSGL cases at --vsgl-count, if given."""
+    if args.vsgl_count is None:
+        return CASES
+    return tuple((label, method, {"vsgl": dataclasses.replace(extra["vsgl"], count=args.vsgl_count)}
+                  if "vsgl" in extra else extra, against)
+                 for label, method, extra, against in CASES)
+
+
 def foot(scene, args) -> None:
-    out, images = measure_foot(get_gpu(), scene, spp=args.spp, near=args.vsgl_near)
+    out, images = measure_foot(get_gpu(), scene, spp=args.spp, cases=_cases(args),
+                               rsm_size=args.rsm_size or 512, near=args.vsgl_near)
     print("the foot of the short block's front face, rows up from the floor (~0.45 mm each):",
           " | ".join(str(k) for k in FOOT_ROWS))
     for label, (means, ripples) in out.items():
