@@ -122,8 +122,8 @@ def _flat(c: np.ndarray):
 def test_cut_is_its_definition(frame):
     """In the cut: lit, acceptable (a leaf; or at most T = 2 S_w(root)/N of the flux with every
     VPL's normal within COHERENT of their mean and the VPLs about one plane, or at most T/8), no
-    acceptable ancestor; ABOVE_CUT: no acceptable cluster on the path to the root; slots in cluster-index order, each VSGL the
-    cluster of its slot. Decisions within 1e-5 of a bound may go either way (the GPU's length
+    acceptable ancestor; ABOVE_CUT: no acceptable cluster on the path to the root; slots
+    coarsest first (vsgl_build.wgsl cut_build), each VSGL the cluster of its slot. Decisions within 1e-5 of a bound may go either way (the GPU's length
     and numpy's differ in the last bit)."""
     r, count = frame
     for clusters, slots, ids, n_lights in pyramids(r):
@@ -152,8 +152,9 @@ def test_cut_is_its_definition(frame):
         assert not np.any((gpu_in != in_cut) & ~ties), np.nonzero(gpu_in != in_cut)
         assert n_lights == np.count_nonzero(gpu_in) and n_lights > count // 2
         members = np.nonzero(gpu_in)[0]
-        assert np.array_equal(slots[members], np.arange(n_lights))  # cluster-index order
-        assert np.array_equal(ids[:n_lights], members)
+        # coarsest first: the reverse of cluster-index order, whose levels run from the leaves up
+        assert np.array_equal(slots[members], np.arange(n_lights)[::-1])
+        assert np.array_equal(ids[:n_lights], members[::-1])
         open_path = ~acceptable & ~covered
         assert not np.any(((slots == ABOVE_CUT) != open_path) & ~ties)
         assert np.all((slots == NOT_IN_CUT) == ~gpu_in & (slots != ABOVE_CUT))
