@@ -384,3 +384,34 @@ def test_sub_lights_partition_their_vsgl(gpu, cornell, placement, count):
     assert above.any() and np.all(refine[head][above] >= 1)
     if placement == "cut" and count == 16:
         assert n > 3 * count
+
+
+@pytest.mark.parametrize("name", ["cornell_box.json", "sun.json", "family:24", "family:39"])
+def test_the_near_list_holds_every_cut_at_few_lights(gpu, name, tmp_path):
+    """At 4 lights a cut holds the most VSGLs per --vsgl-count (its normals' test splits every
+    crease): up to 10× on the scene family (seed 39, RSM 512²). The near list has room for
+    16× (VsglSettings.near_lights), so every VSGL above the leaves gets its sub-lights."""
+    import sys
+
+    from vsgl_wgpu.methods.vsgl.settings import VsglSettings
+
+    if name.startswith("family:"):
+        sys.path.insert(0, str(SCENES.parent / "tools"))
+        import scene_family
+
+        path = scene_family.instance(int(name.split(":")[1])).write(tmp_path / "family.json")
+    else:
+        path = SCENES / name
+    count = 4
+    r, _ = render(gpu, load_scene(path), "vsgl", (16, 16), rsm_size=512, count=count)
+    n = int(np.frombuffer(r.graph.read_buffer("vsgl.cut").tobytes(), np.uint32)[0])
+    # the first view's RSM (a point light's cube faces are R/2): (4R² − 1)/3 clusters
+    clusters = r.graph.gpu_buffer(r.graph["rsm.clusters"]).size // CLUSTER.size
+    rsm = int(round(np.sqrt((3 * clusters + 1) / 4)))
+    assert 4 * count <= n <= VsglSettings(count=count).near_lights(rsm)
+    words = VSGL.size // 4
+    lights = np.frombuffer(r.graph.read_buffer("vsgl.lights").tobytes(), np.float32).reshape(
+        -1, words)[:n]
+    refine = lights[:, VSGL.offset("refine") // 4].view(np.uint32)
+    above_leaves = lights[:, VSGL.offset("id") // 4].view(np.uint32) >= rsm * rsm
+    assert above_leaves.any() and np.all(refine[above_leaves] >= 1)

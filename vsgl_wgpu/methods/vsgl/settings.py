@@ -69,7 +69,7 @@ class VsglSettings:
 
     def lights_per_count(self) -> int:
         """The VSGLs per --vsgl-count that the visibility maps and the loop-cap check plan for:
-        a cut holds 1.3-3× at 256 lights and up, but up to 9× at 4 (its normals' test splits
+        a cut holds 1.3-3× at 256 lights and up, but up to 10× at 4 (its normals' test splits
         every crease whatever the count: the Cornell box's cut holds 28, 89, 243 and 681 VSGLs
         at 4, 16, 64 and 256). Those past the maps, the finest (vsgl_build.wgsl cut_build), are
         shaded without visibility."""
@@ -84,7 +84,8 @@ class VsglSettings:
     def near_lights(self, rsm_size: int) -> int:
         """The VSGLs that get sub-lights (the first ones built, a cut's coarsest): none without
         the near pass; `level`'s every one; a cut's up to 16 × --vsgl-count, past the most it
-        was measured to hold (9×, at 4 lights: lights_per_count), and at most one per 16 texels,
+        was measured to hold (10×, at 4 lights: lights_per_count; tests/test_vsgl.py
+        test_the_near_list_holds_every_cut_at_few_lights), and at most one per 16 texels,
         so that the near list never outgrows the VSGL list itself (R² lights). 7 MB at the
         defaults (256 lights, RSM 512²) where R²/16 alone took 29 MB and 117 MB at 1024²."""
         if not self.refines_near():
