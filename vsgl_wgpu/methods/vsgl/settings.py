@@ -69,10 +69,11 @@ class VsglSettings:
 
     def lights_per_count(self) -> int:
         """The VSGLs per --vsgl-count that the visibility maps and the loop-cap check plan for:
-        a cut holds 1.3-3× at 256 lights and up, but up to 10× at 4 (its normals' test splits
-        every crease whatever the count: the Cornell box's cut holds 28, 89, 243 and 681 VSGLs
-        at 4, 16, 64 and 256). Those past the maps, the finest (vsgl_build.wgsl cut_build), are
-        shaded without visibility."""
+        a cut holds 1.3-3× at 256 lights and up on most scenes measured (tools/flicker.py's
+        atrium: 4.9×), and up to 10× at 4 (its normals' test splits every crease whatever the
+        count: the Cornell box's cut holds 28, 89, 243 and 681 VSGLs at 4, 16, 64 and 256).
+        Those past the maps, the finest (vsgl_build.wgsl cut_build), are shaded without
+        visibility."""
         return 3 if self.placement == "cut" else 1
 
     def refines_near(self) -> bool:
