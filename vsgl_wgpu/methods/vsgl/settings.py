@@ -12,9 +12,6 @@ from ...core.settings import setting
 from ...core.shaders import struct_layout
 
 PARAMS_LAYOUT = struct_layout("common/vsgl.wgsl", "VsglParams")
-# the bytes of visibility maps a cut may take beyond 3 × --vsgl-count's (VsglSettings.capacity):
-# 2304 maps of 64² with their pull-push levels, well within WebGPU's 128 MiB binding
-MAP_BUDGET = 48 << 20
 
 
 @dataclass(frozen=True)
@@ -71,12 +68,12 @@ class VsglSettings:
                                          "blur (1: off)", choices=(1, 2, 4))
 
     def lights_per_count(self) -> int:
-        """The VSGLs per --vsgl-count that the loop-cap check plans for (and the visibility
-        maps at least, VsglSettings.capacity):
+        """The VSGLs per --vsgl-count that the visibility maps and the loop-cap check plan for:
         a cut holds 1.3-3× at 256 lights and up on most scenes measured (tools/flicker.py's
         atrium: 4.9×), and up to 10× at 4 (its normals' test splits every crease whatever the
         count: the Cornell box's cut holds 28, 89, 243 and 681 VSGLs at 4, 16, 64 and 256).
-        The check binds at thousands of lights, where cuts hold less (1.9× at 1024 there)."""
+        Those past the maps, the finest (vsgl_build.wgsl cut_build), are shaded without
+        visibility."""
         return 3 if self.placement == "cut" else 1
 
     def refines_near(self) -> bool:
@@ -98,17 +95,9 @@ class VsglSettings:
         return min(per_count * self.count, rsm_size * rsm_size // 16)
 
     def capacity(self, rsm_size: int) -> int:
-        """VSGLs the visibility maps are made for (a cut beyond it: the finest are shaded
-        without visibility). A cut's up to 16 × --vsgl-count, as its near list, within
-        MAP_BUDGET bytes of maps but never fewer than lights_per_count's: tools/flicker.py's
-        atrium holds 1257 VSGLs at 256 lights (4.9×), and 489 of them had no visibility with
-        3×. The splat and pull-push skip the unused maps (area 0), so the room costs memory,
-        not time."""
-        if self.placement != "cut":
-            return min(self.count, rsm_size * rsm_size)
-        budget = MAP_BUDGET // (4 * self.visibility_maps().tile_words())
-        room = min(16 * self.count, max(self.lights_per_count() * self.count, budget))
-        return min(room, rsm_size * rsm_size)
+        """VSGLs the visibility maps are made for (a cut beyond it: the rest are shaded
+        without visibility)."""
+        return min(self.lights_per_count() * self.count, rsm_size * rsm_size)
 
     def visibility_maps(self):
         """The ISM settings of the per-VSGL maps (methods/ism/settings.py)."""
