@@ -442,8 +442,7 @@ def near_lists(f: Frame, p: Pass, n: int) -> tuple[np.ndarray, np.ndarray, np.nd
     (rows × columns of its blocks, or of pixels): a CPU replica of vsgl_shade.wgsl's
     near_blocks / near_pixels listing (near_weight4, `refines` with its NEAR_LIST and loop
     budget, then with `--vsgl-near patches` each listed VSGL's sub-lights by gaussian_weight4
-    and `refines_cells`) on the
-    frame's read-back G-buffer, light loops' image and VSGLs."""
+    and `refines_cells`) on the frame's read-back G-buffer, light loops' image and VSGLs."""
     raw = f.r.graph.read_buffer(f.buffer(p, "vsgl.lights"))[:n * VSGL_BYTES].reshape(n, -1)
     mean, inv_var, plane = _fields(raw, "mean", 3), _fields(raw, "inv_variance", 1)[:, 0], \
         _fields(raw, "plane", 3)

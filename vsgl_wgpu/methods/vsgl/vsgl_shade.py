@@ -63,7 +63,9 @@ def vsgl_near_pass(g: FrameGraph, frame, params, gbuffer: GBuffer, vsgls: Vsgls,
                    rsm: Rsm, shape: str, patches: bool) -> Texture:
     """`shaded` (vsgl_shade_pass) with the VSGLs' near fields refined by their sub-lights and,
     with `patches`, the sub-lights' by their patches (VsglSettings.near)."""
-    entries = ("near_blocks_patches", "near_pixels_patches") if patches else ("near_blocks",
-                                                                             "near_pixels")
-    return _add_shading(g, "vsgl_near", entries, frame, params, gbuffer, vsgls, shape, near=vsgls.near, shaded=shaded, rsm_position=rsm.position,
+    entries = ("near_blocks", "near_pixels")
+    if patches:
+        entries = ("near_blocks_patches", "near_pixels_patches")
+    return _add_shading(g, "vsgl_near", entries, frame, params, gbuffer, vsgls, shape,
+                        near=vsgls.near, shaded=shaded, rsm_position=rsm.position,
                         rsm_normal=rsm.normal, rsm_flux=rsm.flux)
