@@ -131,15 +131,15 @@ def test_vsgl_lights_the_foot_of_a_face(measured):
 
 
 def test_vsgl_patches_leave_no_dots_on_a_base(foot):
-    """`--vsgl-near patches`, a close-up of a block's base (metrics.foot_profile, rows 2 and 3
-    up, 0.9 and 1.4 mm): the sub-lights, Gaussians as wide as their VPLs' spread, put a row of
-    bright dots along it where a mean lay by chance within a pixel of the face, and the sub-lights straddling the crease
-    (the floor's texels and the lit face's, the mean in the air) left it dark. Measured: VSGL
-    ripple along the base 0.240 and 0.165, light over the reference's 0.673 and 0.775 (VSGL +
-    ISM 0.241, 0.165; 0.659, 0.762); with the sub-lights' own near field (patches, the straddling
-    ones' texels: vsgl_shade.wgsl cell) 0.044 and 0.020, 0.926 and 0.921 (0.044, 0.020; 0.907,
-    0.907); `refine` (the default) is the former. Bounds: ripple ≤ 0.08 and ≤ 0.05, light
-    ≥ 0.85."""
+    """`--vsgl-near patches`, a close-up of a block's base (metrics.foot_profile, rows 2 and 3 up,
+    0.9 and 1.4 mm): the sub-lights, Gaussians as wide as their VPLs' spread, put a row of
+    bright dots along it where a mean lay by chance within a pixel of the face, and the sub-
+    lights straddling the crease (the floor's texels and the lit face's, the mean in the air)
+    left it dark. Measured: VSGL ripple along the base 0.240 and 0.165, light over the
+    reference's 0.673 and 0.775 (VSGL + ISM 0.241, 0.165; 0.659, 0.762); with the sub-lights'
+    own near field (patches, the straddling ones' texels: vsgl_shade.wgsl cell) 0.044 and 0.020,
+    0.926 and 0.921 (0.044, 0.020; 0.907, 0.907); `refine` (the default) is the former. Bounds:
+    ripple ≤ 0.08 and ≤ 0.05, light ≥ 0.85."""
     for label in ("vsgl", "vsgl+ism"):
         means, ripples = foot[label]
         assert ripples[1] <= 0.08 and ripples[2] <= 0.05, (label, ripples)
