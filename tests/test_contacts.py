@@ -15,6 +15,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tools"))
 import contacts  # noqa: E402
 
+from vsgl_wgpu.methods.vsgl.settings import VsglSettings  # noqa: E402
 from vsgl_wgpu.scene.loader import load_scene  # noqa: E402
 from vsgl_wgpu.truth.metrics import contact_band  # noqa: E402
 
@@ -47,6 +48,20 @@ def foot(gpu):
     out, _ = contacts.measure_foot(gpu, scene, spp=64, cases=cases, near="patches")
     print("foot (means, ripples):", {k: (np.round(m, 3).tolist(), np.round(r, 3).tolist())
                                       for k, (m, r) in out.items()})
+    return out
+
+
+@pytest.fixture(scope="module")
+def foot_deep(gpu):
+    """The same close-up, the paper's VSGL at 16 lights and at its default count, with the
+    near field's default (VsglSettings.near = "deep") and one level shallower ("refine")."""
+    scene = load_scene(Path(__file__).resolve().parent.parent / "scenes" / "cornell_box.json")
+    cases = [(f"vsgl {n}", "vsgl", {"vsgl": VsglSettings(count=n)}, "indirect_novis")
+             for n in (16, VsglSettings().count)]
+    out = {near: contacts.measure_foot(gpu, scene, spp=64, cases=cases, near=near)[0]
+           for near in ("deep", "refine")}
+    print("foot (means, ripples):", {(near, k): (np.round(m, 3).tolist(), np.round(r, 3).tolist())
+                                      for near, o in out.items() for k, (m, r) in o.items()})
     return out
 
 
@@ -138,12 +153,27 @@ def test_vsgl_patches_leave_no_dots_on_a_base(foot):
     left it dark. Measured: VSGL ripple along the base 0.240 and 0.165, light over the
     reference's 0.673 and 0.775 (VSGL + ISM 0.241, 0.165; 0.659, 0.762); with the sub-lights'
     own near field (patches, the straddling ones' texels: vsgl_shade.wgsl cell) 0.044 and 0.020,
-    0.926 and 0.921 (0.044, 0.020; 0.907, 0.907); `refine` (the default) is the former. Bounds:
-    ripple ≤ 0.08 and ≤ 0.05, light ≥ 0.85."""
+    0.926 and 0.921 (0.044, 0.020; 0.907, 0.907); `refine` is the former. Bounds: ripple ≤ 0.08
+    and ≤ 0.05, light ≥ 0.85."""
     for label in ("vsgl", "vsgl+ism"):
         means, ripples = foot[label]
         assert ripples[1] <= 0.08 and ripples[2] <= 0.05, (label, ripples)
         assert means[1] >= 0.85 and means[2] >= 0.85, (label, means)
+
+
+def test_deep_near_field_lights_the_foot_at_any_count(foot_deep):
+    """The same close-up (rows 2 and 3 up). Two levels of sub-lights below a VSGL are still
+    centimetres wide at few VSGLs, and one level shallower left the foot dark: `refine` at 16
+    VSGLs 0.090 and 0.123 of the reference's light, at 256 0.673 and 0.775 (ripple 0.240 and
+    0.165); `deep`, whose sub-lights' own near fields take their sub-lights in turn
+    (vsgl_shade.wgsl further_side), 0.459 and 0.540 at 16, 0.977 and 0.957 at 256 (ripple 0.123
+    and 0.046). Bounds: ≥ 0.40 at 16, ≥ 0.93 at 256 with a ripple ≤ 0.08 in row 3; and deep at
+    least 3× refine's light at 16."""
+    deep, refine = foot_deep["deep"], foot_deep["refine"]
+    few, default = "vsgl 16", f"vsgl {VsglSettings().count}"
+    assert min(deep[few][0][1:3]) >= 0.40, deep[few]
+    assert all(d >= 3 * r for d, r in zip(deep[few][0][1:3], refine[few][0][1:3])), (deep, refine)
+    assert min(deep[default][0][1:3]) >= 0.93 and deep[default][1][2] <= 0.08, deep[default]
 
 
 def test_ism_lights_the_foot_of_a_face(measured):

@@ -88,14 +88,15 @@ def test_table_has_every_pass_of_every_method(gpu, scene, rates):
             assert math.isfinite(p.work.bound(rates)[0])
 
 
+@pytest.mark.parametrize("near", ["deep", "patches"])
 @pytest.mark.parametrize("shape", ["cpu", "gpu"])
-def test_near_field_model_lists_what_the_shader_refines(gpu, scene, shape):
+def test_near_field_model_lists_what_the_shader_refines(gpu, scene, shape, near):
     """vsgl_near's work model counts the sub-lights from a CPU replica of the shader's listing:
     on the Cornell box at 64², an invocation (a 4×8 block, or a pixel) changes the light loops'
     image exactly where the replica lists a VSGL for it, in both kernel shapes; with `--vsgl-near
-    patches` some of them shade sub-lights as patches (cells)."""
+    deep` or `patches` some of them refine sub-lights further (deeper sub-lights, cells)."""
     s = dataclasses.replace(RenderSettings(), kernel_shape=shape,
-                            vsgl=dataclasses.replace(RenderSettings().vsgl, near="patches"))
+                            vsgl=dataclasses.replace(RenderSettings().vsgl, near=near))
     r = Renderer(gpu, scene, 64, 64, "vsgl", s)
     r.frame()
     f = Frame(r)

@@ -43,6 +43,7 @@ from vsgl_wgpu.truth.reference import ReferenceRenderer, ReferenceSettings  # no
 CASES = (("ism", "ism", {"ism": IsmSettings()}, "indirect"),
          ("vsgl+ism", "vsgl", {"vsgl": VsglSettings(visibility="ism")}, "indirect"),
          ("vsgl", "vsgl", {"vsgl": VsglSettings()}, "indirect_novis"))
+NEAR = VsglSettings().near  # VSGL's near field by default
 
 
 def _rendered(gpu, scene, width: int, height: int, method: str, extra: dict, rsm_size: int,
@@ -59,7 +60,7 @@ def _rendered(gpu, scene, width: int, height: int, method: str, extra: dict, rsm
             r.graph.read_texture("gbuffer.normal"))
 
 
-def measure(gpu, scene, size: int, spp: int, k: int, rsm_size: int = 256, near: str = "refine",
+def measure(gpu, scene, size: int, spp: int, k: int, rsm_size: int = 256, near: str = NEAR,
             ism_near: str = "gather", cases=CASES):
     """{label: (band excess relMSE, outside excess relMSE)}, the band, the images, and
     {label: its light over the reference's on upright faces by height above the floor}
@@ -86,7 +87,7 @@ FOOT_ROWS = (1, 2, 3, 4, 5)
 
 
 def measure_foot(gpu, scene, width: int = 192, height: int = 128, spp: int = 64,
-                 cases=CASES, rsm_size: int = 512, near: str = "refine"):
+                 cases=CASES, rsm_size: int = 512, near: str = NEAR):
     """{label: (means, ripples)} of metrics.foot_profile at rows FOOT_ROWS in the FOOT_CAMERA
     close-up (each method against the reference its CASES entry names), and the images; the
     RSM at the renderer's default size, VSGL's near field `near`."""
@@ -114,7 +115,7 @@ def main() -> None:
     ap.add_argument("--spp", type=int, default=256)
     ap.add_argument("--k", type=int, default=4, help="band half-width in pixels")
     ap.add_argument("--png", help="write reference | ism | vsgl+ism | vsgl, lower half, here")
-    ap.add_argument("--vsgl-near", choices=("refine", "patches", "none"), default="refine",
+    ap.add_argument("--vsgl-near", choices=("deep", "refine", "patches", "none"), default=NEAR,
                     help="the VSGL near field (VsglSettings.near)")
     ap.add_argument("--ism-near", choices=("gather", "none"), default="gather",
                     help="the ISM near field (IsmSettings.near)")

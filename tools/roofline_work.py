@@ -120,6 +120,9 @@ SUB_LIGHT_TEST = Ops(rsqrt=3, alu=40)
 # exp, two lengths, a division each); per cell its texel read (read_vpl) and footprint
 PATCH = Ops(exp=5, rsqrt=15, alu=160)
 CELL_LOAD = Ops(rsqrt=4, alu=60, near_texels=3, iterations=1)
+# `--vsgl-near deep`: per invocation and deeper sub-light, its cluster read (24 floats) and made
+# a VSGL (vsgl_from_cluster, its convex test: BUILD_LIGHT), the rows' loop; a VSGL_PAIR a pixel
+DEEP_LIGHT = BUILD_LIGHT + Ops(storage_loads=24, iterations=9)
 # vsgl_visibility_classes.wgsl: per class, every VSGL's id hashed, twice (count, place)
 CLASS_VISIT = Ops(alu=12, storage_loads=1, iterations=1)
 # vsgl_shade_visible.wgsl: the pixel's class's slots, each VSGL's fields and its tile's origin
@@ -425,12 +428,21 @@ def _blend(q: np.ndarray, mean, inv_var, plane, reach) -> np.ndarray:
                               (height - plane_full) / (plane_start - plane_full)), 0.0, 1.0)
 
 
-def _cell_sides(sub: np.ndarray, rsm: int) -> np.ndarray:
-    """vsgl_shade.wgsl sub_light_cells' count a side: 1 where the sub-light faces one way, else
-    its texels up to CELLS_SIDE (its level from its cluster index)."""
+def _levels(sub: np.ndarray, rsm: int) -> np.ndarray:
+    """The pyramid level of each Vsgl's cluster, from its index (common/cluster_tree.wgsl
+    cluster_level)."""
     ids = _fields(sub, "id", 1, np.uint32)[:, 0].astype(np.int64)
     x = 4 * rsm * rsm - 3 * ids
-    level = (2 * int(math.log2(rsm)) + 2 - np.ceil(np.log2(x)).astype(np.int64)) // 2
+    return (2 * int(math.log2(rsm)) + 2 - np.ceil(np.log2(x)).astype(np.int64)) // 2
+
+
+def _further_sides(sub: np.ndarray, rsm: int, near: str) -> np.ndarray:
+    """vsgl_shade.wgsl further_side: with `patches` sub_light_cells' count a side (1 where the
+    sub-light faces one way, else its texels up to CELLS_SIDE); with `deep` its own sub-lights'
+    (4 a side, 2 at level 1, none at the leaves)."""
+    level = _levels(sub, rsm)
+    if near == "deep":
+        return np.where(level == 0, 0, 2 ** np.minimum(level, 2))
     one_way = ((_fields(sub, "face_spread", 1)[:, 0] > 0)
                & (np.linalg.norm(_fields(sub, "normal", 3), axis=1)
                   >= shader_const("common/vsgl.wgsl", "COHERENT", float)))
@@ -438,11 +450,13 @@ def _cell_sides(sub: np.ndarray, rsm: int) -> np.ndarray:
 
 
 def near_lists(f: Frame, p: Pass, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(VSGLs listed, sub-lights shaded, cells shaded) per invocation of the vsgl_near pass `p`
-    (rows × columns of its blocks, or of pixels): a CPU replica of vsgl_shade.wgsl's
-    near_blocks / near_pixels listing (near_weight4, `refines` with its NEAR_LIST and loop
-    budget, then with `--vsgl-near patches` each listed VSGL's sub-lights by gaussian_weight4
-    and `refines_cells`) on the frame's read-back G-buffer, light loops' image and VSGLs."""
+    """(VSGLs listed, sub-lights shaded, further lights shaded: cells or deeper sub-lights) per
+    invocation of the vsgl_near pass `p` (rows × columns of its blocks, or of pixels): a CPU
+    replica of vsgl_shade.wgsl's near_blocks / near_pixels listing (near_weight4, `refines`
+    with its NEAR_LIST and loop budget, then with `--vsgl-near deep` or `patches` each listed
+    VSGL's sub-lights by gaussian_weight4 and `refines_further`) on the frame's read-back
+    G-buffer, light loops' image and VSGLs. Deeper sub-lights are counted whether or not their
+    cluster is empty (the shader skips the empty ones' shading, not their test)."""
     raw = f.r.graph.read_buffer(f.buffer(p, "vsgl.lights"))[:n * VSGL_BYTES].reshape(n, -1)
     mean, inv_var, plane = _fields(raw, "mean", 3), _fields(raw, "inv_variance", 1)[:, 0], \
         _fields(raw, "plane", 3)
@@ -474,7 +488,7 @@ def near_lists(f: Frame, p: Pass, n: int) -> tuple[np.ndarray, np.ndarray, np.nd
         takes.append(take)
     subs = spent - np.where(active, n, 0)
     cells = np.zeros(len(q), np.int64)
-    if f.s.vsgl.near != "patches" or f.s.vsgl.lobes == "sg":  # no cells (sg: no diffuse light)
+    if f.s.vsgl.near in ("refine", "none") or f.s.vsgl.lobes == "sg":  # sg: no diffuse light
         return listed.reshape(rows, cols), subs.reshape(rows, cols), cells.reshape(rows, cols)
     # the receivers' thresholds: ε × their irradiance in the light loops' image
     material = f.r.graph.read_texture(f.r.gbuffer.material)[..., :3].astype(np.float64)
@@ -485,7 +499,7 @@ def near_lists(f: Frame, p: Pass, n: int) -> tuple[np.ndarray, np.ndarray, np.nd
     least = blocks(shader_const(VSGL_SHADE, "REFINE_SHARE", float)
                    * np.where(k > 1e-6, e, 0.0).sum(-1))
     near = f.r.graph.read_buffer(f.buffer(p, "vsgl.near")).reshape(-1, VSGL_BYTES)
-    sides = _cell_sides(near, f.s.rsm_size)
+    sides = _further_sides(near, f.s.rsm_size, f.s.vsgl.near)
     s_mean, s_inv, s_plane = _fields(near, "mean", 3), _fields(near, "inv_variance", 1)[:, 0], \
         _fields(near, "plane", 3)
     s_flux = _fields(near, "diffuse", 3).sum(1)
@@ -504,8 +518,8 @@ def near_lists(f: Frame, p: Pass, n: int) -> tuple[np.ndarray, np.ndarray, np.nd
             bound = s_flux[i] * 2 * math.pi * sigma * sigma / (d_min * d_min)
             share = np.clip(bound / np.maximum(least[at], 1e-30) - 1.0, 0.0, 1.0)
             g = np.where(np.abs(nrm[at] @ s_plane[i]) > 0.999, 1.0, 1.0 - (1.0 - g) * share)
-            cost = int(sides[i]) ** 2 * (block_rows + 1) + 1
-            take = ((g.min(axis=1) < 1.0) & (counted[at] < cell_list)
+            cost = int(sides[i]) ** 2 * (block_rows + 1 + 4 * (f.s.vsgl.near == "deep")) + 1
+            take = ((g.min(axis=1) < 1.0) & (sides[i] > 0) & (counted[at] < cell_list)
                     & (spent[at] + cost <= budget))
             counted[at] += take
             spent[at] += take * cost
@@ -524,13 +538,16 @@ def _vsgl_near(f, p):
     # the block shape lists first and then, per listed VSGL, takes its weights again
     again = test if k > 1 else Ops()
     pair = k * VSGL_PAIR + VSGL_LIGHT_LOAD
-    # with patches, per sub-light its weights (near_weight4, the bound) and, per cell, a patch
-    # at every pixel
-    sub_test = k * SUB_LIGHT_TEST if f.s.vsgl.near == "patches" else Ops()
+    # with deep or patches, per sub-light its weights (near_weight4, the bound) and, per
+    # further light, a patch or a VSGL pair at every pixel
+    further = f.s.vsgl.near in ("deep", "patches")
+    sub_test = k * SUB_LIGHT_TEST if further else Ops()
+    per_further, what = ((k * VSGL_PAIR + DEEP_LIGHT, "deeper sub-lights") if f.s.vsgl.near == "deep"
+                         else (k * PATCH + CELL_LOAD, "cells"))
     return (invocations * n * test + listed * (again + pair) + subs * (pair + sub_test)
-            + cells * (k * PATCH + CELL_LOAD),
+            + cells * per_further,
             f"{invocations} invocations ({bx}×{by} px) × {n} VSGLs tested, {listed} listed "
-            f"with {subs} sub-lights, {cells} cells (a CPU replica of the listing)",
+            f"with {subs} sub-lights, {cells} {what} (a CPU replica of the listing)",
             {**_vsgl_touched(n), "vsgl.near": VSGL_BYTES * NEAR_SUBLIGHTS * n})
 
 

@@ -9,8 +9,7 @@
 // top-down and counts each block of BLOCK clusters' members, `cut_scan` sums the counts (one
 // workgroup), `cut_build` gives every member its slot and builds its VSGL.
 #include "common/frame.wgsl"
-#include "common/cluster.wgsl"
-#include "common/vsgl_from_cluster.wgsl"
+#include "common/cluster_tree.wgsl"
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<storage, read> params: VsglParams;
@@ -63,25 +62,16 @@ fn level(@builtin(global_invocation_id) gid: vec3<u32>) {
 // non-empty clusters two levels down (one at level 1, none at the leaves), written to the near
 // list where it has room for the slot.
 fn build(slot: u32, index: u32, mip: u32) -> Vsgl {
-  let c = clusters[index];
-  var v = vsgl_from_cluster(c, frame.light_pos.xyz, index, convex(c, index, mip));
+  var v = cluster_vsgl(clusters[index], index, mip);
   if (mip == 0u || (slot + 1u) * NEAR_SUBLIGHTS > arrayLength(&near)) {
     return v;
   }
-  let r = u32(frame.rsm.x);
-  let n = max(r >> mip, 1u);
-  let j = index - level_offset(r, mip);
-  let down = min(mip, 2u);
-  let side = 1u << down;
-  let below = mip - down;
-  let width = r >> below;  // n · side
-  let first = level_offset(r, below) + side * (j / n) * width + side * (j % n);
-  for (var i = 0u; i < side * side; i++) {
-    let sub = first + (i / side) * width + i % side;
+  let d = sub_lights(index, mip);
+  for (var i = 0u; i < d.side * d.side; i++) {
+    let sub = descendant(d, i);
     let cs = clusters[sub];
     if (cluster_w(cs) > 0.0) {
-      near[slot * NEAR_SUBLIGHTS + v.refine] = vsgl_from_cluster(cs, frame.light_pos.xyz, sub,
-                                                                convex(cs, sub, below));
+      near[slot * NEAR_SUBLIGHTS + v.refine] = cluster_vsgl(cs, sub, d.level);
       v.refine++;
     }
   }
@@ -104,12 +94,6 @@ fn flat(c: Cluster) -> bool {
          <= FLAT * 0.5 * cluster_spread(c);
 }
 
-// every VPL's normal, the glossy ones' too (a glossy panel's VPLs beside the floor's)
-fn aligned(c: Cluster) -> bool {
-  let w = cluster_w(c);
-  return w <= 0.0 || length(c.sum_wn + cluster_wgn(c)) >= COHERENT * w;
-}
-
 fn acceptable(index: u32, threshold: f32) -> bool {
   let c = clusters[index];
   let w = cluster_w(c);
@@ -118,36 +102,6 @@ fn acceptable(index: u32, threshold: f32) -> bool {
   // edge of the RSM down to its texels would multiply the lights
   return leaf || (w <= threshold && ((aligned(c) && (w <= 0.0 || flat(c)))
                                      || w <= 0.125 * threshold));
-}
-
-// Whether a cluster mixing faces (its normals not aligned) lies on a convex crease, from its
-// four children: Σ_c (Σ_{i∈c} w_i n_i)·(μ_c − μ) > 0 where the children's VPLs stand in front of
-// the cluster's mean along their own normals, i.e. the mean lies inside the solid, behind its
-// faces. Such a cluster lights nothing on those faces (each face's receivers see the other
-// face's VPLs from behind and their own edge-on), but its Gaussian spreads σ toward them: the
-// Cornell tall block's front face got dots of up to 9× the reference's indirect light just
-// below its top edge (tests/test_vsgl.py). In a concave crease (a floor meeting a wall) the
-// mean is in the air in front of both faces, which do light each other. Leaves mix nothing.
-fn convex(c: Cluster, index: u32, mip: u32) -> bool {
-  if (mip == 0u || aligned(c)) {
-    return false;
-  }
-  let w = cluster_w(c);
-  let r = u32(frame.rsm.x);
-  let n = max(r >> mip, 1u);
-  let j = index - level_offset(r, mip);
-  let below = r >> (mip - 1u);  // the children's level, 2n wide
-  let first = level_offset(r, mip - 1u) + 2u * (j / n) * below + 2u * (j % n);
-  let mu = c.sum_wy / w;
-  var k = 0.0;
-  for (var i = 0u; i < 4u; i++) {
-    let child = clusters[first + (i / 2u) * below + i % 2u];
-    let wc = cluster_w(child);
-    if (wc > 0.0) {
-      k += dot(child.sum_wn + cluster_wgn(child), child.sum_wy / wc - mu);
-    }
-  }
-  return k > 0.0;
 }
 
 // The pyramid level that cluster `index` belongs to.

@@ -22,6 +22,7 @@
 #include "common/vsgl_receive.wgsl"
 #include "common/vpl.wgsl"
 #include "common/patch.wgsl"
+#include "common/cluster_tree.wgsl"
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 @group(0) @binding(1) var<storage, read> params: VsglParams;
@@ -39,6 +40,8 @@
 @group(0) @binding(10) var rsm_position: texture_2d<f32>;
 @group(0) @binding(11) var rsm_normal: texture_2d<f32>;
 @group(0) @binding(12) var rsm_flux: texture_2d<f32>;
+// and the cluster pyramid, whose clusters the sub-lights' own sub-lights are
+@group(0) @binding(13) var<storage, read> clusters: array<Cluster>;
 
 // Each invocation shades a block of BLOCK_X × BLOCK_Y pixels, so that one load of a VSGL serves
 // BLOCK pairs: Mesa 22.3's llvmpipe loads a storage buffer lane by lane and float by float even
@@ -410,9 +413,7 @@ fn product(a: Weights, b: Weights) -> Weights {
 const CELLS_SIDE: u32 = 4u;
 
 // Sub-light s's cells: the first texel, their side in texels and their count a side (1: the
-// sub-light's own patch). s.id is its cluster's index in the pyramid (vsgl_build.wgsl build),
-// whose level m follows from level_offset(R, m) = (4R² − 4R²/4^m) / 3: X = 4R² − 3·id lies in
-// (4R²/4^(m+1), 4R²/4^m].
+// sub-light's own patch). s.id is its cluster's index in the pyramid (vsgl_build.wgsl build).
 struct Cells {
   first: vec2<i32>,
   stride: i32,
@@ -425,11 +426,9 @@ fn faces_one_way(s: Vsgl) -> bool {
 
 fn sub_light_cells(s: Vsgl) -> Cells {
   let r = u32(frame.rsm.x);
-  let total = 4u * r * r;
-  let x = total - 3u * s.id;
-  let m = (2u * firstLeadingBit(r) + 2u - (firstLeadingBit(x - 1u) + 1u)) / 2u;  // ⌈log₂ X⌉
+  let m = cluster_level(s.id);
   let n = r >> m;
-  let j = s.id - (total - (total >> (2u * m))) / 3u;
+  let j = s.id - tree_offset(m);
   let side = select(min(1u << m, CELLS_SIDE), 1u, faces_one_way(s));
   return Cells(vec2<i32>(i32((j % n) << m), i32((j / n) << m)), i32((1u << m) / side), side);
 }
@@ -556,15 +555,44 @@ fn refine_thresholds(r: ptr<function, array<Receiver, BLOCK>>, origin: vec2<u32>
                  refine_threshold_row(r, origin, size, 7u));
 }
 
-const CELL_LIST: u32 = 256u;  // sub-lights a block refines into cells at most (a pixel: as it goes)
+const CELL_LIST: u32 = 256u;  // sub-lights a block refines further at most (a pixel: as it goes)
 
-// Whether sub-light s's cells take part where its smallest Gaussian weight is `nearest` < 1,
-// the `listed`-th in the list, within the invocation's budget of loop iterations, which it
-// then charges (the cell loop's and the list's).
-fn refines_cells(s: Vsgl, nearest: f32, listed: u32, spent: ptr<function, u32>) -> bool {
-  let side = sub_light_cells(s).side;
-  let cost = side * side * (BLOCK_Y + 1u) + 1u;  // near_blocks: the cells, each row, the list
-  let yes = nearest < 1.0 && listed < CELL_LIST && *spent + cost <= params.near_budget;
+// How far the near field refines a sub-light where its own near field matters (its Gaussian
+// weight < 1, gaussian_weight4): not at all (`--vsgl-near refine`); into its own sub-lights, the
+// clusters two levels further down, read from the pyramid and made VSGLs as the pass goes
+// (`deep`: Lightcuts' per-receiver cut, one level deeper); or into its cells (`patches`,
+// sub_light_cells). A constant at each entry point, so that each keeps only its own code.
+const FURTHER_NONE: u32 = 0u;
+const FURTHER_SUB_LIGHTS: u32 = 1u;
+const FURTHER_CELLS: u32 = 2u;
+
+// `deep`: a sub-light is a Gaussian as wide as its VPLs' spread, and at few VSGLs (wide ones)
+// the sub-lights two levels down are still centimetres wide: a receiver h ≪ σ up a face sees
+// them at grazing elevation. tools/contacts.py --foot (a Cornell block's base at ~0.45 mm a
+// pixel, RSM 512²), rows 2-3 up, the light over the reference's, refine → deep: 16 VSGLs 0.09 /
+// 0.12 → 0.46 / 0.54, 256 VSGLs 0.67 / 0.78 → 0.98 / 0.96, the ripple along the base at 256
+// 0.24 / 0.17 → 0.12 / 0.05. The pass's cost on lavapipe (Cornell 128², RSM 256², two
+// interleaved runs): 0.9-1.4× at 256 VSGLs, 2-2.3× at 64, 6-7× at 4-16, whose wide sub-lights'
+// near fields reach most pixels (a block refines 25 of them further on average at 16, 1.6 at
+// 256: tools/roofline_work.py near_lists).
+// Its count a side of the further lights: cells, or sub-lights (none at level 0).
+fn further_side(s: Vsgl, further: u32) -> u32 {
+  if (further == FURTHER_CELLS) {
+    return sub_light_cells(s).side;
+  }
+  return select(sub_lights(s.id, cluster_level(s.id)).side, 0u, cluster_level(s.id) == 0u);
+}
+
+// Whether sub-light s is refined further (further_side) where its smallest Gaussian weight is
+// `nearest` < 1, the `listed`-th in the list, within the invocation's budget of loop
+// iterations, which it then charges (the loop over its cells or sub-lights, the rows' loop in
+// each, a sub-light's convex test, the list's).
+fn refines_further(s: Vsgl, nearest: f32, listed: u32, further: u32,
+                   spent: ptr<function, u32>) -> bool {
+  let side = further_side(s, further);
+  let cost = side * side * (BLOCK_Y + 1u + select(0u, 4u, further == FURTHER_SUB_LIGHTS)) + 1u;
+  let yes = side > 0u && nearest < 1.0 && listed < CELL_LIST
+            && *spent + cost <= params.near_budget;
   if (yes) {
     *spent += cost;
   }
@@ -598,21 +626,25 @@ fn store_near(r: Receiver, c: vec3<f32>, px: vec2<u32>, size: vec2<u32>) {
 }
 
 // The near field in the block shape: the light loops' image plus the corrections of the VSGLs
-// that some pixel of the block sees near, and with `patches` of the sub-lights that some pixel
-// sees near (a constant at each entry point, so that near_blocks keeps none of their code). A
-// pass of its own, not a loop in shade_blocks: there its code alone, never run, doubled the
-// light loops' time on lavapipe (register pressure).
+// that some pixel of the block sees near, and with `deep` or `patches` of the sub-lights that
+// some pixel sees near (`further`). A pass of its own, not a loop in shade_blocks: there its
+// code alone, never run, doubled the light loops' time on lavapipe (register pressure).
 @compute @workgroup_size(8, 8)
 fn near_blocks(@builtin(global_invocation_id) gid: vec3<u32>) {
-  near_block(gid, false);
+  near_block(gid, FURTHER_NONE);
+}
+
+@compute @workgroup_size(8, 8)
+fn near_blocks_deep(@builtin(global_invocation_id) gid: vec3<u32>) {
+  near_block(gid, FURTHER_SUB_LIGHTS);
 }
 
 @compute @workgroup_size(8, 8)
 fn near_blocks_patches(@builtin(global_invocation_id) gid: vec3<u32>) {
-  near_block(gid, true);
+  near_block(gid, FURTHER_CELLS);
 }
 
-fn near_block(gid: vec3<u32>, patches: bool) {
+fn near_block(gid: vec3<u32>, further: u32) {
   let size = textureDimensions(indirect_out);
   let origin = gid.xy * vec2<u32>(BLOCK_X, BLOCK_Y);
   if (any(origin >= size)) {
@@ -643,7 +675,7 @@ fn near_block(gid: vec3<u32>, patches: bool) {
   // (their cells inside this one, never run, took lavapipe 5.8× the pass's time)
   var fine: array<vec2<u32>, CELL_LIST>;  // (VSGL slot, sub-light)
   var t = uniform_weights(0.0);
-  if (patches) {
+  if (further != FURTHER_NONE) {
     t = refine_thresholds(&r, origin, size);
   }
   var m = 0u;
@@ -656,9 +688,9 @@ fn near_block(gid: vec3<u32>, patches: bool) {
     for (var k = 0u; k < l.refine; k++) {
       let s = near[j * NEAR_SUBLIGHTS + k];
       var g = uniform_weights(1.0);
-      if (patches) {
+      if (further != FURTHER_NONE) {
         g = gaussian_weights(s, q, t);
-        if (refines_cells(s, least(g), m, &spent)) {
+        if (refines_further(s, least(g), m, further, &spent)) {
           fine[m] = vec2<u32>(j, k);
           m++;
         } else {
@@ -668,9 +700,10 @@ fn near_block(gid: vec3<u32>, patches: bool) {
       a = add_diffuse_rows(a, s, q, product(share, g), 1.0);
     }
   }
-  // the listed sub-lights' cells, row by row: a cell's 32 patches written out made the shader
-  // too large for Chromium's WebGPU (the device was lost), so here the rows are a loop (its
-  // iterations are in refines_cells' charge) over arrays, which stay in scratch memory
+  // the listed sub-lights' cells or sub-lights, row by row: a cell's 32 patches written out
+  // made the shader too large for Chromium's WebGPU (the device was lost), so here the rows are
+  // a loop (its iterations are in refines_further's charge) over arrays, which stay in scratch
+  // memory
   let zero = Rgb4(vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0));
   var lit = array<Rgb4, BLOCK_Y>(zero, zero, zero, zero, zero, zero, zero, zero);
   var row_of = array<Row, BLOCK_Y>(q.q0, q.q1, q.q2, q.q3, q.q4, q.q5, q.q6, q.q7);
@@ -679,11 +712,25 @@ fn near_block(gid: vec3<u32>, patches: bool) {
     let s = near[j * NEAR_SUBLIGHTS + fine[i].y];
     let w = product(complement(near_weights(vsgls[j], q)), complement(gaussian_weights(s, q, t)));
     var weight_of = array<vec4<f32>, BLOCK_Y>(w.w0, w.w1, w.w2, w.w3, w.w4, w.w5, w.w6, w.w7);
-    let c = sub_light_cells(s);
-    for (var k = 0u; k < c.side * c.side; k++) {
-      let e = cell(s, c, k);
-      for (var y = 0u; y < BLOCK_Y; y++) {
-        lit[y] = add_cell(lit[y], e, row_of[y], weight_of[y]);
+    if (further == FURTHER_CELLS) {
+      let c = sub_light_cells(s);
+      for (var k = 0u; k < c.side * c.side; k++) {
+        let e = cell(s, c, k);
+        for (var y = 0u; y < BLOCK_Y; y++) {
+          lit[y] = add_cell(lit[y], e, row_of[y], weight_of[y]);
+        }
+      }
+    } else {
+      let d = sub_lights(s.id, cluster_level(s.id));
+      for (var k = 0u; k < d.side * d.side; k++) {
+        let index = descendant(d, k);
+        let cs = clusters[index];
+        if (cluster_w(cs) > 0.0) {
+          let e = cluster_vsgl(cs, index, d.level);
+          for (var y = 0u; y < BLOCK_Y; y++) {
+            lit[y] = add_diffuse(lit[y], e, row_of[y], weight_of[y]);
+          }
+        }
       }
     }
   }
@@ -713,15 +760,20 @@ fn store_near_row(r: ptr<function, array<Receiver, BLOCK>>, a: Rgb4, origin: vec
 // lists more than NEAR_LIST VSGLs).
 @compute @workgroup_size(8, 8)
 fn near_pixels(@builtin(global_invocation_id) gid: vec3<u32>) {
-  near_pixel(gid, false);
+  near_pixel(gid, FURTHER_NONE);
+}
+
+@compute @workgroup_size(8, 8)
+fn near_pixels_deep(@builtin(global_invocation_id) gid: vec3<u32>) {
+  near_pixel(gid, FURTHER_SUB_LIGHTS);
 }
 
 @compute @workgroup_size(8, 8)
 fn near_pixels_patches(@builtin(global_invocation_id) gid: vec3<u32>) {
-  near_pixel(gid, true);
+  near_pixel(gid, FURTHER_CELLS);
 }
 
-fn near_pixel(gid: vec3<u32>, patches: bool) {
+fn near_pixel(gid: vec3<u32>, further: u32) {
   let size = textureDimensions(indirect_out);
   if (any(gid.xy >= size)) {
     return;
@@ -743,20 +795,30 @@ fn near_pixel(gid: vec3<u32>, patches: bool) {
       for (var k = 0u; k < l.refine; k++) {
         let s = near[j * NEAR_SUBLIGHTS + k];
         var g = 1.0;
-        if (patches) {
+        if (further != FURTHER_NONE) {
           g = gaussian_weight4(s, q, vec4<f32>(t)).x;
         }
-        let fine = patches && refines_cells(s, g, 0u, &spent);
+        let fine = further != FURTHER_NONE && refines_further(s, g, 0u, further, &spent);
         if (!fine) {
           g = 1.0;
         }
         a = add_diffuse(a, s, q, w * g);
-        if (fine) {
+        if (fine && further == FURTHER_CELLS) {
           let c = sub_light_cells(s);
           for (var i = 0u; i < c.side * c.side; i++) {
             let e = cell(s, c, i);
             a = add_cell_light(a, e, vec4<f32>(cell_light(e, r.s.position, r.s.normal,
                                                           w.x * (1.0 - g))));
+          }
+        }
+        if (fine && further == FURTHER_SUB_LIGHTS) {
+          let d = sub_lights(s.id, cluster_level(s.id));
+          for (var i = 0u; i < d.side * d.side; i++) {
+            let index = descendant(d, i);
+            let cs = clusters[index];
+            if (cluster_w(cs) > 0.0) {
+              a = add_diffuse(a, cluster_vsgl(cs, index, d.level), q, w * (1.0 - g));
+            }
           }
         }
       }

@@ -52,8 +52,8 @@ def build_vsgl(g: FrameGraph, inp: FrameInputs, s: VsglSettings) -> Texture:
         light = vsgl_shade_pass(g, inp.frame, params, inp.gbuffer, vsgls, shape)
         if not s.refines_near():
             return light
-        return vsgl_near_pass(g, inp.frame, params, inp.gbuffer, vsgls, light, inp.rsm, shape,
-                              s.near == "patches")
+        return vsgl_near_pass(g, inp.frame, params, inp.gbuffer, vsgls, light, inp.rsm, clusters,
+                              shape, s.near)
 
     if s.visibility == "none":
         return shade()
@@ -82,7 +82,9 @@ METHOD = Method("vsgl", "virtual spherical Gaussian lights (Tokuyoshi 2015)", bu
                        {"rsm_size": 128, "count": 1024}]
                     # without the near field: what it buys against more lights
                     + [{"rsm_size": _R, "count": c, "near": "none"} for c in (256, 512)]
-                    # the sub-lights' own near field too
+                    # the sub-lights' near field as the cut's one level (cheaper at few
+                    # VSGLs), or as patches
+                    + [{"rsm_size": _R, "count": c, "near": "refine"} for c in (16, 64, 256)]
                     + [{"rsm_size": _R, "count": 256, "near": "patches"}]
                     + [{"rsm_size": _R, "count": c, "placement": "fis"} for c in (64, 256, 1024)]
                     + [{"rsm_size": _R, "count": c, "visibility": "ism"} for c in (64, 256)]),

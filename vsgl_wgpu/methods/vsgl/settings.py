@@ -40,14 +40,16 @@ class VsglSettings:
         "('cosine', exact for coplanar VPLs) or as an SG lobe of sharpness 2.29 ('sg', the "
         "paper); glossy VPLs always as SG lobes", choices=("cosine", "sg"))
     near: str = setting(
-        "refine", "VSGL: 'refine': where a pixel lies within 6σ of a VSGL and 4σ of its plane, "
+        "deep", "VSGL: 'refine': where a pixel lies within 6σ of a VSGL and 4σ of its plane, "
         "its sub-lights (the clusters two levels down) shade in its stead, as a light cut is "
-        "refined per receiver (contacts: a block's base); 'patches': besides, within a "
-        "sub-light's own near field, wherever its light may pass a fiftieth of the pixel's, the "
-        "sub-light shades as the patch of surface it is (its texels where its VPLs face "
-        "several ways): no bright dots along the bases at high resolution, at 1.8-4x the near "
-        "pass's time on lavapipe; 'none' shades every VSGL as one light (the paper)",
-        choices=("refine", "patches", "none"))
+        "refined per receiver (contacts: a block's base); 'deep': besides, within a "
+        "sub-light's own near field, wherever its light may pass a fiftieth of the pixel's, its "
+        "own sub-lights (two levels further down) shade in its stead: the foot of a face lit "
+        "at few VSGLs too, at 0.9-1.4x refine's near pass on lavapipe at 256 VSGLs and 2-7x "
+        "at 4-64 (use refine there for speed); 'patches': there the sub-light shades as the patch of surface it is (its "
+        "texels where its VPLs face several ways): no bright dots along the bases at high "
+        "resolution, at 1.8-4x refine's near pass; 'none' shades every VSGL as one light (the "
+        "paper)", choices=("deep", "refine", "patches", "none"))
     visibility: str = setting(
         "none", "VSGL: y→x visibility; 'none' as the paper (light passes through walls), 'ism' "
         "an imperfect shadow map per VSGL at its mean from the shared point cloud",
@@ -79,7 +81,7 @@ class VsglSettings:
     def refines_near(self) -> bool:
         """Whether the near-field pass runs (vsgl_shade.wgsl near_blocks): asked for, VSGLs of
         the pyramid (fis kernels have no sub-lights), face-on."""
-        return (self.near in ("refine", "patches") and not self.placement.startswith("fis")
+        return (self.near != "none" and not self.placement.startswith("fis")
                 and self.foreshortening == "none")
 
     def near_lights(self, rsm_size: int) -> int:

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import re
 
-from ...core.graph import FrameGraph, Texture
+from ...core.graph import Buffer, FrameGraph, Texture
 from ...core.passes import add_compute
 from ...core.shaders import load_shader
 from ...frame.gbuffer import GBuffer
@@ -59,13 +59,17 @@ def vsgl_shade_pass(g: FrameGraph, frame, params, gbuffer: GBuffer, vsgls: Vsgls
                         gbuffer, vsgls, shape)
 
 
+NEAR_ENTRIES = {"refine": ("near_blocks", "near_pixels"),
+                "deep": ("near_blocks_deep", "near_pixels_deep"),
+                "patches": ("near_blocks_patches", "near_pixels_patches")}
+
+
 def vsgl_near_pass(g: FrameGraph, frame, params, gbuffer: GBuffer, vsgls: Vsgls, shaded: Texture,
-                   rsm: Rsm, shape: str, patches: bool) -> Texture:
+                   rsm: Rsm, clusters: Buffer, shape: str, near: str) -> Texture:
     """`shaded` (vsgl_shade_pass) with the VSGLs' near fields refined by their sub-lights and,
-    with `patches`, the sub-lights' by their patches (VsglSettings.near)."""
-    entries = ("near_blocks", "near_pixels")
-    if patches:
-        entries = ("near_blocks_patches", "near_pixels_patches")
+    as `near` (VsglSettings.near) asks, the sub-lights' by their own sub-lights (`deep`, from
+    `clusters`, the pyramid) or by their patches (`patches`)."""
+    entries = NEAR_ENTRIES[near]
     return _add_shading(g, "vsgl_near", entries, frame, params, gbuffer, vsgls, shape,
                         near=vsgls.near, shaded=shaded, rsm_position=rsm.position,
-                        rsm_normal=rsm.normal, rsm_flux=rsm.flux)
+                        rsm_normal=rsm.normal, rsm_flux=rsm.flux, clusters=clusters)
