@@ -47,7 +47,7 @@ def test_surface_distance():
 def test_fit_recovers_a_linear_law_and_round_trips():
     rng = np.random.default_rng(0)
     x = rng.normal(size=(60, len(SceneFeatures.names())))
-    w = np.array([-3.0, 0.5, -0.2, 0, 0, 0.3, 0, 0, 0.1])
+    w = np.array([-3.0, 0.5, -0.2, 0, 0, 0.3, 0, 0, 0.1, 0.4])
     e = np.exp(w[0] + x @ w[1:] + rng.normal(scale=0.01, size=60))
     m = BudgetModel.fit(x, {"rsm defaults": {"indirect": e}}, ridge=1e-3)
     p = m.predict(SceneFeatures(*x[0]))["rsm defaults"]["indirect"]
@@ -59,7 +59,8 @@ def test_fit_recovers_a_linear_law_and_round_trips():
 def test_features_move_the_right_way(gpu, write_scene):
     """A wall between the lit room and the camera's (scene_family.two_rooms: only the door lets
     light through) has more occluded indirect light than the open Cornell box; a glossy floor
-    raises the glossy fractions; a light 1 mm under the ceiling has a smaller gap."""
+    raises the glossy fractions; a light 1 mm under the ceiling has a smaller gap; without the
+    blocks, RSM's image (no y→x visibility) is nearer ISM's."""
     sys.path.insert(0, str(ROOT / "tools"))
     import scene_family
 
@@ -80,6 +81,11 @@ def test_features_move_the_right_way(gpu, write_scene):
     assert near.light_gap == pytest.approx(math.log10(0.001 / diag), abs=0.01)
     assert box.light_gap == pytest.approx(math.log10((0.5488 - 0.53) / diag), abs=0.01)
     assert near.triangles == box.triangles
+
+    def empty(d):
+        del d["meshes"][5:]  # the blocks: nothing left in the box shadows indirect light
+    hollow = scene_features(gpu, load_scene(cornell_copy(write_scene, "c.json", empty)), W, H)
+    assert hollow.visibility_gap < box.visibility_gap - 0.3, (hollow, box)  # measured 0.44 apart
 
 
 def test_shipped_model_predicts_finite_errors(gpu, write_scene):

@@ -6,8 +6,10 @@ drives the methods' errors apart (docs/visibility.md): how much of the indirect 
 occluded (ISM's indirect energy against RSM's, which has no visibility), how glossy the visible
 surfaces and the RSM's lit surfaces are (VSGL's lobes and RSM's diffuse VPLs differ there), how
 strong the indirect light is against the direct, how close a light is to a surface (grazing and
-near lights: the RSM samples such a surface badly), the triangle count and how much of the
-image the scene covers. `BudgetModel` holds, per configuration of `budget.CALIBRATION` and per
+near lights: the RSM samples such a surface badly), the triangle count, how much of the image
+the scene covers, and how far RSM's image is from ISM's (per pixel: a method without y→x
+visibility is wrong wherever the two differ, so this stands in for the reference that the
+no-visibility methods' error is measured against). `BudgetModel` holds, per configuration of `budget.CALIBRATION` and per
 metric, a ridge-regularised linear fit of log(noise-corrected relMSE) to those features, fitted
 by `tools/budget_train.py` on family instances and checked on held-out ones; the fit and its
 held-out accuracy ship as vsgl_wgpu/data/budget_model.json (docs/budget_model.md).
@@ -41,6 +43,9 @@ class SceneFeatures:
     light_gap: float  # log10 of the nearest light's distance to a surface / the scene's diagonal
     triangles: float  # log10 of the triangle count
     coverage: float  # fraction of pixels covered by the scene
+    # log10 of RSM's indirect relMSE against ISM's (silhouettes masked), in [−5, 1]: where
+    # energies balance (occlusion ≈ 0) the light may still be moved around, not only removed
+    visibility_gap: float
 
     def vector(self) -> np.ndarray:
         return np.array([getattr(self, f.name) for f in dataclasses.fields(self)], np.float64)
@@ -81,15 +86,18 @@ def scene_features(gpu, scene, width: int, height: int) -> SceneFeatures:
     """The features of the scene as its camera and lights stand, from one RSM frame and one ISM
     frame at width×height (each method at its defaults)."""
     from ..frame.renderer import Renderer
+    from ..truth.metrics import relmse, silhouette_mask
     from .budget import render_settings
 
     rsm = Renderer(gpu, scene, width, height, "rsm", render_settings("rsm", {}))
     rsm.frame()
     img = rsm.images()
     g = rsm.graph
-    covered = g.read_texture(rsm.gbuffer.position)[..., 3] > 0
+    position, normal = g.read_texture(rsm.gbuffer.position), g.read_texture(rsm.gbuffer.normal)
+    covered = position[..., 3] > 0
+    unsilhouetted = silhouette_mask(position, normal)
     lit_covered = covered & (img.direct.max(-1) > 0)
-    glossy = g.read_texture(rsm.gbuffer.normal)[..., 3] < 1.0 - 1e-3  # diffuse weight < 1
+    glossy = normal[..., 3] < 1.0 - 1e-3  # diffuse weight < 1
     flux = glossy_flux = 0.0
     for view in rsm.rsms:
         f = g.read_texture(view.flux)[..., :3].astype(np.float64).sum(-1)
@@ -100,7 +108,9 @@ def scene_features(gpu, scene, width: int, height: int) -> SceneFeatures:
     del rsm
     ism = Renderer(gpu, scene, width, height, "ism", render_settings("ism", {}))
     ism.frame()
-    e_ism = _mean(ism.images().indirect, covered)
+    ism_indirect = ism.images().indirect
+    e_ism = _mean(ism_indirect, covered)
+    gap_relmse = relmse(img.indirect, ism_indirect, unsilhouetted) if unsilhouetted.any() else 0.0
     lo, hi = scene.bounds
     diag = float(np.linalg.norm(hi - lo)) or 1.0
     gaps = [surface_distance(light.position, scene.triangles) for light in scene.lights
@@ -116,6 +126,7 @@ def scene_features(gpu, scene, width: int, height: int) -> SceneFeatures:
         light_gap=math.log10(max(gap / diag, 1e-5)),
         triangles=math.log10(max(len(scene.triangles), 1)),
         coverage=float(covered.mean()),
+        visibility_gap=float(np.clip(math.log10(max(gap_relmse, 1e-5)), -5.0, 1.0)),
     )
 
 
