@@ -113,7 +113,8 @@ def test_vsgl_visibility_at_contacts(measured):
     since the shadow ratio (vsgl_shadow_ratio.wgsl: the classes' visibility is blurred, not
     their light) 0.0032 (0.0010); with stratified points 0.0030 (0.0009); 0.0029 (0.0008) since
     the convex-crease VSGLs; 0.0017 (0.0007) with the near field (VsglSettings.near); 0.0013
-    (0.0006) since it reaches 6σ and 4σ from the plane (vsgl_shade.wgsl NEAR_START)."""
+    (0.0006) since it reaches 6σ and 4σ from the plane (vsgl_shade.wgsl NEAR_START); 0.0009
+    (0.0006) with the sub-lights' own sub-lights (`deep`)."""
     (band, outside) = measured[0]["vsgl+ism"]
     assert band < 0.0016 and outside < 0.0010, (band, outside)
 
@@ -138,7 +139,8 @@ def test_vsgl_lights_the_foot_of_a_face(measured):
     reference with visibility; ISM 0.847 and 0.902). At 256² (tools/contacts.py, 64 spp) the
     lowest 5 mm: VSGL 0.385 → 0.835. Since the near field reaches 6σ and 4σ from the plane, for
     receivers of every orientation: 0.964 and 0.980, 0.953 and 0.955 (256², lowest 5 mm:
-    0.835 → 0.953). Bounds: ≥ 0.93 and ≥ 0.945."""
+    0.835 → 0.953); with `deep` (the sub-lights' own sub-lights) 0.964 and 0.978, 0.960 and
+    0.967. Bounds: ≥ 0.93 and ≥ 0.945."""
     heights = measured[2]
     for label in ("vsgl", "vsgl+ism"):
         foot, above = heights[label][1], heights[label][2]
