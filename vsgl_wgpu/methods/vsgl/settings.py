@@ -45,11 +45,12 @@ class VsglSettings:
         "refined per receiver (contacts: a block's base); 'deep': besides, within a "
         "sub-light's own near field, wherever its light may pass a fiftieth of the pixel's, its "
         "own sub-lights (two levels further down) shade in its stead: the foot of a face lit "
-        "at few VSGLs too, at 0.9-1.4x refine's near pass on lavapipe at 256 VSGLs and 2-7x "
-        "at 4-64 (use refine there for speed); 'patches': there the sub-light shades as the patch of surface it is (its "
-        "texels where its VPLs face several ways): no bright dots along the bases at high "
-        "resolution, at 1.8-4x refine's near pass; 'none' shades every VSGL as one light (the "
-        "paper)", choices=("deep", "refine", "patches", "none"))
+        "at few VSGLs too, at 0.9-1.6x refine's near pass on lavapipe at 256 VSGLs and 2-7x "
+        "at 4-64 (use refine there for speed); 'patches': there the sub-light shades as the "
+        "patch of surface it is (its texels where its VPLs face several ways): no bright dots "
+        "along the bases at high resolution, at about deep's cost at 64-256 VSGLs and twice it "
+        "at 4-16; 'none' shades every VSGL as one light (the paper)",
+        choices=("deep", "refine", "patches", "none"))
     visibility: str = setting(
         "none", "VSGL: y→x visibility; 'none' as the paper (light passes through walls), 'ism' "
         "an imperfect shadow map per VSGL at its mean from the shared point cloud",
