@@ -1,7 +1,7 @@
 """The two shapes of the VSGL shading kernel (wgsl/vsgl/vsgl_shade.wgsl): `shade_blocks`, a 4×8
 pixel block per invocation for CPU adapters, and `shade_pixels`, one pixel per invocation with
 the VSGLs staged in workgroup memory for GPUs, and the same two shapes of the near-field pass
-after it (`near_blocks`, `near_pixels`). They compute the same sums, and `--kernel-shape auto`
+after it (`near_blocks`, `near_pixels`, and their `deep` and `patches` forms). They compute the same sums, and `--kernel-shape auto`
 picks by adapter (Gpu.kernel_shape).
 
 Tolerance: max |Δ| over the indirect image ≤ 1e-5 × its maximum. Both shapes add the same pairs
@@ -19,10 +19,10 @@ from conftest import ROOT, SCENES
 from vsgl_wgpu.core.errors import UserError
 from vsgl_wgpu.frame.renderer import Renderer, RenderSettings
 from vsgl_wgpu.methods.vsgl.settings import VsglSettings
+from vsgl_wgpu.methods.vsgl.vsgl_shade import NEAR_ENTRIES
 from vsgl_wgpu.scene.loader import load_scene
 
 ENTRY = {"cpu": "shade_blocks", "gpu": "shade_pixels"}
-NEAR = {"cpu": "near_blocks", "gpu": "near_pixels"}
 RELATIVE = 1e-5
 
 
@@ -32,13 +32,16 @@ def shade(gpu, scene, size, rsm_size, shape, **vsgl):
     (p,) = [p for p in r.graph.passes if p.name == "vsgl_shade"]
     assert p.entry_point == ENTRY[gpu.kernel_shape(shape)]
     near = [p.entry_point for p in r.graph.passes if p.name == "vsgl_near"]
-    assert near == ([NEAR[gpu.kernel_shape(shape)]] if r.settings.vsgl.refines_near() else [])
+    v = r.settings.vsgl
+    expected = NEAR_ENTRIES[v.near][0 if gpu.kernel_shape(shape) == "cpu" else 1]
+    assert near == ([expected] if v.refines_near() else [])
     r.frame()
     return r.images().indirect
 
 
 @pytest.mark.parametrize("scene,vsgl", [
     ("cornell_box", {}),
+    ("cornell_box", {"near": "refine"}),  # the near field one level shallower than the default
     # the other pairs of lobes (1/|ω·n|, SG lobes for diffuse VPLs) on diffuse receivers
     ("cornell_box", {"foreshortening": "cos", "lobes": "sg"}),
     ("glossy", {}),  # glossy receivers and reflectors: all three light loops of shade_blocks
