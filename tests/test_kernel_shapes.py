@@ -1,8 +1,8 @@
 """The two shapes of the VSGL shading kernel (wgsl/vsgl/vsgl_shade.wgsl): `shade_blocks`, a 4×8
 pixel block per invocation for CPU adapters, and `shade_pixels`, one pixel per invocation with
 the VSGLs staged in workgroup memory for GPUs, and the same two shapes of the near-field pass
-after it (`near_blocks`, `near_pixels`, and their `deep` and `patches` forms). They compute the same sums, and `--kernel-shape auto`
-picks by adapter (Gpu.kernel_shape).
+after it (`near_blocks`, `near_pixels`, and their `deep` and `patches` forms). They compute
+the same sums, and `--kernel-shape auto` picks by adapter (Gpu.kernel_shape).
 
 Tolerance: max |Δ| over the indirect image ≤ 1e-5 × its maximum. Both shapes add the same pairs
 in the same order, but the block shape's face-on diffuse loop has its own algebra (1/d folded

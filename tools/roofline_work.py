@@ -542,7 +542,8 @@ def _vsgl_near(f, p):
     # further light, a patch or a VSGL pair at every pixel
     further = f.s.vsgl.near in ("deep", "patches")
     sub_test = k * SUB_LIGHT_TEST if further else Ops()
-    per_further, what = ((k * VSGL_PAIR + DEEP_LIGHT, "deeper sub-lights") if f.s.vsgl.near == "deep"
+    deep = f.s.vsgl.near == "deep"
+    per_further, what = ((k * VSGL_PAIR + DEEP_LIGHT, "deeper sub-lights") if deep
                          else (k * PATCH + CELL_LOAD, "cells"))
     return (invocations * n * test + listed * (again + pair) + subs * (pair + sub_test)
             + cells * per_further,

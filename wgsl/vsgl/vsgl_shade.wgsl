@@ -571,10 +571,10 @@ const FURTHER_CELLS: u32 = 2u;
 // them at grazing elevation. tools/contacts.py --foot (a Cornell block's base at ~0.45 mm a
 // pixel, RSM 512²), rows 2-3 up, the light over the reference's, refine → deep: 16 VSGLs 0.09 /
 // 0.12 → 0.46 / 0.54, 256 VSGLs 0.67 / 0.78 → 0.98 / 0.96, the ripple along the base at 256
-// 0.24 / 0.17 → 0.12 / 0.05. The pass's cost on lavapipe (Cornell 128², RSM 256², two
-// interleaved runs each, three runs): 0.9-1.6× at 256 VSGLs, 2-2.3× at 64, 6-7× at 4-16, whose
-// wide sub-lights' near fields reach most pixels (`patches`: about as much at 64-256, 2× at 4-16) (a block refines 25 of them further on average at 16, 1.6 at
-// 256: tools/roofline_work.py near_lists).
+// 0.24 / 0.17 → 0.12 / 0.05. The pass's cost on lavapipe (Cornell 128², RSM 256², interleaved
+// A/B runs): 0.9-1.6× at 256 VSGLs, 2-2.3× at 64, 6-7× at 4-16, whose wide sub-lights' near
+// fields reach most pixels (a block refines 25 of them further on average at 16, 1.6 at 256:
+// tools/roofline_work.py near_lists); `patches` costs about as much at 64-256, 2× at 4-16.
 // Its count a side of the further lights: cells, or sub-lights (none at level 0).
 fn further_side(s: Vsgl, further: u32) -> u32 {
   if (further == FURTHER_CELLS) {
