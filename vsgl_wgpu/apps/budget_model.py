@@ -9,10 +9,11 @@ strong the indirect light is against the direct, how close a light is to a surfa
 near lights: the RSM samples such a surface badly), the triangle count, how much of the image
 the scene covers, and how far RSM's image is from ISM's (per pixel: a method without y→x
 visibility is wrong wherever the two differ, so this stands in for the reference that the
-no-visibility methods' error is measured against). `BudgetModel` holds, per configuration of `budget.CALIBRATION` and per
-metric, a ridge-regularised linear fit of log(noise-corrected relMSE) to those features, fitted
-by `tools/budget_train.py` on family instances and checked on held-out ones; the fit and its
-held-out accuracy ship as vsgl_wgpu/data/budget_model.json (docs/budget_model.md).
+no-visibility methods' error is measured against). `BudgetModel` holds, per configuration of
+`budget.CALIBRATION` and per metric, a ridge-regularised linear fit of log(noise-corrected
+relMSE) to those features, fitted by `tools/budget_train.py` on family instances and checked
+on held-out ones; the fit and its held-out accuracy ship as vsgl_wgpu/data/budget_model.json
+(docs/budget_model.md).
 """
 
 from __future__ import annotations

@@ -580,7 +580,8 @@ fn further_side(s: Vsgl, further: u32) -> u32 {
   if (further == FURTHER_CELLS) {
     return sub_light_cells(s).side;
   }
-  return select(sub_lights(s.id, cluster_level(s.id)).side, 0u, cluster_level(s.id) == 0u);
+  let m = cluster_level(s.id);
+  return select(sub_lights(s.id, m).side, 0u, m == 0u);
 }
 
 // Whether sub-light s is refined further (further_side) where its smallest Gaussian weight is
